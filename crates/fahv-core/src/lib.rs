@@ -1,0 +1,14 @@
+//! fahv-core: the flexible air-breathing hypersonic vehicle of Wang, Zong, Su & Tian (2014),
+//! its trim and linearizations, and the continuous HOSM controller with a sliding-mode
+//! disturbance observer. No Python here: `cargo test -p fahv-core` runs on its own.
+
+pub mod error;
+pub mod linearize;
+pub mod num;
+pub mod plant;
+pub mod trim;
+pub mod vehicle;
+
+pub use error::{Error, Result};
+pub use plant::{Uncertainty, INPUT_NAMES, NU, NX, STATE_NAMES};
+pub use vehicle::Vehicle;

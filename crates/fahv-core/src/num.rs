@@ -1,0 +1,331 @@
+//! Number types the model is written over, so that one source of the equations gives
+//! values (`f64`), exact Jacobians (`Dual`) and exact Lie derivatives (`Jet`).
+
+use std::ops::{Add, Div, Mul, Neg, Sub};
+
+/// The arithmetic the vehicle equations need.
+pub trait Scalar:
+    Copy
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+    + Add<f64, Output = Self>
+    + Mul<f64, Output = Self>
+{
+    fn cst(x: f64) -> Self;
+    fn value(&self) -> f64;
+    fn exp(self) -> Self;
+    fn sin_cos(self) -> (Self, Self);
+}
+
+impl Scalar for f64 {
+    #[inline(always)]
+    fn cst(x: f64) -> Self {
+        x
+    }
+    #[inline(always)]
+    fn value(&self) -> f64 {
+        *self
+    }
+    #[inline(always)]
+    fn exp(self) -> Self {
+        f64::exp(self)
+    }
+    #[inline(always)]
+    fn sin_cos(self) -> (Self, Self) {
+        f64::sin_cos(self)
+    }
+}
+
+/// Forward-mode dual number with `N` directional derivatives.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Dual<const N: usize> {
+    pub v: f64,
+    pub d: [f64; N],
+}
+
+impl<const N: usize> Dual<N> {
+    /// The `i`-th independent variable with value `v`.
+    pub fn var(v: f64, i: usize) -> Self {
+        let mut d = [0.0; N];
+        d[i] = 1.0;
+        Dual { v, d }
+    }
+    #[inline(always)]
+    fn map(self, v: f64, slope: f64) -> Self {
+        let mut d = self.d;
+        for x in d.iter_mut() {
+            *x *= slope;
+        }
+        Dual { v, d }
+    }
+}
+
+impl<const N: usize> Add for Dual<N> {
+    type Output = Self;
+    #[inline(always)]
+    fn add(self, o: Self) -> Self {
+        let mut d = self.d;
+        for i in 0..N {
+            d[i] += o.d[i];
+        }
+        Dual { v: self.v + o.v, d }
+    }
+}
+impl<const N: usize> Sub for Dual<N> {
+    type Output = Self;
+    #[inline(always)]
+    fn sub(self, o: Self) -> Self {
+        let mut d = self.d;
+        for i in 0..N {
+            d[i] -= o.d[i];
+        }
+        Dual { v: self.v - o.v, d }
+    }
+}
+impl<const N: usize> Mul for Dual<N> {
+    type Output = Self;
+    #[inline(always)]
+    fn mul(self, o: Self) -> Self {
+        let mut d = [0.0; N];
+        for i in 0..N {
+            d[i] = self.d[i] * o.v + self.v * o.d[i];
+        }
+        Dual { v: self.v * o.v, d }
+    }
+}
+impl<const N: usize> Div for Dual<N> {
+    type Output = Self;
+    #[inline(always)]
+    fn div(self, o: Self) -> Self {
+        let q = self.v / o.v;
+        let mut d = [0.0; N];
+        for i in 0..N {
+            d[i] = (self.d[i] - q * o.d[i]) / o.v;
+        }
+        Dual { v: q, d }
+    }
+}
+impl<const N: usize> Neg for Dual<N> {
+    type Output = Self;
+    #[inline(always)]
+    fn neg(self) -> Self {
+        self.map(-self.v, -1.0)
+    }
+}
+impl<const N: usize> Add<f64> for Dual<N> {
+    type Output = Self;
+    #[inline(always)]
+    fn add(self, o: f64) -> Self {
+        Dual { v: self.v + o, d: self.d }
+    }
+}
+impl<const N: usize> Mul<f64> for Dual<N> {
+    type Output = Self;
+    #[inline(always)]
+    fn mul(self, o: f64) -> Self {
+        self.map(self.v * o, o)
+    }
+}
+impl<const N: usize> Scalar for Dual<N> {
+    fn cst(x: f64) -> Self {
+        Dual { v: x, d: [0.0; N] }
+    }
+    fn value(&self) -> f64 {
+        self.v
+    }
+    fn exp(self) -> Self {
+        let e = self.v.exp();
+        self.map(e, e)
+    }
+    fn sin_cos(self) -> (Self, Self) {
+        let (s, c) = self.v.sin_cos();
+        (self.map(s, c), self.map(c, -s))
+    }
+}
+
+/// Truncated Taylor series `sum_k c[k] t^k`, k < N: arithmetic on it propagates the
+/// Taylor coefficients of a trajectory exactly (to rounding).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Jet<const N: usize> {
+    pub c: [f64; N],
+}
+
+impl<const N: usize> Add for Jet<N> {
+    type Output = Self;
+    #[inline(always)]
+    fn add(self, o: Self) -> Self {
+        let mut c = self.c;
+        for k in 0..N {
+            c[k] += o.c[k];
+        }
+        Jet { c }
+    }
+}
+impl<const N: usize> Sub for Jet<N> {
+    type Output = Self;
+    #[inline(always)]
+    fn sub(self, o: Self) -> Self {
+        let mut c = self.c;
+        for k in 0..N {
+            c[k] -= o.c[k];
+        }
+        Jet { c }
+    }
+}
+impl<const N: usize> Mul for Jet<N> {
+    type Output = Self;
+    #[inline(always)]
+    fn mul(self, o: Self) -> Self {
+        let mut c = [0.0; N];
+        for k in 0..N {
+            let mut s = 0.0;
+            for i in 0..=k {
+                s += self.c[i] * o.c[k - i];
+            }
+            c[k] = s;
+        }
+        Jet { c }
+    }
+}
+impl<const N: usize> Div for Jet<N> {
+    type Output = Self;
+    #[inline(always)]
+    fn div(self, o: Self) -> Self {
+        let mut q = [0.0; N];
+        let inv = 1.0 / o.c[0];
+        for k in 0..N {
+            let mut s = self.c[k];
+            for i in 1..=k {
+                s -= o.c[i] * q[k - i];
+            }
+            q[k] = s * inv;
+        }
+        Jet { c: q }
+    }
+}
+impl<const N: usize> Neg for Jet<N> {
+    type Output = Self;
+    #[inline(always)]
+    fn neg(self) -> Self {
+        let mut c = self.c;
+        for x in c.iter_mut() {
+            *x = -*x;
+        }
+        Jet { c }
+    }
+}
+impl<const N: usize> Add<f64> for Jet<N> {
+    type Output = Self;
+    #[inline(always)]
+    fn add(self, o: f64) -> Self {
+        let mut c = self.c;
+        c[0] += o;
+        Jet { c }
+    }
+}
+impl<const N: usize> Mul<f64> for Jet<N> {
+    type Output = Self;
+    #[inline(always)]
+    fn mul(self, o: f64) -> Self {
+        let mut c = self.c;
+        for x in c.iter_mut() {
+            *x *= o;
+        }
+        Jet { c }
+    }
+}
+impl<const N: usize> Scalar for Jet<N> {
+    fn cst(x: f64) -> Self {
+        let mut c = [0.0; N];
+        c[0] = x;
+        Jet { c }
+    }
+    fn value(&self) -> f64 {
+        self.c[0]
+    }
+    fn exp(self) -> Self {
+        // e' = a' e  =>  k e_k = sum_{j=1..k} j a_j e_{k-j}
+        let mut e = [0.0; N];
+        e[0] = self.c[0].exp();
+        for k in 1..N {
+            let mut s = 0.0;
+            for j in 1..=k {
+                s += j as f64 * self.c[j] * e[k - j];
+            }
+            e[k] = s / k as f64;
+        }
+        Jet { c: e }
+    }
+    fn sin_cos(self) -> (Self, Self) {
+        // s' = a' c, c' = -a' s
+        let mut s = [0.0; N];
+        let mut c = [0.0; N];
+        (s[0], c[0]) = self.c[0].sin_cos();
+        for k in 1..N {
+            let (mut ss, mut cc) = (0.0, 0.0);
+            for j in 1..=k {
+                let ja = j as f64 * self.c[j];
+                ss += ja * c[k - j];
+                cc -= ja * s[k - j];
+            }
+            s[k] = ss / k as f64;
+            c[k] = cc / k as f64;
+        }
+        (Jet { c: s }, Jet { c })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn t_series<const N: usize>(a0: f64, a1: f64) -> Jet<N> {
+        let mut c = [0.0; N];
+        c[0] = a0;
+        if N > 1 {
+            c[1] = a1;
+        }
+        Jet { c }
+    }
+
+    #[test]
+    fn jet_exp_sin_match_known_series() {
+        // exp(t) = sum t^k/k!, sin(t) = t - t^3/6, cos(t) = 1 - t^2/2 + t^4/24
+        let t: Jet<5> = t_series(0.0, 1.0);
+        let e = t.exp();
+        let fact = [1.0, 1.0, 2.0, 6.0, 24.0];
+        for k in 0..5 {
+            assert!((e.c[k] - 1.0 / fact[k]).abs() < 1e-15);
+        }
+        let (s, c) = t.sin_cos();
+        assert_eq!(s.c, [0.0, 1.0, 0.0, -1.0 / 6.0, 0.0]);
+        assert!((c.c[4] - 1.0 / 24.0).abs() < 1e-16 && (c.c[2] + 0.5).abs() < 1e-16);
+    }
+
+    #[test]
+    fn jet_division_inverts_multiplication() {
+        let a = Jet { c: [1.3, -0.2, 0.7, 0.1] };
+        let b = Jet { c: [2.0, 0.5, -0.3, 0.9] };
+        let q = (a * b) / b;
+        for k in 0..4 {
+            assert!((q.c[k] - a.c[k]).abs() < 1e-14);
+        }
+    }
+
+    #[test]
+    fn dual_derivatives_match_hand_values() {
+        let x = Dual::<2>::var(0.3, 0);
+        let y = Dual::<2>::var(1.7, 1);
+        // f = exp(x) * sin(y) / y
+        let (s, _) = y.sin_cos();
+        let f = x.exp() * s / y;
+        let fx = 0.3f64.exp() * 1.7f64.sin() / 1.7;
+        let fy = 0.3f64.exp() * (1.7f64.cos() / 1.7 - 1.7f64.sin() / (1.7 * 1.7));
+        assert!((f.v - fx).abs() < 1e-15);
+        assert!((f.d[0] - fx).abs() < 1e-15);
+        assert!((f.d[1] - fy).abs() < 1e-15);
+    }
+}

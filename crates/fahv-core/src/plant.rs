@@ -1,0 +1,236 @@
+//! The longitudinal equations of motion (stability axes, flat Earth, per foot of span) and the
+//! curve-fit forces. Written once over [`Scalar`] so values, Jacobians and Lie derivatives
+//! all come from the same lines.
+
+use crate::num::Scalar;
+use crate::vehicle::Vehicle;
+
+pub const NX: usize = 13;
+pub const NU: usize = 2;
+
+pub const STATE_NAMES: [&str; NX] = [
+    "V", "gamma", "alpha", "Q", "h", "phi", "phi_dot", "eta1", "eta1_dot", "eta2", "eta2_dot",
+    "eta3", "eta3_dot",
+];
+pub const INPUT_NAMES: [&str; NU] = ["phi_c", "delta_e"];
+
+/// State indices.
+pub mod ix {
+    pub const V: usize = 0;
+    pub const GAMMA: usize = 1;
+    pub const ALPHA: usize = 2;
+    pub const Q: usize = 3;
+    pub const H: usize = 4;
+    pub const PHI: usize = 5;
+    pub const PHI_DOT: usize = 6;
+    pub const ETA: [usize; 3] = [7, 9, 11];
+    pub const ETA_DOT: [usize; 3] = [8, 10, 12];
+}
+
+/// Multipliers on the aerodynamic and propulsive coefficients (eq. 4 of the paper: each in
+/// [0.9, 1.1]). They act on the truth plant only.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Uncertainty {
+    pub cl: f64,
+    pub cd: f64,
+    pub cm: f64,
+    pub ct: f64,
+}
+
+impl Default for Uncertainty {
+    fn default() -> Self {
+        Uncertainty { cl: 1.0, cd: 1.0, cm: 1.0, ct: 1.0 }
+    }
+}
+
+impl Uncertainty {
+    pub fn as_array(&self) -> [f64; 4] {
+        [self.cl, self.cd, self.cm, self.ct]
+    }
+    pub fn from_array(a: [f64; 4]) -> Self {
+        Uncertainty { cl: a[0], cd: a[1], cm: a[2], ct: a[3] }
+    }
+}
+
+/// Forces per foot of span (lbf/ft), pitching moment (lbf ft/ft), generalized forces.
+#[derive(Clone, Copy, Debug)]
+pub struct Forces<T> {
+    pub lift: T,
+    pub drag: T,
+    pub thrust: T,
+    pub moment: T,
+    pub n: [T; 3],
+    pub qbar: T,
+}
+
+/// How the control surfaces enter the force model.
+#[derive(Clone, Copy, Debug)]
+pub struct Surfaces<T> {
+    /// Deflection seen by lift and drag; `None` drops the surfaces' lift and drag.
+    pub lift_drag: Option<T>,
+    /// Deflection seen by the pitching moment and the generalized forces.
+    pub moment: T,
+}
+
+#[inline(always)]
+fn dot3<T: Scalar>(eta: &[T; 3], c: &[f64; 3]) -> T {
+    eta[0] * c[0] + eta[1] * c[1] + eta[2] * c[2]
+}
+
+/// Thrust polynomial sum_k (ct_phi[k] phi + ct[k]) alpha^(3-k), in Horner form.
+#[inline(always)]
+pub fn thrust_poly<T: Scalar>(v: &Vehicle, alpha: T, phi: T) -> T {
+    let c = |k: usize| phi * v.ct_phi[k] + v.ct[k];
+    ((c(0) * alpha + c(1)) * alpha + c(2)) * alpha + c(3)
+}
+
+/// Curve-fit forces at speed `vel`, altitude `h`, angle of attack `alpha`, fuel ratio `phi`.
+#[inline(always)]
+pub fn forces<T: Scalar>(
+    v: &Vehicle,
+    vel: T,
+    h: T,
+    alpha: T,
+    phi: T,
+    surf: Surfaces<T>,
+    eta: [T; 3],
+    unc: &Uncertainty,
+) -> Forces<T> {
+    let rho = ((h + (-v.h0)) * (-1.0 / v.hs)).exp() * v.rho0;
+    let qbar = rho * vel * vel * 0.5;
+    let a2 = alpha * alpha;
+    let mut cl = alpha * v.cl_alpha + v.cl_0 + dot3(&eta, &v.cl_eta);
+    let mut cd = a2 * v.cd_alpha2 + alpha * v.cd_alpha + v.cd_0 + dot3(&eta, &v.cd_eta);
+    if let Some(de) = surf.lift_drag {
+        let dc = de * v.k_ec;
+        cl = cl + de * v.cl_de + dc * v.cl_dc;
+        cd = cd + de * (de * v.cd_de2 + v.cd_de) + dc * (dc * v.cd_dc2 + v.cd_dc);
+    }
+    let de = surf.moment;
+    let dc = de * v.k_ec;
+    let cm = a2 * v.cm_alpha2 + alpha * v.cm_alpha + v.cm_0 + de * v.cm_de + dc * v.cm_dc
+        + dot3(&eta, &v.cm_eta);
+    let tp = thrust_poly(v, alpha, phi) + dot3(&eta, &v.ct_eta);
+    let thrust = if v.thrust_scales_with_qbar { qbar * tp } else { tp } * unc.ct;
+    let qs = qbar * v.s;
+    let mut n = [T::cst(0.0); 3];
+    for i in 0..3 {
+        n[i] = qbar
+            * (a2 * v.n_alpha2[i] + alpha * v.n_alpha[i] + de * v.n_de[i] + dc * v.n_dc[i]
+                + dot3(&eta, &v.n_eta[i])
+                + v.n_0[i]);
+    }
+    Forces {
+        lift: qs * cl * unc.cl,
+        drag: qs * cd * unc.cd,
+        thrust,
+        moment: thrust * v.z_t + qs * cm * (v.cbar * unc.cm),
+        n,
+        qbar,
+    }
+}
+
+/// Rigid-body rates (V', gamma', alpha', Q', h') of eq. (1).
+#[inline(always)]
+pub fn rigid_rates<T: Scalar>(v: &Vehicle, vel: T, gamma: T, alpha: T, q: T, f: &Forces<T>) -> [T; 5] {
+    let (sa, ca) = alpha.sin_cos();
+    let (sg, cg) = gamma.sin_cos();
+    let vdot = (f.thrust * ca - f.drag) * (1.0 / v.m) - sg * v.g;
+    let gdot = ((f.lift + f.thrust * sa) * (1.0 / v.m) - cg * v.g) / vel;
+    [vdot, gdot, q - gdot, f.moment * (1.0 / v.iyy), vel * sg]
+}
+
+/// Fuel-ratio actuator: phi'' = -2 zeta_n omega_n phi' - omega_n^2 (phi - phi_c).
+#[inline(always)]
+pub fn actuator_accel<T: Scalar>(v: &Vehicle, phi: T, phi_dot: T, phi_c: T) -> T {
+    -(phi_dot * (2.0 * v.zeta_n * v.omega_n) + (phi - phi_c) * (v.omega_n * v.omega_n))
+}
+
+/// Forces of the full (truth) plant at state `x` and inputs `u` = (phi_c, delta_e).
+#[inline(always)]
+pub fn truth_forces<T: Scalar>(v: &Vehicle, x: &[T; NX], u: &[T; NU], unc: &Uncertainty) -> Forces<T> {
+    let eta = [x[ix::ETA[0]], x[ix::ETA[1]], x[ix::ETA[2]]];
+    let surf = Surfaces { lift_drag: Some(u[1]), moment: u[1] };
+    forces(v, x[ix::V], x[ix::H], x[ix::ALPHA], x[ix::PHI], surf, eta, unc)
+}
+
+/// Time derivative of the full 13-state plant.
+#[inline(always)]
+pub fn derivatives<T: Scalar>(v: &Vehicle, x: &[T; NX], u: &[T; NU], unc: &Uncertainty) -> [T; NX] {
+    let f = truth_forces(v, x, u, unc);
+    let r = rigid_rates(v, x[ix::V], x[ix::GAMMA], x[ix::ALPHA], x[ix::Q], &f);
+    let mut dx = [T::cst(0.0); NX];
+    dx[..5].copy_from_slice(&r);
+    dx[ix::PHI] = x[ix::PHI_DOT];
+    dx[ix::PHI_DOT] = actuator_accel(v, x[ix::PHI], x[ix::PHI_DOT], u[0]);
+    for i in 0..3 {
+        let (e, ed) = (x[ix::ETA[i]], x[ix::ETA_DOT[i]]);
+        dx[ix::ETA[i]] = ed;
+        dx[ix::ETA_DOT[i]] =
+            f.n[i] - ed * (2.0 * v.zeta[i] * v.omega[i]) - e * (v.omega[i] * v.omega[i]);
+    }
+    dx
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Derivatives against the formulas of fahv-model.md §1.1 evaluated by hand, term by term.
+    #[test]
+    fn derivatives_match_hand_evaluation() {
+        let v = Vehicle::parker2007();
+        let (vel, gam, al, q, h, phi, phid) = (7750.0, 0.01, 0.03, 0.002, 86000.0, 0.3, 0.1);
+        let (phic, de) = (0.35, 0.2);
+        let mut x = [0.0; NX];
+        x[..7].copy_from_slice(&[vel, gam, al, q, h, phi, phid]);
+        x[7] = 0.1;
+        x[8] = -0.2;
+        let dx = derivatives(&v, &x, &[phic, de], &Uncertainty::default());
+
+        let rho = 6.7429e-5 * (-(h - 85000.0) / 21358.8f64).exp();
+        let qb = 0.5 * rho * vel * vel;
+        let cl = 4.6773 * al + 0.76224 * de - 0.018714;
+        let cd = 5.8224 * al * al - 0.045315 * al + 0.81993 * de * de + 2.7699e-4 * de + 0.010131;
+        let cm = 6.2926 * al * al + 2.1335 * al + 0.18979 - 1.2897 * de;
+        let t = (-3.7693e5 * phi - 3.7225e4) * al.powi(3)
+            + (2.6814e4 * phi - 1.7277e4) * al.powi(2)
+            + (3.5542e4 * phi - 2.4216e3) * al
+            + (6.3785e3 * phi - 1.0090e2);
+        let (l, d) = (qb * 17.0 * cl, qb * 17.0 * cd);
+        let m = 8.36 * t + qb * 17.0 * 17.0 * cm;
+        let vdot = (t * al.cos() - d) / 300.0 - 32.17 * gam.sin();
+        let gdot = (l + t * al.sin()) / (300.0 * vel) - 32.17 * gam.cos() / vel;
+        let expect = [
+            vdot,
+            gdot,
+            q - gdot,
+            m / 5.0e5,
+            vel * gam.sin(),
+            phid,
+            -2.0 * 0.7 * 20.0 * phid - 400.0 * (phi - phic),
+            -0.2,
+            -2.0 * 0.02 * 21.85 * (-0.2) - 21.85f64.powi(2) * 0.1,
+        ];
+        for (i, e) in expect.iter().enumerate() {
+            let err = (dx[i] - e).abs() / e.abs().max(1e-12);
+            assert!(err < 1e-12, "state {} ({}): {} vs {}", i, STATE_NAMES[i], dx[i], e);
+        }
+    }
+
+    #[test]
+    fn uncertainty_multipliers_scale_the_named_forces() {
+        let v = Vehicle::parker2007();
+        let mut x = [0.0; NX];
+        x[..7].copy_from_slice(&[7710.0, 0.0, 0.028, 0.0, 85000.0, 0.27, 0.0]);
+        let u = [0.27, 0.22];
+        let f0 = truth_forces(&v, &x, &u, &Uncertainty::default());
+        let f1 = truth_forces(&v, &x, &u, &Uncertainty { cl: 1.1, cd: 0.9, cm: 1.1, ct: 0.9 });
+        assert!((f1.lift / f0.lift - 1.1).abs() < 1e-14);
+        assert!((f1.drag / f0.drag - 0.9).abs() < 1e-14);
+        assert!((f1.thrust / f0.thrust - 0.9).abs() < 1e-14);
+        let aero_m0 = f0.moment - v.z_t * f0.thrust;
+        let aero_m1 = f1.moment - v.z_t * f1.thrust;
+        assert!((aero_m1 / aero_m0 - 1.1).abs() < 1e-12);
+    }
+}
