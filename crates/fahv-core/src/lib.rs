@@ -3,6 +3,7 @@
 //! disturbance observer. No Python here: `cargo test -p fahv-core` runs on its own.
 
 pub mod error;
+pub mod iolin;
 pub mod linearize;
 pub mod num;
 pub mod plant;

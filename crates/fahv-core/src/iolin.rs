@@ -1,0 +1,239 @@
+//! Exact input-output linearization of the design model (paper eqs 2-3):
+//! V''' = f_V + b11 phi_c + b12 delta_e,  h'''' = f_h + b21 phi_c + b22 delta_e.
+//!
+//! The design model is the rigid plant with the elastic states at zero and the fuel-ratio
+//! actuator kept; its state is (V, gamma, alpha, Q, h, phi, phi_dot). The drift's Lie
+//! derivatives are the Taylor coefficients of the drift trajectory, obtained exactly by
+//! truncated power-series arithmetic on the same force model as the plant. The decoupling
+//! matrix B has short closed forms because phi_c enters only phi'' and delta_e only Q'.
+
+use crate::num::{Dual, Jet, Scalar};
+use crate::plant::{actuator_accel, forces, ix, rigid_rates, Surfaces, Uncertainty, NX};
+use crate::vehicle::Vehicle;
+
+/// Dimension of the design model's state.
+pub const ND: usize = 7;
+
+/// How the elevator's (and ganged canard's) lift and drag enter the design model; they
+/// would lower the relative degree of h if differentiated, so they are either dropped or
+/// held at a deflection the controller supplies.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ElevatorLift {
+    /// Dropped (Parker et al. 2007's simplification).
+    Removed,
+    /// Kept at a frozen deflection (rad), not differentiated.
+    Frozen(f64),
+}
+
+impl ElevatorLift {
+    fn surfaces<T: Scalar>(self, moment: T) -> Surfaces<T> {
+        let lift_drag = match self {
+            ElevatorLift::Removed => None,
+            ElevatorLift::Frozen(de) => Some(T::cst(de)),
+        };
+        Surfaces { lift_drag, moment }
+    }
+}
+
+/// Result of one evaluation: `f`, `b` and the lower output derivatives the sliding
+/// variables need.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct IoLinearization {
+    pub f: [f64; 2],
+    pub b: [[f64; 2]; 2],
+    pub v_dot: f64,
+    pub v_ddot: f64,
+    pub h_dot: f64,
+    pub h_ddot: f64,
+    pub h_dddot: f64,
+}
+
+/// Design-model state from the 13-element plant state.
+#[inline]
+pub fn design_state(x: &[f64; NX]) -> [f64; ND] {
+    [x[ix::V], x[ix::GAMMA], x[ix::ALPHA], x[ix::Q], x[ix::H], x[ix::PHI], x[ix::PHI_DOT]]
+}
+
+/// Right-hand side of the design model with inputs (phi_c, delta_e).
+#[inline(always)]
+pub fn design_rhs<T: Scalar>(v: &Vehicle, x: &[T; ND], u: [f64; 2], lift: ElevatorLift) -> [T; ND] {
+    let z = T::cst(0.0);
+    let f = forces(v, x[0], x[4], x[2], x[5], lift.surfaces(T::cst(u[1])), [z; 3], &Uncertainty::default());
+    let r = rigid_rates(v, x[0], x[1], x[2], x[3], &f);
+    [r[0], r[1], r[2], r[3], r[4], x[6], actuator_accel(v, x[5], x[6], T::cst(u[0]))]
+}
+
+/// Taylor coefficients (orders 0..=4) of the design-model trajectory through `x0` under
+/// constant inputs `u`. Order-k coefficient = k-th time derivative / k!.
+pub fn taylor(v: &Vehicle, x0: &[f64; ND], u: [f64; 2], lift: ElevatorLift) -> [[f64; 5]; ND] {
+    let mut c = [[0.0; 5]; ND];
+    for i in 0..ND {
+        c[i][0] = x0[i];
+    }
+    // Pass k knows coefficients 0..=k of x, which fix coefficient k of x' exactly.
+    for k in 0..4 {
+        let xj: [Jet<4>; ND] = std::array::from_fn(|i| Jet { c: [c[i][0], c[i][1], c[i][2], c[i][3]] });
+        let dx = design_rhs(v, &xj, u, lift);
+        for i in 0..ND {
+            c[i][k + 1] = dx[i].c[k] / (k + 1) as f64;
+        }
+    }
+    c
+}
+
+/// f, B and the lower derivatives at design state `x`.
+pub fn io_linearization(v: &Vehicle, x: &[f64; ND], lift: ElevatorLift) -> IoLinearization {
+    let c = taylor(v, x, [0.0, 0.0], lift);
+    let b = decoupling_matrix(v, x, lift);
+    IoLinearization {
+        f: [6.0 * c[0][3], 24.0 * c[4][4]],
+        b,
+        v_dot: c[0][1],
+        v_ddot: 2.0 * c[0][2],
+        h_dot: c[4][1],
+        h_ddot: 2.0 * c[4][2],
+        h_dddot: 6.0 * c[4][3],
+    }
+}
+
+/// B = [[L_g1 L_f^2 V, L_g2 L_f^2 V], [L_g1 L_f^3 h, L_g2 L_f^3 h]].
+///
+/// phi_c enters only phi'' (gain omega_n^2) and reaches V'' and h''' through phi' in T;
+/// delta_e enters only Q' (gain qbar S cbar C_M^de_eff / Iyy) and reaches them through
+/// alpha' = Q - gamma'. Hence, with T_phi, T_alpha, D_alpha, L_alpha the partials of the
+/// forces:
+///   dV''/dphi'  = T_phi cos(a)/m,           dV''/dQ  = dV'/da = (T_a cos a - T sin a - D_a)/m
+///   dh'''/dphi' = sin(g) dV''/dphi' + cos(g) T_phi sin(a)/m
+///   dh'''/dQ    = sin(g) dV'/da + cos(g) (L_a + T_a sin a + T cos a)/m
+pub fn decoupling_matrix(v: &Vehicle, x: &[f64; ND], lift: ElevatorLift) -> [[f64; 2]; 2] {
+    let (alpha, phi) = (Dual::<2>::var(x[2], 0), Dual::<2>::var(x[5], 1));
+    let z = Dual::cst(0.0);
+    let f = forces(v, Dual::cst(x[0]), Dual::cst(x[4]), alpha, phi, lift.surfaces(z), [z; 3], &Uncertainty::default());
+    let (t, t_a, t_phi) = (f.thrust.v, f.thrust.d[0], f.thrust.d[1]);
+    let (d_a, l_a) = (f.drag.d[0], f.lift.d[0]);
+    let (sa, ca) = x[2].sin_cos();
+    let (sg, cg) = x[1].sin_cos();
+    let m = v.m;
+    let g_phi = v.omega_n * v.omega_n;
+    let g_q = f.qbar.v * v.s * v.cbar * (v.cm_de + v.k_ec * v.cm_dc) / v.iyy;
+    let dv_dphid = t_phi * ca / m;
+    let dv_da = (t_a * ca - t * sa - d_a) / m;
+    let dh_dphid = sg * dv_dphid + cg * t_phi * sa / m;
+    let dh_dq = sg * dv_da + cg * (l_a + t_a * sa + t * ca) / m;
+    [[g_phi * dv_dphid, g_q * dv_da], [g_phi * dh_dphid, g_q * dh_dq]]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::trim::trim;
+
+    fn test_state() -> [f64; ND] {
+        let v = Vehicle::parker2007();
+        let t = trim(&v, 7710.0, 85000.0, &Uncertainty::default()).unwrap();
+        let mut x = design_state(&t.state);
+        // Off trim so that every term of the chain is exercised.
+        x[1] = 0.02;
+        x[3] = 0.004;
+        x[5] += 0.05;
+        x[6] = 0.03;
+        x
+    }
+
+    #[test]
+    fn relative_degrees_are_three_and_four_and_b_matches_input_perturbation() {
+        let v = Vehicle::parker2007();
+        let x = test_state();
+        for lift in [ElevatorLift::Removed, ElevatorLift::Frozen(0.2)] {
+            let c0 = taylor(&v, &x, [0.0, 0.0], lift);
+            let b = decoupling_matrix(&v, &x, lift);
+            for (j, u) in [[1.0, 0.0], [0.0, 1.0]].into_iter().enumerate() {
+                let cu = taylor(&v, &x, u, lift);
+                // L_g L_f^k V = 0 for k < 2 and L_g L_f^k h = 0 for k < 3.
+                for k in 0..3 {
+                    assert!((cu[0][k] - c0[0][k]).abs() <= 1e-12 * c0[0][k].abs().max(1.0), "V order {k}");
+                }
+                for k in 0..4 {
+                    assert!((cu[4][k] - c0[4][k]).abs() <= 1e-12 * c0[4][k].abs().max(1.0), "h order {k}");
+                }
+                // The order-r coefficient is affine in u: its increment is the B column / r!.
+                let bv = 6.0 * (cu[0][3] - c0[0][3]);
+                let bh = 24.0 * (cu[4][4] - c0[4][4]);
+                assert!((bv - b[0][j]).abs() <= 1e-9 * b[0][j].abs(), "b1{j}: {bv} vs {}", b[0][j]);
+                assert!((bh - b[1][j]).abs() <= 1e-9 * b[1][j].abs(), "b2{j}: {bh} vs {}", b[1][j]);
+            }
+        }
+    }
+
+    /// Derivatives of a finely integrated design-model trajectory, by 7-point central
+    /// differences of an RK4 solution, against the Taylor-mode values.
+    #[test]
+    fn matches_finite_differences_of_a_trajectory() {
+        let v = Vehicle::parker2007();
+        let x0 = test_state();
+        let (lift, u) = (ElevatorLift::Frozen(0.21), [0.31, 0.2]);
+        // The integrated state holds h - h(0) so that altitude keeps all its digits.
+        let rk4 = |x: [f64; ND], dt: f64| {
+            let f = |y: &[f64; ND]| {
+                let mut abs = *y;
+                abs[4] += x0[4];
+                design_rhs(&v, &abs, u, lift)
+            };
+            let add = |y: &[f64; ND], k: &[f64; ND], s: f64| -> [f64; ND] { std::array::from_fn(|i| y[i] + s * k[i]) };
+            let k1 = f(&x);
+            let k2 = f(&add(&x, &k1, dt / 2.0));
+            let k3 = f(&add(&x, &k2, dt / 2.0));
+            let k4 = f(&add(&x, &k3, dt));
+            std::array::from_fn(|i| x[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]))
+        };
+        // 7-point central stencils (error O(step^4)) on a trajectory integrated with 100 RK4
+        // substeps per spacing; returns (V''', h'''').
+        let stencil = |step: f64| {
+            let sub = 100;
+            let mut rel = x0;
+            rel[4] = 0.0;
+            let mut traj = [rel; 7];
+            for (dir, range) in [(1.0, [4, 5, 6]), (-1.0, [2, 1, 0])] {
+                let mut x = rel;
+                for idx in range {
+                    for _ in 0..sub {
+                        x = rk4(x, dir * step / sub as f64);
+                    }
+                    traj[idx] = x;
+                }
+            }
+            // Deviations from the centre keep rounding low.
+            let s = |i: usize, k: usize| traj[k][i] - rel[i];
+            let d3 = (s(0, 0) - 8.0 * s(0, 1) + 13.0 * s(0, 2) - 13.0 * s(0, 4) + 8.0 * s(0, 5) - s(0, 6))
+                / (8.0 * step.powi(3));
+            let d4 = (-s(4, 0) + 12.0 * s(4, 1) - 39.0 * s(4, 2) - 39.0 * s(4, 4) + 12.0 * s(4, 5) - s(4, 6))
+                / (6.0 * step.powi(4));
+            (d3, d4)
+        };
+        // Richardson extrapolation of two O(step^4) estimates (omega_n * step < 1).
+        let (a, b) = (stencil(0.02), stencil(0.01));
+        let (fd_v, fd_h) = ((16.0 * b.0 - a.0) / 15.0, (16.0 * b.1 - a.1) / 15.0);
+        let io = io_linearization(&v, &x0, lift);
+        let vddd = io.f[0] + io.b[0][0] * u[0] + io.b[0][1] * u[1];
+        let hdddd = io.f[1] + io.b[1][0] * u[0] + io.b[1][1] * u[1];
+        assert!((fd_v - vddd).abs() < 1e-5 * vddd.abs(), "V''': fd {fd_v} vs {vddd}");
+        assert!((fd_h - hdddd).abs() < 1e-5 * hdddd.abs(), "h'''': fd {fd_h} vs {hdddd}");
+    }
+
+    #[test]
+    fn f_plus_b_u_vanishes_at_a_design_model_trim() {
+        // The design model with the elevator's lift frozen at the plant trim deflection has
+        // the plant trim as an equilibrium (elastic states are zero for parker2007).
+        let v = Vehicle::parker2007();
+        let t = trim(&v, 7710.0, 85000.0, &Uncertainty::default()).unwrap();
+        let x = design_state(&t.state);
+        let io = io_linearization(&v, &x, ElevatorLift::Frozen(t.inputs[1]));
+        for r in 0..2 {
+            let acc = io.f[r] + io.b[r][0] * t.inputs[0] + io.b[r][1] * t.inputs[1];
+            assert!(acc.abs() < 1e-10, "row {r}: {acc}");
+        }
+        for d in [io.v_dot, io.v_ddot, io.h_dot, io.h_ddot, io.h_dddot] {
+            assert!(d.abs() < 1e-9, "{d}");
+        }
+    }
+}
