@@ -4,6 +4,6 @@ Pure Python + numpy.  This package imports nothing from the rest of ``fahv`` so 
 can be loaded (and tested) standalone, before the compiled extension exists.
 """
 
-from . import gasdynamics
+from . import gasdynamics, structure
 
-__all__ = ["gasdynamics"]
+__all__ = ["gasdynamics", "structure"]
