@@ -3,6 +3,9 @@
 //! disturbance observer. No Python here: `cargo test -p fahv-core` runs on its own.
 
 pub mod error;
+pub mod hosm;
+pub mod reference;
+pub mod smdo;
 pub mod iolin;
 pub mod linearize;
 pub mod num;
