@@ -4,6 +4,8 @@ Pure Python + numpy.  This package imports nothing from the rest of ``fahv`` so 
 can be loaded (and tested) standalone, before the compiled extension exists.
 """
 
-from . import gasdynamics, structure
+from . import gasdynamics, structure, geometry, aero, engine, model
+from .model import TruthModel
+from .geometry import load_vehicle
 
-__all__ = ["gasdynamics", "structure"]
+__all__ = ["gasdynamics", "structure", "geometry", "aero", "engine", "model", "TruthModel", "load_vehicle"]

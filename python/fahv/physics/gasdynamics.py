@@ -15,7 +15,7 @@ import math
 from dataclasses import dataclass
 
 GAMMA = 1.4
-R_AIR = 1716.49          # ft lbf / (slug degR)
+R_AIR = 287.05287 / 0.3048 ** 2 / 1.8   # = 1716.56 ft lbf/(slug degR), the US-1976 value
 CP_AIR = GAMMA * R_AIR / (GAMMA - 1.0)   # 6007.7 ft lbf/(slug degR)
 
 
