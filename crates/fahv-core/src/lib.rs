@@ -2,9 +2,11 @@
 //! its trim and linearizations, and the continuous HOSM controller with a sliding-mode
 //! disturbance observer. No Python here: `cargo test -p fahv-core` runs on its own.
 
+pub mod control;
 pub mod error;
 pub mod hosm;
 pub mod reference;
+pub mod sim;
 pub mod smdo;
 pub mod iolin;
 pub mod linearize;

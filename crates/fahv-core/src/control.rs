@@ -1,0 +1,319 @@
+//! Tracking controllers on the input-output linearization: the paper's continuous HOSM with
+//! the sliding-mode disturbance observer (and without it), and the traditional sliding-mode
+//! baselines with sign and saturation reaching laws. All share one design-model evaluation.
+
+use crate::error::{Error, Result};
+use crate::hosm::HongLaw;
+use crate::iolin::{design_state, io_linearization, ElevatorLift, IoLinearization};
+use crate::plant::{ix, NX};
+use crate::smdo::{Smdo, SmdoGains};
+use crate::vehicle::Vehicle;
+
+/// Which law, selected by name in a scenario.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ControllerKind {
+    HosmSmdo,
+    Hosm,
+    SmcSign,
+    SmcSat,
+}
+
+impl ControllerKind {
+    pub const NAMES: [&'static str; 4] = ["hosm_smdo", "hosm", "smc_sign", "smc_sat"];
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name {
+            "hosm_smdo" => Some(Self::HosmSmdo),
+            "hosm" => Some(Self::Hosm),
+            "smc_sign" => Some(Self::SmcSign),
+            "smc_sat" => Some(Self::SmcSat),
+            _ => None,
+        }
+    }
+}
+
+/// How the design model treats the elevator's lift and drag.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LiftTreatment {
+    Removed,
+    /// Frozen at a first-order low-pass (time constant `tau`, s) of the commanded delta_e.
+    FilteredCommand { tau: f64 },
+}
+
+/// Gains of the traditional SMC baseline (all fahv's choices; docs/paper-deviations.md).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SmcGains {
+    /// Surface bandwidths: S_V = (d/dt + lambda_V)^3 int e_V, S_h = (d/dt + lambda_h)^4 int e_h.
+    pub lambda: [f64; 2],
+    /// Reaching gains k_i in S_i' = -k_i sign(S_i).
+    pub k: [f64; 2],
+    /// Boundary-layer widths of `smc_sat`.
+    pub boundary: [f64; 2],
+}
+
+impl Default for SmcGains {
+    fn default() -> Self {
+        SmcGains { lambda: [0.5, 0.5], k: [0.05, 0.5], boundary: [0.01, 0.1] }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Limits {
+    pub phi_c: [f64; 2],
+    pub delta_e: [f64; 2],
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ControllerConfig {
+    pub kind: ControllerKind,
+    /// lambda_V, lambda_h of the integral sliding variables (eqs 5-6).
+    pub lambda: [f64; 2],
+    pub gains_v: [f64; 3],
+    pub gains_h: [f64; 4],
+    pub p: f64,
+    pub smdo: SmdoGains,
+    pub lift: LiftTreatment,
+    pub smc: SmcGains,
+    pub limits: Option<Limits>,
+}
+
+impl Default for ControllerConfig {
+    /// The paper's gains (§4) with p = -0.1 and fahv's lambda = 0.5.
+    fn default() -> Self {
+        ControllerConfig {
+            kind: ControllerKind::HosmSmdo,
+            lambda: [0.5, 0.5],
+            gains_v: [0.5, 0.5, 5.0],
+            gains_h: [0.2, 0.3, 0.5, 7.0],
+            p: -0.1,
+            smdo: SmdoGains::paper(),
+            lift: LiftTreatment::FilteredCommand { tau: 1.0 },
+            smc: SmcGains::default(),
+            limits: None,
+        }
+    }
+}
+
+/// What the controller sees at a sample.
+#[derive(Clone, Copy, Debug)]
+pub struct Measurement {
+    pub x: [f64; NX],
+    /// V_d and its derivatives up to order 4.
+    pub ref_v: [f64; 5],
+    pub ref_h: [f64; 5],
+    /// Integrals of e_V and e_h since t = 0.
+    pub int_e: [f64; 2],
+}
+
+/// What one update produced.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct ControlOutput {
+    /// Applied (phi_c, delta_e), after limits.
+    pub u: [f64; 2],
+    /// Paper chain states (s1, s1', s1'') and (s2, s2', s2'', s2''').
+    pub chain_v: [f64; 3],
+    pub chain_h: [f64; 4],
+    /// Observer's disturbance estimates (zero without an observer).
+    pub d_hat: [f64; 2],
+    /// The controller's own switching variables (the s-chain top for HOSM, S_i for SMC).
+    pub surface: [f64; 2],
+    pub saturated: bool,
+}
+
+/// A sampled tracking law.
+pub trait Controller: Send {
+    fn update(&mut self, m: &Measurement, dt: f64) -> Result<ControlOutput>;
+}
+
+/// Output errors and their derivatives from the design model: e, e', e'', e''' (h only).
+struct Errors {
+    v: [f64; 3],
+    h: [f64; 4],
+}
+
+fn errors(m: &Measurement, io: &IoLinearization) -> Errors {
+    let x = &m.x;
+    Errors {
+        v: [x[ix::V] - m.ref_v[0], io.v_dot - m.ref_v[1], io.v_ddot - m.ref_v[2]],
+        h: [x[ix::H] - m.ref_h[0], io.h_dot - m.ref_h[1], io.h_ddot - m.ref_h[2], io.h_dddot - m.ref_h[3]],
+    }
+}
+
+/// The part every law shares: the design model, the elevator-lift treatment, and the map
+/// from desired output derivatives (V''', h'''') to inputs.
+struct DesignLoop {
+    design: Vehicle,
+    lift: LiftTreatment,
+    frozen_de: f64,
+    limits: Option<Limits>,
+}
+
+impl DesignLoop {
+    fn evaluate(&self, m: &Measurement) -> IoLinearization {
+        let lift = match self.lift {
+            LiftTreatment::Removed => ElevatorLift::Removed,
+            LiftTreatment::FilteredCommand { .. } => ElevatorLift::Frozen(self.frozen_de),
+        };
+        io_linearization(&self.design, &design_state(&m.x), lift)
+    }
+
+    /// Solve B u = nu - f, apply limits, update the frozen deflection. Returns (u, B u).
+    fn inputs(&mut self, io: &IoLinearization, nu: [f64; 2], dt: f64) -> Result<([f64; 2], [f64; 2], bool)> {
+        let [[a, b], [c, d]] = io.b;
+        let det = a * d - b * c;
+        let scale = (a.abs() + b.abs()) * (c.abs() + d.abs());
+        if !(det.abs() > 1e-12 * scale) || !det.is_finite() {
+            return Err(Error::Singular { message: format!("decoupling matrix B is singular (det {det:.3e})") });
+        }
+        let (r0, r1) = (nu[0] - io.f[0], nu[1] - io.f[1]);
+        let mut u = [(d * r0 - b * r1) / det, (a * r1 - c * r0) / det];
+        let mut saturated = false;
+        if let Some(l) = self.limits {
+            for (ui, lim) in u.iter_mut().zip([l.phi_c, l.delta_e]) {
+                let c = ui.clamp(lim[0], lim[1]);
+                saturated |= c != *ui;
+                *ui = c;
+            }
+        }
+        if let LiftTreatment::FilteredCommand { tau } = self.lift {
+            self.frozen_de += dt / (tau + dt) * (u[1] - self.frozen_de);
+        }
+        let applied = [a * u[0] + b * u[1], c * u[0] + d * u[1]];
+        Ok((u, applied, saturated))
+    }
+}
+
+/// The paper's law (eq. 29), with or without the observer.
+pub struct HosmController {
+    base: DesignLoop,
+    lambda: [f64; 2],
+    law_v: HongLaw,
+    law_h: HongLaw,
+    smdo_gains: SmdoGains,
+    observer: Option<[Smdo; 2]>,
+    use_observer: bool,
+}
+
+/// Traditional sliding-mode control on the same linearization (controller.md §6).
+pub struct SmcController {
+    base: DesignLoop,
+    lambda: [f64; 2],
+    paper_lambda: [f64; 2],
+    gains: SmcGains,
+    saturate: bool,
+}
+
+/// Build the configured law; `de0` seeds the frozen elevator deflection (the initial trim).
+pub fn build(cfg: &ControllerConfig, design: &Vehicle, de0: f64) -> Result<Box<dyn Controller>> {
+    let invalid = |f: &str, m: String| Error::Invalid { field: f.to_string(), message: m };
+    for (k, l) in cfg.lambda.iter().enumerate() {
+        if !(l.is_finite() && *l > 0.0) {
+            return Err(invalid(["controller.lambda_V", "controller.lambda_h"][k], format!("must be > 0, got {l}")));
+        }
+    }
+    if let LiftTreatment::FilteredCommand { tau } = cfg.lift {
+        if !(tau.is_finite() && tau > 0.0) {
+            return Err(invalid("controller.lift_tau", format!("must be > 0, got {tau}")));
+        }
+    }
+    let base = DesignLoop { design: design.clone(), lift: cfg.lift, frozen_de: de0, limits: cfg.limits };
+    Ok(match cfg.kind {
+        ControllerKind::HosmSmdo | ControllerKind::Hosm => {
+            let law_v = HongLaw::new(&cfg.gains_v, cfg.p).map_err(|m| invalid("controller.gains_V", m))?;
+            let law_h = HongLaw::new(&cfg.gains_h, cfg.p).map_err(|m| invalid("controller.gains_h", m))?;
+            if !(cfg.smdo.lipschitz > 0.0 && cfg.smdo.lambda.iter().all(|l| *l > 0.0)) {
+                return Err(invalid("controller.smdo", "L and lambda must be > 0".into()));
+            }
+            Box::new(HosmController {
+                base,
+                lambda: cfg.lambda,
+                law_v,
+                law_h,
+                smdo_gains: cfg.smdo,
+                observer: None,
+                use_observer: cfg.kind == ControllerKind::HosmSmdo,
+            })
+        }
+        ControllerKind::SmcSign | ControllerKind::SmcSat => {
+            let g = cfg.smc;
+            if g.lambda.iter().chain(&g.k).chain(&g.boundary).any(|x| !(x.is_finite() && *x > 0.0)) {
+                return Err(invalid("controller.smc", format!("lambda, k and boundary must be > 0, got {g:?}")));
+            }
+            Box::new(SmcController {
+                base,
+                lambda: g.lambda,
+                paper_lambda: cfg.lambda,
+                gains: g,
+                saturate: cfg.kind == ControllerKind::SmcSat,
+            })
+        }
+    })
+}
+
+/// Paper chains z_1 = (s1, s1', s1''), z_2 = (s2, .., s2''') from the errors (eqs 5-6, 12).
+fn paper_chains(e: &Errors, int_e: [f64; 2], lambda: [f64; 2]) -> ([f64; 3], [f64; 4]) {
+    let (lv, lh) = (lambda[0], lambda[1]);
+    (
+        [e.v[0] + lv * int_e[0], e.v[1] + lv * e.v[0], e.v[2] + lv * e.v[1]],
+        [e.h[0] + lh * int_e[1], e.h[1] + lh * e.h[0], e.h[2] + lh * e.h[1], e.h[3] + lh * e.h[2]],
+    )
+}
+
+impl Controller for HosmController {
+    fn update(&mut self, m: &Measurement, dt: f64) -> Result<ControlOutput> {
+        let io = self.base.evaluate(m);
+        let e = errors(m, &io);
+        let (zv, zh) = paper_chains(&e, m.int_e, self.lambda);
+        let (lv, lh) = (self.lambda[0], self.lambda[1]);
+        // A_i of eq (10) without f (f is added back by the input map).
+        let a_ref = [-m.ref_v[3] + lv * e.v[2], -m.ref_h[4] + lh * e.h[3]];
+        let a = [io.f[0] + a_ref[0], io.f[1] + a_ref[1]];
+        let s = [zv[2], zh[3]];
+        let gains = self.smdo_gains;
+        if self.use_observer && self.observer.is_none() {
+            self.observer = Some([Smdo::new(gains, s[0]), Smdo::new(gains, s[1])]);
+        }
+        let d_hat = self.observer.map_or([0.0; 2], |o| [o[0].estimate(), o[1].estimate()]);
+        let w = [self.law_v.control(&zv), self.law_h.control(&zh)];
+        // u~ = -A - d_hat + w  <=>  B u = nu - f with nu = -A_ref - d_hat + w.
+        let nu = [w[0] - d_hat[0] - a_ref[0], w[1] - d_hat[1] - a_ref[1]];
+        let (u, bu, saturated) = self.base.inputs(&io, nu, dt)?;
+        if let Some(obs) = self.observer.as_mut() {
+            for i in 0..2 {
+                obs[i].step(s[i], a[i], bu[i], dt);
+            }
+        }
+        Ok(ControlOutput { u, chain_v: zv, chain_h: zh, d_hat, surface: s, saturated })
+    }
+}
+
+impl SmcController {
+    #[inline]
+    fn reach(&self, i: usize, s: f64) -> f64 {
+        let k = self.gains.k[i];
+        if self.saturate {
+            -k * (s / self.gains.boundary[i]).clamp(-1.0, 1.0)
+        } else if s == 0.0 {
+            0.0
+        } else {
+            -k * s.signum()
+        }
+    }
+}
+
+impl Controller for SmcController {
+    fn update(&mut self, m: &Measurement, dt: f64) -> Result<ControlOutput> {
+        let io = self.base.evaluate(m);
+        let e = errors(m, &io);
+        let (zv, zh) = paper_chains(&e, m.int_e, self.paper_lambda);
+        let (l1, l2) = (self.lambda[0], self.lambda[1]);
+        // (d/dt + l)^3 int e and (d/dt + l)^4 int e, binomial coefficients.
+        let sv = e.v[2] + 3.0 * l1 * e.v[1] + 3.0 * l1 * l1 * e.v[0] + l1.powi(3) * m.int_e[0];
+        let sh = e.h[3] + 4.0 * l2 * e.h[2] + 6.0 * l2 * l2 * e.h[1] + 4.0 * l2.powi(3) * e.h[0] + l2.powi(4) * m.int_e[1];
+        // S' = e^(r) + (lower terms) = -k sign(S), with e^(r) = y^(r) - y_d^(r).
+        let nu_v = m.ref_v[3] - 3.0 * l1 * e.v[2] - 3.0 * l1 * l1 * e.v[1] - l1.powi(3) * e.v[0] + self.reach(0, sv);
+        let nu_h = m.ref_h[4] - 4.0 * l2 * e.h[3] - 6.0 * l2 * l2 * e.h[2] - 4.0 * l2.powi(3) * e.h[1] - l2.powi(4) * e.h[0]
+            + self.reach(1, sh);
+        let (u, _, saturated) = self.base.inputs(&io, [nu_v, nu_h], dt)?;
+        Ok(ControlOutput { u, chain_v: zv, chain_h: zh, d_hat: [0.0; 2], surface: [sv, sh], saturated })
+    }
+}

@@ -1,0 +1,424 @@
+//! Closed-loop simulation: fixed-step RK4 for the truth plant, the reference filters and the
+//! error integrals; the controller and observer as a sampled law with zero-order hold.
+//! Deterministic; no heap allocation inside the step loop (buffers are reserved up front).
+
+use crate::control::{build, ControllerConfig, Measurement};
+use crate::error::{check_finite, invalid, Result};
+use crate::plant::{derivatives, ix, Uncertainty, NU, NX};
+use crate::reference::{FilterState, Prefilter};
+use crate::vehicle::Vehicle;
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SimConfig {
+    pub dt: f64,
+    pub duration: f64,
+    /// Record every n-th step (the first and last sample are always kept).
+    pub record_every: usize,
+    /// Start of the window of the `*_after` tracking metrics, s.
+    pub tracking_from: f64,
+    /// Start of the window of the chattering metrics, s.
+    pub chatter_from: f64,
+    /// Length of the final window, s.
+    pub final_window: f64,
+    /// |s| threshold of the settling-time metrics.
+    pub settle_eps: f64,
+    /// Cut-off of the high-pass filter of the chattering RMS, Hz.
+    pub highpass_hz: f64,
+}
+
+impl Default for SimConfig {
+    fn default() -> Self {
+        SimConfig {
+            dt: 1e-3,
+            duration: 300.0,
+            record_every: 10,
+            tracking_from: 30.0,
+            chatter_from: 50.0,
+            final_window: 10.0,
+            settle_eps: 1e-3,
+            highpass_hz: 1.0,
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scenario {
+    /// Truth plant (full model with elastic modes) and the controller's design model.
+    pub truth: Vehicle,
+    pub design: Vehicle,
+    pub uncertainty: Uncertainty,
+    pub x0: [f64; NX],
+    /// Inputs at t = 0 (the trim inputs); seeds the frozen elevator deflection.
+    pub u0: [f64; NU],
+    /// Commanded final (V, h): steps applied at t = 0.
+    pub command: [f64; 2],
+    pub prefilter: Prefilter,
+    pub controller: ControllerConfig,
+    pub sim: SimConfig,
+}
+
+/// Recorded signals, one vector per signal (time on the last axis once stacked).
+#[derive(Clone, Debug, Default)]
+pub struct Record {
+    pub time: Vec<f64>,
+    pub states: Vec<Vec<f64>>,
+    pub inputs: Vec<Vec<f64>>,
+    pub ref_v: Vec<Vec<f64>>,
+    pub ref_h: Vec<Vec<f64>>,
+    pub chain_v: Vec<Vec<f64>>,
+    pub chain_h: Vec<Vec<f64>>,
+    pub d_hat: Vec<Vec<f64>>,
+    pub surface: Vec<Vec<f64>>,
+}
+
+impl Record {
+    fn with_capacity(n: usize) -> Self {
+        let rows = |k: usize| (0..k).map(|_| Vec::with_capacity(n)).collect();
+        Record {
+            time: Vec::with_capacity(n),
+            states: rows(NX),
+            inputs: rows(NU),
+            ref_v: rows(5),
+            ref_h: rows(5),
+            chain_v: rows(3),
+            chain_h: rows(4),
+            d_hat: rows(2),
+            surface: rows(2),
+        }
+    }
+
+    fn push(&mut self, t: f64, x: &[f64; NX], m: &Measurement, out: &crate::control::ControlOutput) {
+        self.time.push(t);
+        let put = |rows: &mut Vec<Vec<f64>>, vals: &[f64]| {
+            for (r, v) in rows.iter_mut().zip(vals) {
+                r.push(*v);
+            }
+        };
+        put(&mut self.states, x);
+        put(&mut self.inputs, &out.u);
+        put(&mut self.ref_v, &m.ref_v);
+        put(&mut self.ref_h, &m.ref_h);
+        put(&mut self.chain_v, &out.chain_v);
+        put(&mut self.chain_h, &out.chain_h);
+        put(&mut self.d_hat, &out.d_hat);
+        put(&mut self.surface, &out.surface);
+    }
+}
+
+/// Streaming metrics, computed at every step (not from the decimated record).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Metrics {
+    pub max_abs_err_v: f64,
+    pub max_abs_err_h: f64,
+    pub max_abs_err_v_after: f64,
+    pub max_abs_err_h_after: f64,
+    pub rms_err_v: f64,
+    pub rms_err_h: f64,
+    pub final_abs_err_v: f64,
+    pub final_abs_err_h: f64,
+    /// Total variation per second over [chatter_from, end].
+    pub tv_phi_c: f64,
+    pub tv_delta_e: f64,
+    /// RMS of the high-passed inputs over [chatter_from, end].
+    pub hp_rms_phi_c: f64,
+    pub hp_rms_delta_e: f64,
+    /// Largest per-step change of the inputs over [chatter_from, end].
+    pub max_step_phi_c: f64,
+    pub max_step_delta_e: f64,
+    /// Last time the sliding chain left the settle_eps box.
+    pub settle_time_s1: f64,
+    pub settle_time_s2: f64,
+    pub max_abs_phi_c: f64,
+    pub max_abs_delta_e: f64,
+    pub max_abs_alpha: f64,
+    pub saturation_events: u64,
+}
+
+impl Metrics {
+    pub const NAMES: [&'static str; 20] = [
+        "max_abs_err_V", "max_abs_err_h", "max_abs_err_V_after", "max_abs_err_h_after", "rms_err_V",
+        "rms_err_h", "final_abs_err_V", "final_abs_err_h", "tv_phi_c", "tv_delta_e", "hp_rms_phi_c",
+        "hp_rms_delta_e", "max_step_phi_c", "max_step_delta_e", "settle_time_s1", "settle_time_s2",
+        "max_abs_phi_c", "max_abs_delta_e", "max_abs_alpha", "saturation_events",
+    ];
+    pub fn values(&self) -> [f64; 20] {
+        [
+            self.max_abs_err_v, self.max_abs_err_h, self.max_abs_err_v_after, self.max_abs_err_h_after,
+            self.rms_err_v, self.rms_err_h, self.final_abs_err_v, self.final_abs_err_h, self.tv_phi_c,
+            self.tv_delta_e, self.hp_rms_phi_c, self.hp_rms_delta_e, self.max_step_phi_c,
+            self.max_step_delta_e, self.settle_time_s1, self.settle_time_s2, self.max_abs_phi_c,
+            self.max_abs_delta_e, self.max_abs_alpha, self.saturation_events as f64,
+        ]
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct Outcome {
+    pub record: Record,
+    pub metrics: Metrics,
+    pub success: bool,
+    pub message: String,
+    /// Time reached (the stop time when the run failed).
+    pub t_end: f64,
+    pub steps: usize,
+    pub interrupted: bool,
+}
+
+/// Augmented state of the RK4: plant, V and h filters, error integrals.
+const NA: usize = NX + 4 + 4 + 2;
+
+struct Loop<'a> {
+    sc: &'a Scenario,
+}
+
+impl Loop<'_> {
+    fn split(a: &[f64; NA]) -> (&[f64; NX], FilterState, FilterState, [f64; 2]) {
+        let x: &[f64; NX] = a[..NX].try_into().unwrap();
+        let fv = [a[NX], a[NX + 1], a[NX + 2], a[NX + 3]];
+        let fh = [a[NX + 4], a[NX + 5], a[NX + 6], a[NX + 7]];
+        (x, fv, fh, [a[NX + 8], a[NX + 9]])
+    }
+
+    fn measure(&self, a: &[f64; NA]) -> Measurement {
+        let (x, fv, fh, int_e) = Self::split(a);
+        let p = &self.sc.prefilter;
+        Measurement { x: *x, ref_v: p.output(&fv, self.sc.command[0]), ref_h: p.output(&fh, self.sc.command[1]), int_e }
+    }
+
+    #[inline]
+    fn rate(&self, a: &[f64; NA], u: &[f64; NU]) -> [f64; NA] {
+        let (x, fv, fh, _) = Self::split(a);
+        let sc = self.sc;
+        let dx = derivatives(&sc.truth, x, u, &sc.uncertainty);
+        let p = &sc.prefilter;
+        let (rv, rh) = (p.rate(&fv, sc.command[0]), p.rate(&fh, sc.command[1]));
+        let mut out = [0.0; NA];
+        out[..NX].copy_from_slice(&dx);
+        out[NX..NX + 4].copy_from_slice(&rv);
+        out[NX + 4..NX + 8].copy_from_slice(&rh);
+        // Error integrals: the reference is the last filter stage's output.
+        out[NX + 8] = x[ix::V] - p.output(&fv, sc.command[0])[0];
+        out[NX + 9] = x[ix::H] - p.output(&fh, sc.command[1])[0];
+        out
+    }
+
+    #[inline]
+    fn rk4(&self, a: &[f64; NA], u: &[f64; NU], dt: f64) -> [f64; NA] {
+        let add = |k: &[f64; NA], s: f64| -> [f64; NA] { std::array::from_fn(|i| a[i] + s * k[i]) };
+        let k1 = self.rate(a, u);
+        let k2 = self.rate(&add(&k1, 0.5 * dt), u);
+        let k3 = self.rate(&add(&k2, 0.5 * dt), u);
+        let k4 = self.rate(&add(&k3, dt), u);
+        std::array::from_fn(|i| a[i] + dt / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]))
+    }
+
+    /// Why the state is outside the model's domain, if it is.
+    fn domain_violation(&self, x: &[f64; NX]) -> Option<String> {
+        let e = &self.sc.truth.envelope;
+        if let Some(i) = x.iter().position(|v| !v.is_finite()) {
+            return Some(format!("state {} is not finite", crate::plant::STATE_NAMES[i]));
+        }
+        let (v, h, a) = (x[ix::V], x[ix::H], x[ix::ALPHA]);
+        if !(v > e.v_min && v < e.v_max) {
+            return Some(format!("V = {v:.3} ft/s left the model's range [{}, {}]", e.v_min, e.v_max));
+        }
+        if !(h > e.h_min && h < e.h_max) {
+            return Some(format!("h = {h:.3} ft left the model's range [{}, {}]", e.h_min, e.h_max));
+        }
+        if !(a > e.alpha_min && a < e.alpha_max) {
+            return Some(format!(
+                "alpha = {:.3} deg left the model's range [{:.2}, {:.2}] deg",
+                a.to_degrees(), e.alpha_min.to_degrees(), e.alpha_max.to_degrees()
+            ));
+        }
+        None
+    }
+}
+
+fn validate(sc: &Scenario) -> Result<usize> {
+    let s = &sc.sim;
+    if !(s.dt.is_finite() && s.dt > 0.0) {
+        return Err(invalid("dt", format!("must be finite and > 0, got {}", s.dt)));
+    }
+    // RK4 on the fastest plant mode: |lambda dt| must stay well inside the stability region.
+    let fastest = sc.truth.omega.iter().chain([&sc.truth.omega_n]).fold(0.0f64, |m, w| m.max(*w));
+    if fastest * s.dt > 1.0 {
+        return Err(invalid("dt", format!("{} s is too large for the fastest plant mode ({fastest} rad/s): need dt <= {:.3e} s", s.dt, 1.0 / fastest)));
+    }
+    if !(s.duration.is_finite() && s.duration > 0.0) {
+        return Err(invalid("duration", format!("must be finite and > 0, got {}", s.duration)));
+    }
+    let steps = (s.duration / s.dt).round();
+    if steps > 1e9 {
+        return Err(invalid("duration", format!("{steps} steps is more than the 1e9 fahv accepts")));
+    }
+    if s.record_every == 0 {
+        return Err(invalid("record_every", "must be >= 1"));
+    }
+    check_finite("initial_state", &sc.x0)?;
+    check_finite("initial_inputs", &sc.u0)?;
+    check_finite("command", &sc.command)?;
+    check_finite("uncertainty", &sc.uncertainty.as_array())?;
+    if sc.uncertainty.as_array().iter().any(|m| *m <= 0.0) {
+        return Err(invalid("uncertainty", "multipliers must be > 0"));
+    }
+    let p = &sc.prefilter;
+    if !(p.omega > 0.0 && p.zeta > 0.0 && p.omega.is_finite() && p.zeta.is_finite()) {
+        return Err(invalid("prefilter", "omega and zeta must be finite and > 0"));
+    }
+    Ok(steps as usize)
+}
+
+/// Run one closed-loop simulation. `should_stop` is polled every few thousand steps (Ctrl-C).
+pub fn simulate(sc: &Scenario, should_stop: &dyn Fn() -> bool) -> Result<Outcome> {
+    let steps = validate(sc)?;
+    let cfg = &sc.sim;
+    let dt = cfg.dt;
+    let mut ctrl = build(&sc.controller, &sc.design, sc.u0[1])?;
+    let lp = Loop { sc };
+
+    let mut a = [0.0; NA];
+    a[..NX].copy_from_slice(&sc.x0);
+    a[NX..NX + 4].copy_from_slice(&sc.prefilter.rest(sc.x0[ix::V]));
+    a[NX + 4..NX + 8].copy_from_slice(&sc.prefilter.rest(sc.x0[ix::H]));
+
+    let mut rec = Record::with_capacity(steps / cfg.record_every + 2);
+    let mut mt = Metrics::default();
+    let (mut sum_ev, mut sum_eh, mut n_err) = (0.0, 0.0, 0usize);
+    let (mut hp_sum, mut n_hp) = ([0.0; 2], 0usize);
+    let mut hp = [0.0; 2];
+    let rc = 1.0 / (2.0 * std::f64::consts::PI * cfg.highpass_hz);
+    let hp_a = rc / (rc + dt);
+    let mut u_prev: Option<[f64; 2]> = None;
+    let mut tv = [0.0; 2];
+    let mut t_tv0 = f64::NAN;
+    let t_final0 = sc.sim.duration - cfg.final_window;
+    let (mut success, mut message, mut interrupted) = (true, String::from("completed"), false);
+    let mut t = 0.0;
+    let mut k = 0usize;
+    loop {
+        t = k as f64 * dt;
+        let m = lp.measure(&a);
+        let out = ctrl.update(&m, dt);
+        let out = match out {
+            Ok(o) => o,
+            Err(e) => {
+                success = false;
+                message = format!("controller failed at t = {t} s: {e}");
+                break;
+            }
+        };
+        let x: [f64; NX] = a[..NX].try_into().unwrap();
+        // Metrics at every sample.
+        let (ev, eh) = ((x[ix::V] - m.ref_v[0]).abs(), (x[ix::H] - m.ref_h[0]).abs());
+        mt.max_abs_err_v = mt.max_abs_err_v.max(ev);
+        mt.max_abs_err_h = mt.max_abs_err_h.max(eh);
+        if t >= cfg.tracking_from {
+            mt.max_abs_err_v_after = mt.max_abs_err_v_after.max(ev);
+            mt.max_abs_err_h_after = mt.max_abs_err_h_after.max(eh);
+        }
+        if t >= t_final0 {
+            mt.final_abs_err_v = mt.final_abs_err_v.max(ev);
+            mt.final_abs_err_h = mt.final_abs_err_h.max(eh);
+        }
+        sum_ev += ev * ev;
+        sum_eh += eh * eh;
+        n_err += 1;
+        if out.chain_v.iter().any(|z| z.abs() > cfg.settle_eps) {
+            mt.settle_time_s1 = t;
+        }
+        if out.chain_h.iter().any(|z| z.abs() > cfg.settle_eps) {
+            mt.settle_time_s2 = t;
+        }
+        mt.max_abs_phi_c = mt.max_abs_phi_c.max(out.u[0].abs());
+        mt.max_abs_delta_e = mt.max_abs_delta_e.max(out.u[1].abs());
+        mt.max_abs_alpha = mt.max_abs_alpha.max(x[ix::ALPHA].abs());
+        mt.saturation_events += out.saturated as u64;
+        if let Some(up) = u_prev {
+            for i in 0..2 {
+                let du = out.u[i] - up[i];
+                hp[i] = hp_a * (hp[i] + du);
+                if t >= cfg.chatter_from {
+                    tv[i] += du.abs();
+                    hp_sum[i] += hp[i] * hp[i];
+                    let step = [&mut mt.max_step_phi_c, &mut mt.max_step_delta_e];
+                    *step[i] = step[i].max(du.abs());
+                }
+            }
+            if t >= cfg.chatter_from {
+                n_hp += 1;
+                if t_tv0.is_nan() {
+                    t_tv0 = t - dt;
+                }
+            }
+        }
+        u_prev = Some(out.u);
+        if k % cfg.record_every == 0 || k == steps {
+            rec.push(t, &x, &m, &out);
+        }
+        if k == steps {
+            break;
+        }
+        if k % 4096 == 0 && should_stop() {
+            success = false;
+            interrupted = true;
+            message = format!("interrupted at t = {t} s");
+            break;
+        }
+        let next = lp.rk4(&a, &out.u, dt);
+        let xn: &[f64; NX] = next[..NX].try_into().unwrap();
+        if let Some(why) = lp.domain_violation(xn) {
+            success = false;
+            message = format!("left the model's domain at t = {:.3} s: {why}", t + dt);
+            // Keep the last good sample in the record.
+            if rec.time.last() != Some(&t) {
+                rec.push(t, &x, &m, &out);
+            }
+            break;
+        }
+        a = next;
+        k += 1;
+    }
+    mt.rms_err_v = (sum_ev / n_err.max(1) as f64).sqrt();
+    mt.rms_err_h = (sum_eh / n_err.max(1) as f64).sqrt();
+    let span = t - t_tv0;
+    if span > 0.0 {
+        mt.tv_phi_c = tv[0] / span;
+        mt.tv_delta_e = tv[1] / span;
+    }
+    if n_hp > 0 {
+        mt.hp_rms_phi_c = (hp_sum[0] / n_hp as f64).sqrt();
+        mt.hp_rms_delta_e = (hp_sum[1] / n_hp as f64).sqrt();
+    }
+    Ok(Outcome { record: rec, metrics: mt, success, message, t_end: t, steps: k, interrupted })
+}
+
+/// Run many scenarios on `workers` threads; results come back in input order, each one
+/// identical to a serial run.
+pub fn simulate_many(scenarios: &[Scenario], workers: usize, should_stop: &(dyn Fn() -> bool + Sync)) -> Vec<Result<Outcome>> {
+    use rayon::prelude::*;
+    let run = || scenarios.par_iter().map(|s| simulate(s, should_stop)).collect();
+    match rayon::ThreadPoolBuilder::new().num_threads(workers.max(1)).build() {
+        Ok(pool) => pool.install(run),
+        Err(_) => scenarios.iter().map(|s| simulate(s, should_stop)).collect(),
+    }
+}
+
+impl Scenario {
+    /// Start in level-flight trim of the nominal truth plant at (V, h) and command steps
+    /// (dV, dh); the paper's Case 1 is `from_trim(v, 7710, 85000, 100, 2000)`.
+    pub fn from_trim(truth: Vehicle, v: f64, h: f64, dv: f64, dh: f64) -> Result<Scenario> {
+        let t = crate::trim::trim(&truth, v, h, &Uncertainty::default())?;
+        Ok(Scenario {
+            design: truth.clone(),
+            truth,
+            uncertainty: Uncertainty::default(),
+            x0: t.state,
+            u0: t.inputs,
+            command: [v + dv, h + dh],
+            prefilter: Prefilter::default(),
+            controller: ControllerConfig::default(),
+            sim: SimConfig::default(),
+        })
+    }
+}
