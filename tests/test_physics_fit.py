@@ -1,0 +1,124 @@
+"""The checked-in fahv-derived.toml is what tools/fit_derived.py produces, and it is sane."""
+
+import importlib.util
+import math
+import sys
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _load_script():
+    name = "fahv_fit_derived_script"
+    if name not in sys.modules:
+        spec = importlib.util.spec_from_file_location(name, ROOT / "tools" / "fit_derived.py")
+        mod = importlib.util.module_from_spec(spec)
+        sys.modules[name] = mod
+        spec.loader.exec_module(mod)
+    return sys.modules[name]
+
+
+F = _load_script()
+DERIVED = ROOT / "python" / "fahv" / "vehicles" / "fahv-derived.toml"
+PARKER = ROOT / "python" / "fahv" / "vehicles" / "parker2007.toml"
+
+
+@pytest.fixture(scope="module")
+def refit():
+    # Full re-run with the script's own seed and sample count (about 6 s).
+    r = F.run_fit(F.N_SAMPLES, F.SEED)
+    return tomllib.loads(F.to_toml(r)), r
+
+
+def _values(doc):
+    out = {}
+    for sec, tab in doc.items():
+        if isinstance(tab, dict):
+            for k, e in tab.items():
+                if isinstance(e, dict) and "value" in e:
+                    out[f"{sec}.{k}"] = np.asarray(e["value"], dtype=float)
+    return out
+
+
+def test_checked_in_file_equals_a_fresh_fit(refit):
+    # The fit is deterministic (fixed seed, fixed design, lstsq); the only admissible
+    # differences are floating-point summation order in BLAS/LAPACK between machines,
+    # far below 1e-6 relative for these well-conditioned (R^2 > 0.8) problems.
+    new, _ = refit
+    old = tomllib.loads(DERIVED.read_text())
+    a, b = _values(old), _values(new)
+    assert a.keys() == b.keys()
+    for k in a:
+        scale = max(1.0, float(np.max(np.abs(a[k]))))
+        assert np.allclose(a[k], b[k], rtol=1e-6, atol=1e-9 * scale), k
+    assert old["thrust_law"] == new["thrust_law"]
+    assert old["fit"]["n_samples"] == new["fit"]["n_samples"] == F.N_SAMPLES
+
+
+def test_schema_matches_parker2007():
+    der = tomllib.loads(DERIVED.read_text())
+    par = tomllib.loads(PARKER.read_text())
+    for sec, tab in par.items():
+        if isinstance(tab, dict):
+            assert set(der[sec]) == set(tab), sec
+            for k, e in der[sec].items():
+                assert set(e) == {"value", "units", "tag", "source"}, (sec, k)
+                assert np.shape(e["value"]) == np.shape(tab[k]["value"]), (sec, k)
+        else:
+            assert sec in der
+    assert der["thrust_law"] in ("qbar", "parker")
+    for k in ("lift", "drag", "thrust", "moment", "N1", "N2", "N3"):
+        assert 0.0 < der["fit"][k]["r2"] <= 1.0
+
+
+def test_fit_reproduces_the_physics_model_at_fresh_points(refit):
+    _, r = refit
+    c = F._coeffs(tomllib.loads(DERIVED.read_text()))
+    P = F.load_physics()
+    model = P.TruthModel()
+    rng = np.random.default_rng(12345)
+    errs = []
+    for _ in range(25):
+        h = rng.uniform(82000, 93000)
+        V = rng.uniform(7.3, 8.7) * P.gasdynamics.atmosphere(h).a
+        a, de, phi = math.radians(rng.uniform(-1, 5)), math.radians(rng.uniform(-5, 15)), rng.uniform(0.1, 0.4)
+        e = model.evaluate(V, h, a, phi=phi, de=de)
+        L, D, T, M, N = F.forces(c, V, h, a, de, phi)
+        errs.append(((L - e.L) / (e.qbar * 17.0), (T - e.T)))
+    errs = np.array(errs)
+    # fresh-point errors are of the size of the reported residuals (not grossly larger)
+    assert np.sqrt(np.mean(errs[:, 0] ** 2)) < 2.0 * r["fit"]["lift"][0]
+    assert np.sqrt(np.mean(errs[:, 1] ** 2)) < 2.0 * r["fit"]["thrust"][0]
+
+
+def test_derived_model_physics_signs_and_short_period():
+    c = F._coeffs(tomllib.loads(DERIVED.read_text()))
+    assert c["CL_alpha"] > 0 and c["CL_de"] > 0 and c["CM_de"] < 0
+    assert c["CM_alpha"] > 0                       # statically unstable, like Parker 2007
+    assert c["CT_phi"][3] > 0                      # thrust rises with fuel
+    assert 15.0 < c["omega"][0] < 30.0             # first bending mode in the ~20 rad/s class
+    V = 8.0 * F.load_physics().gasdynamics.atmosphere(85000.0).a
+    x, eta, res = F.trim(c, V, 85000.0, flexible=False)
+    assert np.max(np.abs(res)) < 1e-9
+    A, B = F.rigid_linearization(c, V, 85000.0, *x)
+    ev = np.linalg.eigvals(A)
+    assert np.max(ev.real) > 0.5                   # unstable real short-period pole
+    z = F.siso_zeros(A, B, np.array([0, 0, 1.0, 0, 0]))
+    assert np.max(z.real) > 0.5                    # non-minimum-phase elevator-to-altitude zero
+
+
+def test_validation_helpers_reproduce_the_parker_trim():
+    # fahv-model.md §3.2: rigid Parker set at 7846.4 ft/s, 85 kft: alpha 1.554, phi 0.270, de 12.33
+    c = F._coeffs(tomllib.loads(PARKER.read_text()))
+    x, _, res = F.trim(c, 7846.4, 85000.0, flexible=False)
+    assert math.degrees(x[0]) == pytest.approx(1.554, abs=2e-3)
+    assert math.degrees(x[1]) == pytest.approx(12.33, abs=1e-2)
+    assert x[2] == pytest.approx(0.270, abs=1e-3)
+    A, B = F.rigid_linearization(c, 7702.0808, 85000.0, *F.trim(c, 7702.0808, 85000.0, flexible=False)[0])
+    ev = np.sort(np.linalg.eigvals(A).real)
+    # physics-model.md §10: short period -1.76 and +1.69 1/s
+    assert ev[0] == pytest.approx(-1.76, abs=0.02) and ev[-1] == pytest.approx(1.69, abs=0.02)

@@ -1,0 +1,455 @@
+#!/usr/bin/env python3
+"""Fit the control-oriented curve-fit model to the fahv.physics truth model.
+
+Samples fahv.physics (pure Python + numpy) over a fixed-seed random design in the
+operating envelope around Mach 7-9, 80-95 kft, fits the curve-fit form of
+python/fahv/vehicles/parker2007.toml by linear least squares (numpy.linalg.lstsq) and
+writes python/fahv/vehicles/fahv-derived.toml in the same schema, plus a [fit] table.
+
+    python tools/fit_derived.py                 # writes the vehicle file
+    python tools/fit_derived.py --validate      # also prints the validation table
+
+The script loads fahv.physics standalone (no compiled fahv extension needed).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import math
+import sys
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+VEH_DIR = ROOT / "python" / "fahv" / "vehicles"
+OUT = VEH_DIR / "fahv-derived.toml"
+SEED = 20260707
+N_SAMPLES = 1200
+G = 32.17
+
+# sampled envelope: name -> (min, max); angles in deg, eta in ft slug^0.5
+ENVELOPE = {
+    "mach": (7.0, 9.0),
+    "h": (80000.0, 95000.0),
+    "alpha": (-2.0, 6.0),
+    "de": (-10.0, 20.0),
+    "dc": (-10.0, 10.0),
+    "phi": (0.05, 0.45),
+    "eta1": (-1.0, 1.0),
+    "eta2": (-0.3, 0.3),
+    "eta3": (-0.1, 0.1),
+}
+
+
+def load_physics():
+    name = "fahv_physics_standalone"
+    if name not in sys.modules:
+        d = ROOT / "python" / "fahv" / "physics"
+        spec = importlib.util.spec_from_file_location(
+            name, d / "__init__.py", submodule_search_locations=[str(d)])
+        mod = importlib.util.module_from_spec(spec)
+        sys.modules[name] = mod
+        spec.loader.exec_module(mod)
+    return sys.modules[name]
+
+
+# ----------------------------------------------------------------------------- sampling
+
+def sample(n=N_SAMPLES, seed=SEED):
+    P = load_physics()
+    model = P.TruthModel()
+    rng = np.random.default_rng(seed)
+    keys = list(ENVELOPE)
+    lo = np.array([ENVELOPE[k][0] for k in keys])
+    hi = np.array([ENVELOPE[k][1] for k in keys])
+    # Latin-hypercube design (stratified in every variable), fixed seed
+    u = (rng.permuted(np.tile(np.arange(n), (len(keys), 1)), axis=1).T
+         + rng.random((n, len(keys)))) / n
+    X = lo + u * (hi - lo)
+    rows = []
+    n_choked = 0
+    for x in X:
+        s = dict(zip(keys, x))
+        a = P.gasdynamics.atmosphere(s["h"]).a
+        V = s["mach"] * a
+        eta = np.array([s["eta1"], s["eta2"], s["eta3"]])
+        e = model.evaluate(V, s["h"], math.radians(s["alpha"]), Q=0.0, phi=s["phi"],
+                           de=math.radians(s["de"]), dc=math.radians(s["dc"]), eta=eta)
+        n_choked += bool(e.engine.choked)
+        rows.append([V, s["h"], math.radians(s["alpha"]), math.radians(s["de"]),
+                     math.radians(s["dc"]), s["phi"], *eta, e.qbar, e.L, e.D, e.T, e.M,
+                     *e.N])
+    cols = ["V", "h", "alpha", "de", "dc", "phi", "eta1", "eta2", "eta3", "qbar",
+            "L", "D", "T", "M", "N1", "N2", "N3"]
+    data = {c: np.array([r[i] for r in rows]) for i, c in enumerate(cols)}
+    return model, data, n_choked
+
+
+# ----------------------------------------------------------------------------- fitting
+
+def _lstsq(A, y):
+    coef, *_ = np.linalg.lstsq(A, y, rcond=None)
+    r = y - A @ coef
+    ss = float(np.sum((y - y.mean()) ** 2))
+    return coef, float(np.sqrt(np.mean(r ** 2))), (1.0 - float(r @ r) / ss) if ss > 0 else 1.0
+
+
+def fit(model, d, n_choked, seed=SEED):
+    v = model.v
+    S, c = v.S, v.cbar
+    a, de, dc, phi = d["alpha"], d["de"], d["dc"], d["phi"]
+    eta = np.column_stack([d["eta1"], d["eta2"], d["eta3"]])
+    q = d["qbar"]
+    one = np.ones_like(a)
+    res = {"fit": {}}
+
+    cl, rms, r2 = _lstsq(np.column_stack([a, de, dc, one, eta]), d["L"] / (q * S))
+    res["lift"] = dict(CL_alpha=cl[0], CL_de=cl[1], CL_dc=cl[2], CL_0=cl[3], CL_eta=list(cl[4:7]))
+    res["fit"]["lift"] = (rms, r2, "C_L")
+
+    cd, rms, r2 = _lstsq(np.column_stack([a * a, a, de * de, de, dc * dc, dc, one, eta]),
+                         d["D"] / (q * S))
+    res["drag"] = dict(CD_alpha2=cd[0], CD_alpha=cd[1], CD_de2=cd[2], CD_de=cd[3],
+                       CD_dc2=cd[4], CD_dc=cd[5], CD_0=cd[6], CD_eta=list(cd[7:10]))
+    res["fit"]["drag"] = (rms, r2, "C_D")
+
+    # thrust: both laws; qbar law T/qbar = sum_k (CT_phi[k] phi + CT[k]) alpha^k + CT_eta.eta
+    basis = np.column_stack([phi * a ** 3, phi * a ** 2, phi * a, phi,
+                             a ** 3, a ** 2, a, one, eta])
+    ctq, rms_q, r2_q = _lstsq(basis, d["T"] / q)
+    Tq = q * (basis @ ctq)
+    ctp, rms_p, r2_p = _lstsq(basis, d["T"])
+    rms_q_lbf = float(np.sqrt(np.mean((d["T"] - Tq) ** 2)))
+    law = "qbar" if rms_q_lbf <= rms_p else "parker"
+    ct = ctq if law == "qbar" else ctp
+    res["thrust_law"] = law
+    res["thrust"] = dict(CT_phi=list(ct[0:4]), CT=list(ct[4:8]), CT_eta=list(ct[8:11]))
+    T_fit = Tq if law == "qbar" else basis @ ctp
+    res["fit"]["thrust"] = (rms_q_lbf if law == "qbar" else rms_p,
+                            1.0 - float(np.sum((d["T"] - T_fit) ** 2)) / float(np.sum((d["T"] - d["T"].mean()) ** 2)),
+                            "T [lbf/ft]")
+    res["fit_thrust_alt"] = {"qbar_rms_lbf": rms_q_lbf, "qbar_r2_T_over_q": r2_q,
+                             "parker_rms_lbf": rms_p, "parker_r2": r2_p}
+
+    # moment: C_M = (M - z_T T)/(qbar S cbar); z_T fitted jointly as an effective arm
+    Am = np.column_stack([a * a, a, one, de, dc, eta])
+    y = d["M"] / (q * S * c)
+    cm_j, rms_j, r2_j = _lstsq(np.column_stack([Am, d["T"] / (q * S * c)]), y)
+    cm_g, rms_g, r2_g = _lstsq(Am, y - v.z_T * d["T"] / (q * S * c))
+    res["z_T_geometric"] = v.z_T
+    res["moment_alt"] = {"geometric_zT_rms": rms_g, "joint_rms": rms_j,
+                         "geometric_zT_r2_total": 1 - np.sum((y - v.z_T * d["T"] / (q * S * c) - Am @ cm_g) ** 2) / np.sum((y - y.mean()) ** 2),
+                         "joint_r2_total": r2_j}
+    use_joint = rms_j < rms_g
+    cm = cm_j if use_joint else cm_g
+    res["z_T"] = float(cm_j[-1]) if use_joint else v.z_T
+    res["z_T_fitted"] = use_joint
+    res["moment"] = dict(CM_alpha2=cm[0], CM_alpha=cm[1], CM_0=cm[2], CM_de=cm[3],
+                         CM_dc=cm[4], CM_eta=list(cm[5:8]))
+    res["fit"]["moment"] = (min(rms_j, rms_g), r2_j if use_joint else res["moment_alt"]["geometric_zT_r2_total"],
+                            "C_M total (M/(qbar S cbar))")
+
+    modes = {k: [] for k in ("N_alpha2", "N_alpha", "N_de", "N_dc", "N_0")}
+    modes["N_eta"] = []
+    for i in range(3):
+        cn, rms, r2 = _lstsq(np.column_stack([a * a, a, de, dc, one, eta]), d[f"N{i+1}"] / q)
+        for k, val in zip(("N_alpha2", "N_alpha", "N_de", "N_dc", "N_0"), cn[:5]):
+            modes[k].append(val)
+        modes["N_eta"].append(list(cn[5:8]))
+        res["fit"][f"N{i+1}"] = (rms, r2, f"N_{i+1}/qbar")
+    res["modes"] = modes
+    res["omega"] = list(v.modes.omega)
+    res["zeta"] = [v.zeta] * 3
+
+    # exponential atmosphere fitted to US-1976 density over the sampled altitudes
+    P = load_physics()
+    hs_grid = np.linspace(ENVELOPE["h"][0], ENVELOPE["h"][1], 31)
+    lr = np.log([P.gasdynamics.atmosphere(h).rho for h in hs_grid])
+    sl, ic = np.polyfit(hs_grid - 85000.0, lr, 1)
+    res["atmosphere"] = dict(rho0=math.exp(ic), h0=85000.0, hs=-1.0 / sl)
+    res["mass"] = dict(m=v.mass, Iyy=v.Iyy, g=G)
+    res["geometry"] = dict(S=S, cbar=c)
+    res["canard"] = dict(k_ec=-res["lift"]["CL_de"] / res["lift"]["CL_dc"])
+    res["envelope"] = dict(V_min=float(d["V"].min()), V_max=float(d["V"].max()),
+                           h_min=float(d["h"].min()), h_max=float(d["h"].max()),
+                           alpha_min=float(a.min()), alpha_max=float(a.max()))
+    res["n"] = len(a)
+    res["seed"] = seed
+    res["n_choked"] = n_choked
+    return res
+
+
+def run_fit(n=N_SAMPLES, seed=SEED):
+    model, data, n_choked = sample(n, seed)
+    return fit(model, data, n_choked, seed)
+
+
+# ----------------------------------------------------------------------------- TOML
+
+def _fmt(x):
+    if isinstance(x, (list, tuple)):
+        return "[" + ", ".join(_fmt(y) for y in x) + "]"
+    if isinstance(x, str):
+        return '"' + x.replace('"', '\\"') + '"'
+    if isinstance(x, bool):
+        return "true" if x else "false"
+    if isinstance(x, (int, np.integer)):
+        return str(int(x))
+    return repr(float(x))
+
+
+def _entry(value, units, tag, source):
+    return f"{{ value = {_fmt(value)}, units = {_fmt(units)}, tag = {_fmt(tag)}, source = {_fmt(source)} }}"
+
+
+def to_toml(r) -> str:
+    src = f"fitted by tools/fit_derived.py to fahv.physics (seed {r['seed']}, {r['n']} samples)"
+    parker = tomllib.loads((VEH_DIR / "parker2007.toml").read_text())
+    L = []
+    w = L.append
+    w("# Curve-fit model DERIVED by fahv from its own first-principles model (fahv.physics):")
+    w("# generated by tools/fit_derived.py -- do not edit by hand; re-run the script.")
+    w("# Same schema as parker2007.toml.  Tags: C = computed/fitted by fahv from fahv.physics,")
+    w("# V3/V/R = as in parker2007.toml, F = fahv's own choice (reason in `source`).")
+    w("# Model description, chosen parameters and validation: docs/physics-model.md.")
+    w("")
+    w("schema = 1")
+    w('name = "fahv-derived"')
+    w('description = "Flexible curve fit (3 elastic modes, canard) least-squares fitted to the fahv.physics shock-expansion / scramjet / free-free-beam model."')
+    law_reason = ("T = qbar*(sum_k (CT_phi[k]*phi + CT[k])*alpha^k + CT_eta.eta): thrust scales with "
+                  "qbar across the sampled 80-95 kft band; RMS %.1f lbf/ft vs %.1f for the unscaled "
+                  "Parker law" % (r["fit_thrust_alt"]["qbar_rms_lbf"], r["fit_thrust_alt"]["parker_rms_lbf"]))
+    w(f'thrust_law = "{r["thrust_law"]}"   # {law_reason}')
+    w("")
+    m = r["mass"]
+    w("[mass]")
+    w("m   = " + _entry(m["m"], "slug/ft", "V3", "[A] ModelParams.m, [B], [C] (the rigid vehicle's 300 slug/ft); the fahv.physics mass distribution is built to this total"))
+    w("Iyy = " + _entry(m["Iyy"], "slug ft^2/ft", "F", "pitch inertia of the chosen fahv.physics mass distribution (bolender-physics.toml [structure]: shell + two hydrogen tanks + engine, c.g. at 55 ft); the read 5e5 would need > 45 % of the mass at the two extreme ends"))
+    w("g   = " + _entry(m["g"], "ft/s^2", "V", "[C] HFVParams.m (as parker2007.toml)"))
+    w("")
+    w("[geometry]")
+    w("S    = " + _entry(r["geometry"]["S"], "ft^2/ft", "V3", "[A], [B], [C] (reference area of the fit)"))
+    w("cbar = " + _entry(r["geometry"]["cbar"], "ft", "V3", "[A], [B], [C]"))
+    if r["z_T_fitted"]:
+        w("z_T  = " + _entry(r["z_T"], "ft", "C", src + "; effective thrust moment arm fitted jointly with C_M (geometric engine-axis offset %.3f ft; the exhaust's aftbody lift moment depends on phi and is carried by z_T*T)" % r["z_T_geometric"]))
+    else:
+        w("z_T  = " + _entry(r["z_T"], "ft", "C", "engine mid-height line below the fahv.physics c.g. (computed from bolender-physics.toml)"))
+    w("")
+    at = r["atmosphere"]
+    w("[atmosphere]")
+    w("rho0 = " + _entry(at["rho0"], "slug/ft^3", "C", "exponential fit of US-1976 density over 80-95 kft (tools/fit_derived.py)"))
+    w("h0   = " + _entry(at["h0"], "ft", "C", "reference altitude of the exponential fit"))
+    w("hs   = " + _entry(at["hs"], "ft", "C", "exponential fit of US-1976 density over 80-95 kft (tools/fit_derived.py)"))
+    units = {"CL_alpha": "1/rad", "CL_de": "1/rad", "CL_dc": "1/rad", "CL_0": "-", "CL_eta": "1/(ft slug^0.5)",
+             "CD_alpha2": "1/rad^2", "CD_alpha": "1/rad", "CD_de2": "1/rad^2", "CD_de": "1/rad",
+             "CD_dc2": "1/rad^2", "CD_dc": "1/rad", "CD_0": "-", "CD_eta": "1/(ft slug^0.5)",
+             "CM_alpha2": "1/rad^2", "CM_alpha": "1/rad", "CM_0": "-", "CM_de": "1/rad", "CM_dc": "1/rad",
+             "CM_eta": "1/(ft slug^0.5)"}
+    for sec in ("lift", "drag", "moment"):
+        w("")
+        w(f"[{sec}]")
+        for k in parker[sec]:
+            w(f"{k} = " + _entry(r[sec][k], units[k], "C", src))
+    w("")
+    w("[thrust]")
+    w("# Coefficients of alpha^3, alpha^2, alpha^1, alpha^0." + (" Thrust law qbar: T = qbar*(...), so units are ft^2/rad^k." if r["thrust_law"] == "qbar" else ""))
+    tu = "ft^2/rad^k" if r["thrust_law"] == "qbar" else "lbf/ft/rad^k"
+    tue = "ft^2/(ft slug^0.5)" if r["thrust_law"] == "qbar" else "lbf/ft/(ft slug^0.5)"
+    w("CT_phi = " + _entry(r["thrust"]["CT_phi"], tu, "C", src))
+    w("CT     = " + _entry(r["thrust"]["CT"], tu, "C", src))
+    w("CT_eta = " + _entry(r["thrust"]["CT_eta"], tue, "C", src))
+    w("")
+    w("[canard]")
+    w("k_ec = " + _entry(r["canard"]["k_ec"], "-", "C", "-CL_de/CL_dc of this fit (elevator-canard interconnect with no net lift)"))
+    w("")
+    w("[actuator]")
+    for k in ("zeta_n", "omega_n"):
+        e = parker["actuator"][k]
+        w(f"{k} = " + _entry(e["value"], e["units"], e["tag"], e["source"] + " (copied from parker2007.toml; not part of the physics model)"))
+    w("")
+    w("[modes]")
+    w("# eta_i'' = -2 zeta omega_i eta_i' - omega_i^2 eta_i + N_i,")
+    w("# N_i = qbar * (N_alpha2 alpha^2 + N_alpha alpha + N_de de + N_dc dc + N_0 + sum_j N_eta[i][j] eta_j)")
+    w("omega    = " + _entry(r["omega"], "rad/s", "C", "free-free Euler-Bernoulli FE beam of fahv.physics (bolender-physics.toml [structure], EI chosen for omega_1 ~ 21.9 rad/s)"))
+    w("zeta     = " + _entry(r["zeta"], "-", "R", "Bolender-Doman family as recalled (bolender-physics.toml [structure].zeta); unverified"))
+    mu = {"N_alpha2": "slug^0.5/(ft^2 rad^2) per psf", "N_alpha": "per psf per rad", "N_de": "per psf per rad",
+          "N_dc": "per psf per rad", "N_0": "per psf"}
+    for k in ("N_alpha2", "N_alpha", "N_de", "N_dc", "N_0"):
+        w(f"{k} = " + _entry(r["modes"][k], mu[k], "C", src))
+    w("N_eta    = " + _entry(r["modes"]["N_eta"], "per psf per (ft slug^0.5)", "C", src))
+    w("")
+    w("[envelope]")
+    w("# The sampled ranges of the fit (Mach 7-9 at 80-95 kft).")
+    envu = {"V_min": "ft/s", "V_max": "ft/s", "h_min": "ft", "h_max": "ft", "alpha_min": "rad", "alpha_max": "rad"}
+    for k in parker["envelope"]:
+        w(f"{k} = " + _entry(r["envelope"][k], envu[k], "C", f"range sampled by tools/fit_derived.py ({r['n']} samples)"))
+    w("")
+    w("[fit]")
+    w("# Least-squares quality per coefficient group (on the fitted quantity named in `of`),")
+    w("# and the sampled envelope (angles in deg, eta in ft slug^0.5; Q = 0, eta_dot = 0).")
+    w(f"seed = {r['seed']}")
+    w(f"n_samples = {r['n']}")
+    w(f"n_thermally_choked = {r['n_choked']}")
+    w('design = "Latin hypercube, numpy.random.default_rng(seed)"')
+    for gname, (rms, r2, of) in r["fit"].items():
+        w(f"{gname} = {{ rms = {_fmt(rms)}, r2 = {_fmt(r2)}, of = {_fmt(of)} }}")
+    alt = r["fit_thrust_alt"]
+    w(f"thrust_alternatives = {{ qbar_rms_lbf = {_fmt(alt['qbar_rms_lbf'])}, parker_rms_lbf = {_fmt(alt['parker_rms_lbf'])} }}")
+    ma = r["moment_alt"]
+    w(f"moment_alternatives = {{ geometric_zT = {_fmt(r['z_T_geometric'])}, geometric_zT_rms = {_fmt(ma['geometric_zT_rms'])}, joint_zT_rms = {_fmt(ma['joint_rms'])} }}")
+    w("envelope = { " + ", ".join(f"{k} = {_fmt(list(vv))}" for k, vv in ENVELOPE.items()) + " }")
+    return "\n".join(L) + "\n"
+
+
+# ----------------------------------------------------------------------------- validation
+
+def _coeffs(doc):
+    """Flatten a vehicle-file dict (parker2007 schema) to name -> value (radians)."""
+    out = {"thrust_law": doc["thrust_law"]}
+    for sec in ("mass", "geometry", "atmosphere", "lift", "drag", "moment", "thrust", "modes"):
+        for k, e in doc[sec].items():
+            out[k] = np.array(e["value"]) if isinstance(e["value"], list) else e["value"]
+    return out
+
+
+def forces(c, V, h, alpha, de, phi, dc=0.0, eta=np.zeros(3)):
+    rho = c["rho0"] * math.exp(-(h - c["h0"]) / c["hs"])
+    q = 0.5 * rho * V * V
+    S, cb = c["S"], c["cbar"]
+    CL = c["CL_alpha"] * alpha + c["CL_de"] * de + c["CL_dc"] * dc + c["CL_0"] + c["CL_eta"] @ eta
+    CD = (c["CD_alpha2"] * alpha ** 2 + c["CD_alpha"] * alpha + c["CD_de2"] * de ** 2 + c["CD_de"] * de
+          + c["CD_dc2"] * dc ** 2 + c["CD_dc"] * dc + c["CD_0"] + c["CD_eta"] @ eta)
+    CM = (c["CM_alpha2"] * alpha ** 2 + c["CM_alpha"] * alpha + c["CM_0"] + c["CM_de"] * de
+          + c["CM_dc"] * dc + c["CM_eta"] @ eta)
+    pw = np.array([alpha ** 3, alpha ** 2, alpha, 1.0])
+    Tc = (c["CT_phi"] * phi + c["CT"]) @ pw + c["CT_eta"] @ eta
+    T = q * Tc if c["thrust_law"] == "qbar" else Tc
+    L, D = q * S * CL, q * S * CD
+    M = c["z_T"] * T + q * S * cb * CM
+    N = q * (c["N_alpha2"] * alpha ** 2 + c["N_alpha"] * alpha + c["N_de"] * de + c["N_dc"] * dc
+             + c["N_0"] + np.asarray(c["N_eta"]) @ eta)
+    return L, D, T, M, N
+
+
+def static_eta(c, V, h, alpha, de, phi):
+    """Static elastic deflection: omega_i^2 eta_i = N_i(eta) (linear in eta)."""
+    om2 = np.diag(np.asarray(c["omega"]) ** 2)
+    rho = c["rho0"] * math.exp(-(h - c["h0"]) / c["hs"])
+    q = 0.5 * rho * V * V
+    N0 = forces(c, V, h, alpha, de, phi)[4]
+    return np.linalg.solve(om2 - q * np.asarray(c["N_eta"]), N0)
+
+
+def trim(c, V, h, flexible=True, x0=(0.03, 0.2, 0.3)):
+    """Level-flight trim (alpha, de, phi) of the curve-fit model by Newton (FD Jacobian)."""
+    g, m = c["g"], c["m"]
+
+    def res(x):
+        a, de, phi = x
+        eta = static_eta(c, V, h, a, de, phi) if flexible else np.zeros(3)
+        L, D, T, M, _ = forces(c, V, h, a, de, phi, eta=eta)
+        return np.array([(T * math.cos(a) - D) / 1e3, (L + T * math.sin(a) - m * g) / 1e3, M / 1e4])
+
+    x = np.array(x0, float)
+    for _ in range(50):
+        f = res(x)
+        J = np.empty((3, 3))
+        for j in range(3):
+            dx = np.zeros(3)
+            dx[j] = 1e-6
+            J[:, j] = (res(x + dx) - res(x - dx)) / 2e-6
+        step = np.linalg.solve(J, f)
+        x = x - step
+        if np.max(np.abs(step)) < 1e-12:
+            break
+    eta = static_eta(c, V, h, *x) if flexible else np.zeros(3)
+    return x, eta, res(x)
+
+
+def rigid_linearization(c, V, h, a, de, phi):
+    """Jacobian of the rigid curve-fit EOM, states (V, gamma, h, alpha, Q), input de."""
+    g, m, I = c["g"], c["m"], c["Iyy"]
+
+    def f(x, u):
+        Vv, gam, hh, al, Q = x
+        L, D, T, M, _ = forces(c, Vv, hh, al, u, phi)
+        gd_ = (L + T * math.sin(al)) / (m * Vv) - g * math.cos(gam) / Vv
+        return np.array([(T * math.cos(al) - D) / m - g * math.sin(gam), gd_,
+                         Vv * math.sin(gam), Q - gd_, M / I])
+
+    x0 = np.array([V, 0.0, h, a, 0.0])
+    hx = np.array([1e-2, 1e-7, 1e-2, 1e-7, 1e-7])
+    A = np.empty((5, 5))
+    for j in range(5):
+        dx = np.zeros(5)
+        dx[j] = hx[j]
+        A[:, j] = (f(x0 + dx, de) - f(x0 - dx, de)) / (2 * hx[j])
+    B = (f(x0, de + 1e-7) - f(x0, de - 1e-7)) / 2e-7
+    return A, B
+
+
+def siso_zeros(A, B, C):
+    """Transmission zeros of C (sI - A)^-1 B: roots of det(sI - A) G(s), by exact
+    polynomial interpolation (DFT on a circle) of the numerator (degree < n)."""
+    n = A.shape[0]
+    r = 3.0
+    s = r * np.exp(2j * np.pi * np.arange(n) / n)
+    num = np.array([np.linalg.det(si * np.eye(n) - A) * (C @ np.linalg.solve(si * np.eye(n) - A, B))
+                    for si in s])
+    coef = np.fft.fft(num) / n / r ** np.arange(n)        # coefficients of s^0..s^(n-1)
+    coef = np.real_if_close(coef, tol=1e6)
+    coef = np.real(coef)
+    while len(coef) > 1 and abs(coef[-1]) < 1e-12 * np.max(np.abs(coef)):
+        coef = coef[:-1]
+    return np.roots(coef[::-1])
+
+
+def validate(derived_path=OUT):
+    der = _coeffs(tomllib.loads(Path(derived_path).read_text()))
+    par = _coeffs(tomllib.loads((VEH_DIR / "parker2007.toml").read_text()))
+    lines = []
+    P = load_physics()
+    V8 = 8.0 * P.gasdynamics.atmosphere(85000.0).a
+    for name, c in (("parker2007", par), ("fahv-derived", der)):
+        for flex in ((False, True) if name == "fahv-derived" else (False,)):
+            x, eta, r = trim(c, V8, 85000.0, flexible=flex)
+            a, de, phi = x
+            L, D, T, M, _ = forces(c, V8, 85000.0, a, de, phi, eta=eta)
+            A, B = rigid_linearization(c, V8, 85000.0, a, de, phi)
+            ev = np.linalg.eigvals(A)
+            zh = siso_zeros(A, B, np.array([0, 0, 1.0, 0, 0]))
+            zg = siso_zeros(A, B, np.array([0, 1.0, 0, 0, 0]))
+            lines.append(dict(model=name + (" (flexible trim)" if flex else ""), alpha=math.degrees(a),
+                              de=math.degrees(de), phi=phi, eta=eta, LD=L / D, L=L, D=D, T=T,
+                              resid=float(np.max(np.abs(r))), eig=ev, zeros_h=zh, zeros_gamma=zg))
+    return lines
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--n", type=int, default=N_SAMPLES)
+    ap.add_argument("--seed", type=int, default=SEED)
+    ap.add_argument("--out", type=Path, default=OUT)
+    ap.add_argument("--validate", action="store_true", help="print trim/eigenvalue/zero checks")
+    ap.add_argument("--no-fit", action="store_true", help="only validate the existing file")
+    args = ap.parse_args(argv)
+    if not args.no_fit:
+        r = run_fit(args.n, args.seed)
+        args.out.write_text(to_toml(r))
+        print(f"wrote {args.out} ({r['n']} samples, seed {r['seed']}, thrust law {r['thrust_law']}, "
+              f"{r['n_choked']} choked)")
+        for gname, (rms, r2, of) in r["fit"].items():
+            print(f"  {gname:8s} rms {rms:.4g} ({of})  R^2 {r2:.5f}")
+        print("  thrust alternatives", r["fit_thrust_alt"])
+        print("  moment alternatives", r["moment_alt"], "z_T", r["z_T"])
+    if args.validate:
+        np.set_printoptions(precision=4, suppress=True)
+        for l in validate(args.out):
+            print(l)
+
+
+if __name__ == "__main__":
+    main()
