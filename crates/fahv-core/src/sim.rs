@@ -294,10 +294,9 @@ pub fn simulate(sc: &Scenario, should_stop: &dyn Fn() -> bool) -> Result<Outcome
     let mut t_tv0 = f64::NAN;
     let t_final0 = sc.sim.duration - cfg.final_window;
     let (mut success, mut message, mut interrupted) = (true, String::from("completed"), false);
-    let mut t = 0.0;
     let mut k = 0usize;
     loop {
-        t = k as f64 * dt;
+        let t = k as f64 * dt;
         let m = lp.measure(&a);
         let out = ctrl.update(&m, dt);
         let out = match out {
@@ -381,6 +380,7 @@ pub fn simulate(sc: &Scenario, should_stop: &dyn Fn() -> bool) -> Result<Outcome
     }
     mt.rms_err_v = (sum_ev / n_err.max(1) as f64).sqrt();
     mt.rms_err_h = (sum_eh / n_err.max(1) as f64).sqrt();
+    let t = k as f64 * dt;
     let span = t - t_tv0;
     if span > 0.0 {
         mt.tv_phi_c = tv[0] / span;

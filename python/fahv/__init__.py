@@ -1,0 +1,57 @@
+"""fahv: simulation and continuous HOSM control of a flexible air-breathing hypersonic vehicle.
+
+Implements Wang, Zong, Su & Tian, ISA Transactions 53 (2014) 690-698, on a Rust core.
+"""
+
+from . import errors, scenarios
+from ._core import __version__
+from .errors import (
+    DomainError,
+    FahvError,
+    InternalError,
+    InvalidInputError,
+    SingularMatrixError,
+    TrimError,
+    UnknownNameError,
+    VehicleFileError,
+)
+from .iolin import IOLinearization, envelope_map, io_linearization
+from .linearize import Linearization, linearize
+from .plant import INPUT_NAMES, STATE_NAMES, Plant
+from .result import SimulationResult
+from .scenario import CONTROLLERS, ControllerOptions, Scenario
+from .simulate import simulate
+from .trim import Trim, trim
+from .vehicle import Vehicle, vehicle, vehicles
+
+__all__ = [
+    "__version__",
+    "CONTROLLERS",
+    "ControllerOptions",
+    "DomainError",
+    "FahvError",
+    "INPUT_NAMES",
+    "IOLinearization",
+    "InternalError",
+    "InvalidInputError",
+    "Linearization",
+    "Plant",
+    "STATE_NAMES",
+    "Scenario",
+    "SimulationResult",
+    "SingularMatrixError",
+    "Trim",
+    "TrimError",
+    "UnknownNameError",
+    "Vehicle",
+    "VehicleFileError",
+    "envelope_map",
+    "errors",
+    "io_linearization",
+    "linearize",
+    "scenarios",
+    "simulate",
+    "trim",
+    "vehicle",
+    "vehicles",
+]

@@ -1,0 +1,38 @@
+"""Argument checks shared by the public functions (messages name the field)."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from .errors import InvalidInputError
+
+
+def vector(value: Any, n: int, field: str) -> np.ndarray:
+    """A finite float vector of length `n`."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as e:
+        raise InvalidInputError(f"{field}: not convertible to a float array ({e})") from None
+    if arr.shape != (n,):
+        raise InvalidInputError(f"{field}: expected shape ({n},), got {arr.shape}")
+    bad = np.flatnonzero(~np.isfinite(arr))
+    if bad.size:
+        raise InvalidInputError(f"{field}: element {bad[0]} is not finite ({arr[bad[0]]})")
+    return np.ascontiguousarray(arr)
+
+
+def number(value: Any, field: str, *, positive: bool = False, minimum: float | None = None) -> float:
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise InvalidInputError(f"{field}: expected a number, got {value!r}") from None
+    if not math.isfinite(x):
+        raise InvalidInputError(f"{field}: must be finite, got {x}")
+    if positive and not x > 0:
+        raise InvalidInputError(f"{field}: must be > 0, got {x}")
+    if minimum is not None and x < minimum:
+        raise InvalidInputError(f"{field}: must be >= {minimum}, got {x}")
+    return x

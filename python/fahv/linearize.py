@@ -1,0 +1,50 @@
+"""Jacobian linearization of the full plant (exact, by dual numbers in the core)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Union
+
+import numpy as np
+
+from . import _core
+from ._validate import vector
+from .plant import INPUT_NAMES, STATE_NAMES, Uncertainty, uncertainty_array
+from .vehicle import Vehicle, vehicle as load_vehicle
+
+OUTPUT_NAMES = ("V", "h")
+
+
+@dataclass(frozen=True)
+class Linearization:
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    state: np.ndarray
+    inputs: np.ndarray
+    state_names: tuple = STATE_NAMES
+    input_names: tuple = INPUT_NAMES
+    output_names: tuple = OUTPUT_NAMES
+
+    @property
+    def eigenvalues(self) -> np.ndarray:
+        ev = np.linalg.eigvals(self.A)
+        return ev[np.lexsort((ev.imag, ev.real))]
+
+    def to_control(self):
+        """A python-control `StateSpace` (needs the optional `control` package)."""
+        try:
+            import control
+        except ImportError:
+            raise ImportError("to_control() needs python-control: pip install 'fahv[control]'") from None
+        return control.ss(self.A, self.B, self.C, self.D, states=list(self.state_names),
+                          inputs=list(self.input_names), outputs=list(self.output_names))
+
+
+def linearize(vehicle: Union[str, Vehicle], state: Any, inputs: Any, uncertainty: Uncertainty = None) -> Linearization:
+    """A, B, C, D at any state and input; outputs are V and h."""
+    veh = load_vehicle(vehicle)
+    x, u = vector(state, 13, "state"), vector(inputs, 2, "inputs")
+    A, B, C, D = _core.linearize(veh._native, x, u, uncertainty_array(uncertainty))
+    return Linearization(A, B, C, D, x, u)

@@ -1,0 +1,25 @@
+"""`fahv.simulate`: run one scenario in the Rust core (GIL released, Ctrl-C honoured)."""
+
+from __future__ import annotations
+
+import time
+
+from . import _core
+from .result import SimulationResult
+from .scenario import Scenario
+from .errors import InvalidInputError
+
+
+def simulate(scenario: Scenario) -> SimulationResult:
+    """Run the closed loop of `scenario` and return its recorded signals and metrics.
+
+    A run that leaves the model's domain returns `success=False` with the reason and the
+    data up to that point; invalid settings raise `InvalidInputError`.
+    """
+    if not isinstance(scenario, Scenario):
+        raise InvalidInputError(f"scenario: expected a fahv Scenario, got {type(scenario).__name__}")
+    native = scenario.to_native()
+    t0 = time.perf_counter()
+    out = _core.simulate(native)
+    k_ec = native["truth"].parameters()["k_ec"]
+    return SimulationResult.from_native(out, scenario, time.perf_counter() - t0, k_ec)

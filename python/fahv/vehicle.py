@@ -1,0 +1,92 @@
+"""Vehicle definitions: TOML files with provenance for every coefficient."""
+
+from __future__ import annotations
+
+import os
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Union
+
+from . import _core
+from .errors import UnknownNameError, VehicleFileError
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+VEHICLE_DIR = Path(__file__).parent / "vehicles"
+
+# Files in the vehicles folder that are not curve-fit vehicles (physics-model inputs).
+_NOT_VEHICLES = {"bolender-physics"}
+
+
+def vehicles() -> list[str]:
+    """Names of the vehicles shipped with fahv."""
+    return sorted(p.stem for p in VEHICLE_DIR.glob("*.toml") if p.stem not in _NOT_VEHICLES)
+
+
+@dataclass(frozen=True)
+class Coefficient:
+    section: str
+    key: str
+    value: Any
+    units: str
+    tag: str
+    source: str
+
+
+@dataclass(frozen=True, eq=False)
+class Vehicle:
+    """A parsed vehicle. Pickles as its TOML text, so it can be shipped to other processes."""
+
+    name: str
+    file: str
+    text: str = field(repr=False)
+    _native: Any = field(repr=False, compare=False)
+
+    @classmethod
+    def from_toml(cls, text: str, file: str = "<string>") -> "Vehicle":
+        native = _core.Vehicle(text, file)
+        return cls(native.name, file, text, native)
+
+    def __reduce__(self):
+        return (Vehicle.from_toml, (self.text, self.file))
+
+    @property
+    def description(self) -> str:
+        return str(tomllib.loads(self.text).get("description", ""))
+
+    def coefficients(self) -> list[Coefficient]:
+        """Every coefficient with its units, confidence tag and source."""
+        doc = tomllib.loads(self.text)
+        out = []
+        for section, table in doc.items():
+            if not isinstance(table, dict) or section == "fit":
+                continue
+            for key, c in table.items():
+                if isinstance(c, dict) and "value" in c:
+                    out.append(Coefficient(section, key, c["value"], c["units"], c["tag"], c["source"]))
+        return out
+
+    def parameters(self) -> dict[str, Any]:
+        """Plain numbers used by the simulator (mass, geometry, envelope, modes)."""
+        return dict(self._native.parameters())
+
+
+def vehicle(name_or_path: Union[str, os.PathLike, Vehicle]) -> Vehicle:
+    """Load a shipped vehicle by name (see `vehicles()`) or a vehicle file by path."""
+    if isinstance(name_or_path, Vehicle):
+        return name_or_path
+    s = os.fspath(name_or_path)
+    path = Path(s)
+    if not (s.endswith(".toml") or path.exists()):
+        path = VEHICLE_DIR / f"{s}.toml"
+        if not path.exists() or s in _NOT_VEHICLES:
+            raise UnknownNameError(f"vehicle: unknown vehicle {s!r}; shipped vehicles are {vehicles()}")
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as e:
+        raise VehicleFileError(f"{path}: cannot read ({e.strerror})") from None
+    return Vehicle.from_toml(text, str(path))
