@@ -5,6 +5,7 @@ Implements Wang, Zong, Su & Tian, ISA Transactions 53 (2014) 690-698, on a Rust 
 
 from . import errors, scenarios
 from ._core import __version__
+from .compare import Comparison, compare
 from .errors import (
     DomainError,
     FahvError,
@@ -27,6 +28,7 @@ from .vehicle import Vehicle, vehicle, vehicles
 __all__ = [
     "__version__",
     "CONTROLLERS",
+    "Comparison",
     "ControllerOptions",
     "DomainError",
     "FahvError",
@@ -46,6 +48,7 @@ __all__ = [
     "Vehicle",
     "VehicleFileError",
     "envelope_map",
+    "compare",
     "errors",
     "io_linearization",
     "linearize",

@@ -36,7 +36,9 @@ class ControllerOptions:
     elevator_lift: str = "filtered"
     lift_tau: float = 1.0
     smc_lambda: tuple = (0.5, 0.5)
-    smc_k: tuple = (0.05, 0.5)
+    #: Reaching gains above the largest |Delta_i| the observer sees under the eq (4) box
+    #: after the first 5 s of Case 1 (0.22 and 7.1): docs/paper-deviations.md D19.
+    smc_k: tuple = (0.3, 8.0)
     smc_boundary: tuple = (0.01, 0.1)
     #: None, or {"phi_c": (lo, hi), "delta_e": (lo, hi)} (rad for delta_e).
     limits: Optional[dict] = None

@@ -52,7 +52,7 @@ pub struct SmcGains {
 
 impl Default for SmcGains {
     fn default() -> Self {
-        SmcGains { lambda: [0.5, 0.5], k: [0.05, 0.5], boundary: [0.01, 0.1] }
+        SmcGains { lambda: [0.5, 0.5], k: [0.3, 8.0], boundary: [0.01, 0.1] }
     }
 }
 

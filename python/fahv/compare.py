@@ -1,0 +1,86 @@
+"""Run several controllers on the same scenario and compare tracking and chattering (Case 3)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Optional, Sequence
+
+from .result import SimulationResult
+from .scenario import CONTROLLERS, Scenario
+from .simulate import simulate
+from .errors import UnknownNameError
+
+TABLE_METRICS = (
+    "max_abs_err_V_after", "max_abs_err_h_after", "final_abs_err_V", "final_abs_err_h",
+    "tv_phi_c", "tv_delta_e", "hp_rms_phi_c", "hp_rms_delta_e", "max_step_delta_e",
+)
+
+
+@dataclass
+class Comparison:
+    scenario: Scenario
+    controllers: tuple
+    dts: tuple
+    results: dict = field(repr=False)
+
+    @property
+    def table(self) -> list[dict]:
+        rows = []
+        for (c, dt), r in self.results.items():
+            row = {"controller": c, "dt": dt, "success": r.success}
+            row.update({k: r.metrics[k] for k in TABLE_METRICS})
+            rows.append(row)
+        return rows
+
+    def ratio(self, metric: str, a: str, b: str, dt: Optional[float] = None) -> float:
+        """metric(a) / metric(b) at step `dt` (default: the first)."""
+        dt = self.dts[0] if dt is None else dt
+        return self.results[(a, dt)].metrics[metric] / self.results[(b, dt)].metrics[metric]
+
+    def dt_growth(self, metric: str, controller: str) -> float:
+        """metric at the smallest dt over metric at the largest: ~2 for a sign law."""
+        big, small = max(self.dts), min(self.dts)
+        return self.results[(controller, small)].metrics[metric] / self.results[(controller, big)].metrics[metric]
+
+    def to_pandas(self):
+        try:
+            import pandas as pd
+        except ImportError:
+            raise ImportError("to_pandas() needs pandas: pip install 'fahv[pandas]'") from None
+        return pd.DataFrame(self.table)
+
+    def markdown_table(self) -> str:
+        head = ["controller", "dt [s]"] + list(TABLE_METRICS)
+        lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+        for row in self.table:
+            cells = [row["controller"], f"{row['dt']:g}"] + [f"{row[k]:.3g}" for k in TABLE_METRICS]
+            lines.append("| " + " | ".join(cells) + " |")
+        return "\n".join(lines)
+
+    def plot(self, controllers: Sequence[str] = ("smc_sign", "hosm_smdo"), dt: Optional[float] = None):
+        """Fig 6: controls and tracking of the traditional SMC next to the HOSM."""
+        from .plotting import plot_comparison
+
+        dt = self.dts[0] if dt is None else dt
+        chosen = [c for c in controllers if (c, dt) in self.results]
+        return plot_comparison([self.results[(c, dt)] for c in chosen], chosen,
+                               title=f"Traditional SMC vs continuous HOSM + SMDO (dt = {dt:g} s)")
+
+
+def compare(scenario: Scenario, controllers: Sequence[str] = ("hosm_smdo", "hosm", "smc_sign", "smc_sat"),
+            dts: Optional[Sequence[float]] = None) -> Comparison:
+    """Run every controller at every step size (default dt and dt/2) on copies of `scenario`.
+
+    Chattering shows as total variation that doubles when dt is halved (a sign law switches
+    about every step), while a continuous law's total variation converges."""
+    for c in controllers:
+        if c not in CONTROLLERS:
+            raise UnknownNameError(f"controllers: unknown controller {c!r}; expected from {list(CONTROLLERS)}")
+    dts = tuple(dts) if dts is not None else (scenario.dt, scenario.dt / 2)
+    results: dict[tuple, SimulationResult] = {}
+    for dt in dts:
+        for c in controllers:
+            # Same recorded sample times at every dt.
+            every = max(1, round(scenario.record_every * scenario.dt / dt))
+            results[(c, dt)] = simulate(scenario.copy(controller=c, dt=dt, record_every=every))
+    return Comparison(scenario, tuple(controllers), dts, results)

@@ -1,0 +1,51 @@
+"""Case 3: the sign-function SMC chatters, the continuous HOSM does not (issue 5)."""
+
+import matplotlib.figure
+import pytest
+
+import fahv
+
+
+@pytest.fixture(scope="module")
+def comparison():
+    return fahv.compare(fahv.scenarios.case3())
+
+
+def test_all_four_controllers_track(comparison):
+    assert len(comparison.table) == 8
+    for row in comparison.table:
+        assert row["success"], row
+        assert row["max_abs_err_V_after"] < 0.05, row
+        assert row["max_abs_err_h_after"] < 1.0, row
+        assert row["final_abs_err_V"] < 1e-3 and row["final_abs_err_h"] < 1e-2, row
+
+
+def test_sign_smc_chatters_and_hosm_does_not(comparison):
+    # Total variation of delta_e at dt = 1 ms: at least 10x larger for the sign law.
+    assert comparison.ratio("tv_delta_e", "smc_sign", "hosm_smdo") >= 10
+    assert comparison.ratio("tv_phi_c", "smc_sign", "hosm_smdo") >= 10
+    # A sign law switches about every step: its TV grows when dt is halved ...
+    assert comparison.dt_growth("tv_delta_e", "smc_sign") >= 1.5
+    assert comparison.dt_growth("tv_phi_c", "smc_sign") >= 1.5
+    # ... while the continuous law's converges (does not grow).
+    assert comparison.dt_growth("tv_delta_e", "hosm_smdo") <= 1.05
+    assert comparison.dt_growth("tv_phi_c", "hosm_smdo") <= 1.05
+    # The boundary layer removes the chattering.
+    assert comparison.dt_growth("tv_delta_e", "smc_sat") <= 1.05
+
+
+def test_hosm_tv_is_step_size_independent_under_uncertainty():
+    sc = fahv.scenarios.case1()
+    sc.uncertainty = {"C_L": 0.9, "C_D": 1.1, "C_M": 0.9, "C_T": 1.1}
+    c = fahv.compare(sc, controllers=("hosm_smdo",))
+    assert abs(c.dt_growth("tv_delta_e", "hosm_smdo") - 1) < 0.2
+
+
+def test_table_and_figure(comparison):
+    md = comparison.markdown_table()
+    assert md.count("\n") == 9 and "smc_sat" in md
+    assert isinstance(comparison.plot(), matplotlib.figure.Figure)
+    pytest.importorskip("pandas")
+    assert len(comparison.to_pandas()) == 8
+    with pytest.raises(fahv.UnknownNameError):
+        fahv.compare(fahv.scenarios.case3(), controllers=("pid",))
