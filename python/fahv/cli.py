@@ -1,20 +1,114 @@
 """The `fahv` command line.
 
-Exit codes: 0 success; 1 a run finished but failed (diverged, left the envelope, missed a
-check); 2 bad usage or invalid input; 130 interrupted.
+    fahv trim [--V 7710 --h 85000]          level-flight trim and linearization
+    fahv simulate SCENARIO                  one run: case1|case2|case3 or a scenario TOML
+    fahv montecarlo [SCENARIO] --runs 200   Case 2: the eq (4) Monte-Carlo
+    fahv compare [SCENARIO]                 Case 3: four controllers at dt and dt/2
+    fahv reproduce --out results            the whole paper: figures, report.md, report.html
+
+Every command takes --json (machine-readable metrics on stdout) and most take --out DIR
+(figures as PNG, arrays via fahv.export). Progress goes to stderr.
+
+Exit codes: 0 success; 1 a run finished but failed (diverged, left the envelope, a
+Monte-Carlo run failed); 2 bad usage or invalid input (unknown name, malformed scenario
+file, no trim); 130 interrupted (Ctrl-C).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
-from typing import Optional, Sequence
+from pathlib import Path
+from typing import Any, Optional, Sequence
 
 import numpy as np
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
 
+EXIT_CODES_HELP = ("exit codes: 0 ok; 1 a run failed (diverged, left the envelope); "
+                   "2 usage error or invalid input; 130 interrupted")
+
+
+def _say(msg: str) -> None:
+    print(f"fahv: {msg}", file=sys.stderr, flush=True)
+
+
+def _clean(v: Any) -> Any:
+    if isinstance(v, dict):
+        return {str(k): _clean(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_clean(x) for x in v]
+    if isinstance(v, np.ndarray):
+        return _clean(v.tolist())
+    if isinstance(v, (float, np.floating)):
+        return float(v) if math.isfinite(float(v)) else None
+    if isinstance(v, np.integer):
+        return int(v)
+    if isinstance(v, np.bool_):
+        return bool(v)
+    return v
+
+
+def _print_json(obj: Any) -> None:
+    print(json.dumps(_clean(obj), indent=2))
+
+
+def _agg() -> None:
+    import matplotlib
+
+    if "matplotlib.pyplot" not in sys.modules:
+        matplotlib.use("Agg")
+
+
+def _savefig(fig, path: Path) -> Path:
+    import matplotlib.pyplot as plt
+
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _outdir(path: str) -> Path:
+    p = Path(path)
+    p.mkdir(parents=True, exist_ok=True)
+    return p
+
+
+# ---- scenario selection -----------------------------------------------------------------
+
+def _load(spec: str, args) -> tuple:
+    """(Scenario, ScenarioFile or None) from a case name or a TOML path, with overrides."""
+    from . import scenarios
+    from .scenario_file import load
+
+    sf = None
+    if spec.endswith(".toml") or Path(spec).is_file():
+        sf = load(spec)
+        sc = sf.scenario
+        if getattr(args, "vehicle", None):
+            sc.vehicle = args.vehicle
+    else:
+        sc = scenarios.get(spec, getattr(args, "vehicle", None) or "parker2007")
+    for name in ("controller", "dt", "duration", "record_every"):
+        v = getattr(args, name, None)
+        if v is not None:
+            setattr(sc, name, v)
+    return sc, sf
+
+
+def _add_overrides(p: argparse.ArgumentParser, controller: bool = True) -> None:
+    p.add_argument("--vehicle", help="shipped vehicle name or vehicle TOML path (default: the scenario's)")
+    if controller:
+        p.add_argument("--controller", help="hosm_smdo | hosm | smc_sign | smc_sat (default: the scenario's)")
+    p.add_argument("--dt", type=float, help="integration step, s (default: the scenario's, 0.001)")
+    p.add_argument("--duration", type=float, help="simulated time, s (default: the scenario's, 300)")
+    p.add_argument("--json", action="store_true", help="print machine-readable metrics on stdout")
+    p.add_argument("--out", metavar="DIR", help="write figures (PNG) and arrays into DIR")
+
+
+# ---- commands ---------------------------------------------------------------------------
 
 def _trim(args) -> int:
     import fahv
@@ -23,7 +117,7 @@ def _trim(args) -> int:
     lin = fahv.linearize(args.vehicle, t.state, t.inputs)
     ev = lin.eigenvalues
     if args.json:
-        print(json.dumps({"trim": t.as_dict(), "eigenvalues": [[float(e.real), float(e.imag)] for e in ev]}, indent=2))
+        _print_json({"trim": t.as_dict(), "eigenvalues": [[float(e.real), float(e.imag)] for e in ev]})
         return EXIT_OK
     print(f"Level-flight trim of {t.vehicle} at V = {t.V:g} ft/s, h = {t.h:g} ft (Newton, {t.iterations} iterations)")
     print(f"  {'alpha':<10}{np.degrees(t.alpha):>14.6f} deg")
@@ -39,28 +133,279 @@ def _trim(args) -> int:
     return EXIT_OK
 
 
+def _print_metrics(metrics: dict, indent: str = "  ") -> None:
+    from .report import METRIC_INFO, _fmt
+
+    for k, v in metrics.items():
+        unit = METRIC_INFO.get(k, ("",))[0]
+        print(f"{indent}{k:<22}{_fmt(v):>12} {unit}")
+
+
+def _warn_windows(sc) -> None:
+    if sc.duration <= sc.tracking_from or sc.duration <= sc.chatter_from:
+        _say(f"note: duration {sc.duration:g} s <= tracking_from ({sc.tracking_from:g} s) or chatter_from "
+             f"({sc.chatter_from:g} s): the *_after, tv_*, hp_rms_* and max_step_* metrics cover an empty window")
+
+
+def _simulate(args) -> int:
+    import fahv
+    from .export import export
+    from .scenario_file import dumps
+
+    sc, _ = _load(args.scenario, args)
+    _warn_windows(sc)
+    _say(f"simulating {sc.name}: {sc.controller} on {sc.vehicle if isinstance(sc.vehicle, str) else sc.vehicle.name}, "
+         f"{sc.duration:g} s at dt = {sc.dt:g} s")
+    res = fahv.simulate(sc)
+    written = []
+    if args.out:
+        _agg()
+        out = _outdir(args.out)
+        for fmt in args.format:
+            written.append(export(res, out / f"{sc.name}.{fmt}", fmt))
+        (out / f"{sc.name}.scenario.toml").write_text(dumps(sc), encoding="utf-8")
+        written.append(out / f"{sc.name}.scenario.toml")
+        if not args.no_figures:
+            for suffix, make in (("tracking", res.plot), ("flight_states", res.plot_flight_states),
+                                 ("elastic", res.plot_elastic), ("sliding", res.plot_sliding)):
+                written.append(_savefig(make(), out / f"{sc.name}_{suffix}.png"))
+        _say(f"wrote {len(written)} files to {out}")
+    if args.json:
+        _print_json({"scenario": sc.name, "success": res.success, "message": res.message, "t_end": res.t_end,
+                     "wall_time": res.wall_time, "metrics": res.metrics, "files": [str(p) for p in written]})
+    else:
+        print(f"{sc.name}: {'ok' if res.success else 'FAILED'} ({res.message}), t_end = {res.t_end:g} s, "
+              f"wall time {res.wall_time:.2f} s")
+        _print_metrics(res.metrics)
+    return EXIT_OK if res.success else EXIT_FAILED
+
+
+def _write_summary_csv(rows: list, path: Path) -> Path:
+    import csv
+
+    keys: list = []
+    for r in rows:
+        keys += [k for k in r if k not in keys]
+    with open(path, "w", newline="", encoding="utf-8") as f:
+        w = csv.DictWriter(f, fieldnames=keys)
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: (repr(float(v)) if isinstance(v, (float, np.floating)) else v) for k, v in r.items()})
+    return path
+
+
+def _montecarlo(args) -> int:
+    from .montecarlo import monte_carlo
+
+    sc, sf = _load(args.scenario, args)
+    _warn_windows(sc)
+    mc = dict(sf.montecarlo) if sf is not None else {}
+    runs = args.runs if args.runs is not None else mc.get("runs", 200)
+    seed = args.seed if args.seed is not None else mc.get("seed", 0)
+    workers = args.workers if args.workers is not None else mc.get("workers")
+    record_every = mc.get("record_every", 100)
+    _say(f"Monte-Carlo {sc.name}: {runs} runs of {sc.duration:g} s, seed {seed}")
+    last = [0]
+
+    def progress(done, total):
+        step = max(1, total // 10)
+        if done - last[0] >= step or done == total:
+            last[0] = done
+            _say(f"{done}/{total} runs")
+
+    camp = monte_carlo(sc, runs=runs, seed=seed, workers=workers, progress=progress, record_every=record_every)
+    written = []
+    if args.out:
+        _agg()
+        out = _outdir(args.out)
+        written.append(_write_summary_csv(camp.summary, out / "summary.csv"))
+        tr = camp.traces
+        np.savez_compressed(out / "traces.npz", time=camp.time, **tr)
+        written.append(out / "traces.npz")
+        written.append(_savefig(camp.plot(), out / "montecarlo.png"))
+        written.append(_savefig(camp.plot_histograms(), out / "histograms.png"))
+        _say(f"wrote {len(written)} files to {out}")
+    worst = camp.worst()
+    failures = [{"run": r["run"], "message": r["message"]} for r in camp.summary if not r["success"]]
+    if args.json:
+        _print_json({"scenario": sc.name, "runs": camp.runs, "n_success": camp.n_success, "seed": seed,
+                     "wall_time": camp.wall_time, "worst": worst, "failures": failures,
+                     "summary": camp.summary, "files": [str(p) for p in written]})
+    else:
+        print(f"{sc.name}: {camp.n_success}/{camp.runs} runs succeeded in {camp.wall_time:.1f} s (seed {seed})")
+        from .report import METRIC_INFO, _fmt
+        for k in ("max_abs_err_V_after", "max_abs_err_h_after", "final_abs_err_V", "final_abs_err_h", "max_abs_alpha"):
+            if k in worst:
+                print(f"  worst {k:<22}{_fmt(worst[k]['value']):>12} {METRIC_INFO.get(k, ('',))[0]:<6} (run {worst[k]['run']})")
+        for f in failures[:10]:
+            print(f"  run {f['run']} failed: {f['message']}")
+    return EXIT_OK if camp.n_success == camp.runs else EXIT_FAILED
+
+
+def _compare(args) -> int:
+    import fahv
+
+    sc, sf = _load(args.scenario, args)
+    _warn_windows(sc)
+    cfg = dict(sf.compare) if sf is not None else {}
+    controllers = tuple(args.controllers.split(",")) if args.controllers else cfg.get(
+        "controllers", ("hosm_smdo", "hosm", "smc_sign", "smc_sat"))
+    dts = tuple(float(x) for x in args.dts.split(",")) if args.dts else cfg.get("dts")
+    if dts is not None and any(not d > 0 for d in dts):
+        raise fahv.InvalidInputError(f"dts: every step must be > 0, got {list(dts)}")
+    _say(f"comparing {', '.join(controllers)} on {sc.name} at dt = "
+         f"{', '.join(f'{d:g}' for d in (dts or (sc.dt, sc.dt / 2)))} s")
+    cmp = fahv.compare(sc, controllers=controllers, dts=dts)
+    written = []
+    if args.out:
+        _agg()
+        out = _outdir(args.out)
+        written.append(_write_summary_csv(cmp.table, out / "comparison.csv"))
+        (out / "comparison.md").write_text(cmp.markdown_table() + "\n", encoding="utf-8")
+        written.append(out / "comparison.md")
+        written.append(_savefig(cmp.plot(), out / "comparison.png"))
+        _say(f"wrote {len(written)} files to {out}")
+    ok = all(r.success for r in cmp.results.values())
+    if args.json:
+        _print_json({"scenario": sc.name, "controllers": list(cmp.controllers), "dts": list(cmp.dts),
+                     "success": ok, "table": cmp.table, "files": [str(p) for p in written]})
+    else:
+        print(cmp.markdown_table())
+        for (c, dt), r in cmp.results.items():
+            if not r.success:
+                print(f"{c} at dt = {dt:g}: FAILED ({r.message})")
+    return EXIT_OK if ok else EXIT_FAILED
+
+
+def _reproduce(args) -> int:
+    from . import report
+
+    if args.runs < 1:
+        raise _usage(f"--runs: must be >= 1, got {args.runs}")
+    if args.duration is not None and not args.duration > 0:
+        raise _usage(f"--duration: must be > 0, got {args.duration}")
+    rep = report.run(vehicle=args.vehicle, runs=args.runs, seed=args.seed, duration=args.duration,
+                     workers=args.workers, progress=_say)
+    paths = report.write(rep, args.out, progress=_say)
+    if args.json:
+        m = rep.metrics()
+        m["case2"].pop("summary", None)
+        m["files"] = {k: str(v) for k, v in paths.items()}
+        _print_json(m)
+    else:
+        print(f"Report: {paths['report.html']} (and {paths['report.md'].name}, {len(paths) - 3} figures)")
+        c1 = rep.case1.metrics
+        print(f"  case 1: {'ok' if rep.case1.success else 'FAILED'}; max |V - V_d| after "
+              f"{rep.case1.scenario.tracking_from:g} s = {c1['max_abs_err_V_after']:.3g} ft/s, "
+              f"max |h - h_d| = {c1['max_abs_err_h_after']:.3g} ft")
+        print(f"  case 2: {rep.campaign.n_success}/{rep.campaign.runs} Monte-Carlo runs finished")
+        bad = [f"{c}@{dt:g}" for (c, dt), r in rep.comparison.results.items() if not r.success]
+        print(f"  case 3: {len(rep.comparison.results) - len(bad)}/{len(rep.comparison.results)} comparison runs finished"
+              + (f" (failed: {', '.join(bad)})" if bad else ""))
+    return EXIT_OK if rep.success else EXIT_FAILED
+
+
+class _UsageError(Exception):
+    pass
+
+
+def _usage(msg: str) -> _UsageError:
+    return _UsageError(msg)
+
+
+# ---- parser -----------------------------------------------------------------------------
+
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="fahv", description=__doc__.split("\n")[0])
-    sub = p.add_subparsers(dest="command", required=True)
-    t = sub.add_parser("trim", help="level-flight trim and linearization at (V, h)")
+    p = argparse.ArgumentParser(prog="fahv", description="Simulation and continuous HOSM control of a flexible "
+                                "air-breathing hypersonic vehicle (Wang et al., ISA Trans. 2014).",
+                                epilog=EXIT_CODES_HELP)
+    from . import __version__
+    p.add_argument("--version", action="version", version=f"fahv {__version__}")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    t = sub.add_parser("trim", help="level-flight trim and linearization at (V, h)", epilog=EXIT_CODES_HELP)
     t.add_argument("--vehicle", default="parker2007", help="shipped vehicle name or path to a vehicle TOML")
     t.add_argument("--V", type=float, default=7710.0, help="speed, ft/s (default 7710)")
     t.add_argument("--h", type=float, default=85000.0, help="altitude, ft (default 85000)")
     t.add_argument("--json", action="store_true", help="machine-readable output")
     t.set_defaults(func=_trim)
+
+    s = sub.add_parser("simulate", help="one closed-loop run of a case or a scenario file",
+                       description="Run one scenario: a paper case (case1, case2, case3) or a scenario TOML "
+                                   "(see scenarios/*.toml and docs/api-guide.md).", epilog=EXIT_CODES_HELP)
+    s.add_argument("scenario", metavar="SCENARIO", help="case1 | case2 | case3 | path/to/scenario.toml")
+    _add_overrides(s)
+    s.add_argument("--record-every", dest="record_every", type=int, help="keep every n-th sample (default 10)")
+    s.add_argument("--format", type=lambda v: [x for x in v.split(",") if x], default=["csv", "npz"],
+                   help="with --out: comma-separated export formats among csv, npz, parquet, mat (default csv,npz)")
+    s.add_argument("--no-figures", action="store_true", help="with --out: write no PNG figures")
+    s.set_defaults(func=_simulate)
+
+    m = sub.add_parser("montecarlo", help="Monte-Carlo under the eq (4) uncertainty (Case 2, Fig 5)",
+                       description="Run a scenario many times with C_L, C_D, C_M, C_T multiplied by draws from "
+                                   "U[0.9, 1.1]. Exit code 1 when any run failed.", epilog=EXIT_CODES_HELP)
+    m.add_argument("scenario", metavar="SCENARIO", nargs="?", default="case2",
+                   help="case1 | case2 | case3 | path/to/scenario.toml (default case2)")
+    _add_overrides(m)
+    m.add_argument("--runs", type=int, help="number of runs (default 200 or the file's [montecarlo] runs)")
+    m.add_argument("--seed", type=int, help="random seed (default 0)")
+    m.add_argument("--workers", type=int, help="threads (default: all cores)")
+    m.set_defaults(func=_montecarlo)
+
+    c = sub.add_parser("compare", help="controllers side by side at dt and dt/2 (Case 3, Fig 6)",
+                       description="Run several controllers on the same scenario at several step sizes and "
+                                   "tabulate tracking and chattering metrics.", epilog=EXIT_CODES_HELP)
+    c.add_argument("scenario", metavar="SCENARIO", nargs="?", default="case3",
+                   help="case1 | case2 | case3 | path/to/scenario.toml (default case3)")
+    _add_overrides(c, controller=False)
+    c.add_argument("--controllers", help="comma-separated (default hosm_smdo,hosm,smc_sign,smc_sat)")
+    c.add_argument("--dts", help="comma-separated step sizes, s (default: dt and dt/2)")
+    c.set_defaults(func=_compare)
+
+    r = sub.add_parser("reproduce", help="the whole paper: Cases 1-3, every figure, report.md and report.html",
+                       description="Run Case 1 (Figs 2-4), the Case 2 Monte-Carlo (Fig 5) and the Case 3 comparison "
+                                   "(Fig 6, four controllers at dt and dt/2); write the figures (PNG), report.md, "
+                                   "a self-contained report.html and metrics.json into --out. Progress on stderr.",
+                       epilog=EXIT_CODES_HELP)
+    r.add_argument("--out", default="results", metavar="DIR", help="output folder (default: results)")
+    r.add_argument("--runs", type=int, default=200, help="Monte-Carlo runs (default 200, as the paper)")
+    r.add_argument("--vehicle", default="parker2007", help="vehicle name or file (default parker2007)")
+    r.add_argument("--seed", type=int, default=0, help="Monte-Carlo seed (default 0)")
+    r.add_argument("--workers", type=int, help="Monte-Carlo threads (default: all cores)")
+    r.add_argument("--duration", type=float,
+                   help="shorten every case to this many seconds (quick checks; the paper's is 300)")
+    r.add_argument("--json", action="store_true", help="print the report's metrics as JSON on stdout")
+    r.set_defaults(func=_reproduce)
     return p
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
-    from .errors import FahvError
+    from .errors import FahvError, InvalidInputError, TrimError, VehicleFileError
+    from .montecarlo import CampaignInterrupted
 
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as e:  # --help (0) or a usage error (2)
+        return int(e.code) if isinstance(e.code, int) else EXIT_USAGE
     try:
         return args.func(args)
-    except FahvError as e:
-        print(f"fahv: error: {e}", file=sys.stderr)
+    except (InvalidInputError, VehicleFileError, TrimError, _UsageError) as e:
+        print(f"fahv {args.command}: error: {e}", file=sys.stderr)
         return EXIT_USAGE
-    except KeyboardInterrupt:
+    except FahvError as e:
+        print(f"fahv {args.command}: error: {type(e).__name__}: {e}", file=sys.stderr)
+        return EXIT_FAILED
+    except OSError as e:
+        print(f"fahv {args.command}: error: {e}", file=sys.stderr)
+        return EXIT_USAGE
+    except BrokenPipeError:  # `fahv ... | head`: the reader went away
+        try:
+            sys.stdout = open(__import__("os").devnull, "w")
+        except OSError:
+            pass
+        return EXIT_OK
+    except (KeyboardInterrupt, CampaignInterrupted):
         print("fahv: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
 
