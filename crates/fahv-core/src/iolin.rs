@@ -81,8 +81,10 @@ pub fn taylor(v: &Vehicle, x0: &[f64; ND], u: [f64; 2], lift: ElevatorLift) -> [
     c
 }
 
-/// f, B and the lower derivatives at design state `x`.
-pub fn io_linearization(v: &Vehicle, x: &[f64; ND], lift: ElevatorLift) -> IoLinearization {
+/// f, B and the lower derivatives at design state `x`, by the generic route: four passes of
+/// [`Jet`] arithmetic over [`design_rhs`] and dual numbers over the force model. Kept as the
+/// reference that [`io_linearization`] is checked against.
+pub fn io_linearization_generic(v: &Vehicle, x: &[f64; ND], lift: ElevatorLift) -> IoLinearization {
     let c = taylor(v, x, [0.0, 0.0], lift);
     let b = decoupling_matrix(v, x, lift);
     IoLinearization {
@@ -94,6 +96,134 @@ pub fn io_linearization(v: &Vehicle, x: &[f64; ND], lift: ElevatorLift) -> IoLin
         h_ddot: 2.0 * c[4][2],
         h_dddot: 6.0 * c[4][3],
     }
+}
+
+/// f, B and the lower derivatives at design state `x` (the controller's hot path).
+///
+/// The same Taylor-mode computation as [`io_linearization_generic`], written out once on the
+/// design model's equations (those of `plant::forces` and `plant::rigid_rates` with the
+/// elastic states at zero and u = 0): every intermediate keeps its coefficient array and
+/// pass k computes only coefficient k of each (`num::series`). This costs about a quarter
+/// of the arithmetic of four generic passes, and one exp and two sin_cos in libm instead of
+/// four and eight. The last pass computes only what the fourth derivative of h needs, and B
+/// reuses qbar and the sines and cosines of order 0. The operations run in the same order
+/// as the generic jets' (the tests check the agreement).
+#[allow(unused_assignments)] // the last pass skips what the output does not need
+pub fn io_linearization(v: &Vehicle, x: &[f64; ND], lift: ElevatorLift) -> IoLinearization {
+    use crate::num::series::{div, exp, mul, sin_cos};
+    const N: usize = 5;
+    type S = [f64; N];
+    let st = |i: usize| -> S {
+        let mut a = [0.0; N];
+        a[0] = x[i];
+        a
+    };
+    let (mut vel, mut gam, mut al, mut q, mut h, mut phi, mut phid) = (st(0), st(1), st(2), st(3), st(4), st(5), st(6));
+    // Elevator lift and drag held at a constant deflection: constants added at order 0.
+    let frozen = match lift {
+        ElevatorLift::Removed => None,
+        ElevatorLift::Frozen(de) => {
+            let dc = de * v.k_ec;
+            Some(([de * v.cl_de, dc * v.cl_dc], [de * (de * v.cd_de2 + v.cd_de), dc * (dc * v.cd_dc2 + v.cd_dc)]))
+        }
+    };
+    let z: S = [0.0; N];
+    let (mut arg, mut e, mut rho, mut rv, mut qb, mut a2, mut cl, mut cd, mut cm) = (z, z, z, z, z, z, z, z, z);
+    let (mut c0, mut c1, mut c2, mut c3, mut p1, mut p2, mut tp, mut thr) = (z, z, z, z, z, z, z, z);
+    let (mut qs, mut sa, mut ca, mut sg, mut cg, mut gd) = (z, z, z, z, z, z);
+    let (inv_m, inv_iyy, inv_v) = (1.0 / v.m, 1.0 / v.iyy, 1.0 / x[0]);
+    let (c_act_d, c_act) = (2.0 * v.zeta_n * v.omega_n, v.omega_n * v.omega_n);
+    let mut vdot2 = 0.0;
+    // Pass k, with k a literal so that every inner sum is unrolled.
+    macro_rules! pass {
+        ($k:literal) => {{
+        let k: usize = $k;
+        let first = k == 0;
+        let at0 = |c: f64| if first { c } else { 0.0 };
+        arg[k] = (if first { h[0] + (-v.h0) } else { h[k] }) * (-1.0 / v.hs);
+        e[k] = exp(&arg, &e, k);
+        rho[k] = e[k] * v.rho0;
+        rv[k] = mul(&rho, &vel, k);
+        qb[k] = mul(&rv, &vel, k) * 0.5;
+        a2[k] = mul(&al, &al, k);
+        cl[k] = al[k] * v.cl_alpha + at0(v.cl_0);
+        cd[k] = a2[k] * v.cd_alpha2 + al[k] * v.cd_alpha + at0(v.cd_0);
+        if let (true, Some((cl_s, cd_s))) = (first, frozen) {
+            cl[0] = cl[0] + cl_s[0] + cl_s[1];
+            cd[0] = cd[0] + cd_s[0] + cd_s[1];
+        }
+        cm[k] = a2[k] * v.cm_alpha2 + al[k] * v.cm_alpha + at0(v.cm_0);
+        c0[k] = phi[k] * v.ct_phi[0] + at0(v.ct[0]);
+        c1[k] = phi[k] * v.ct_phi[1] + at0(v.ct[1]);
+        c2[k] = phi[k] * v.ct_phi[2] + at0(v.ct[2]);
+        c3[k] = phi[k] * v.ct_phi[3] + at0(v.ct[3]);
+        p1[k] = mul(&c0, &al, k) + c1[k];
+        p2[k] = mul(&p1, &al, k) + c2[k];
+        tp[k] = mul(&p2, &al, k) + c3[k];
+        thr[k] = if v.thrust_scales_with_qbar { mul(&qb, &tp, k) } else { tp[k] };
+        qs[k] = qb[k] * v.s;
+        let (lf, dg) = (mul(&qs, &cl, k), mul(&qs, &cd, k));
+        (sa[k], ca[k]) = sin_cos(&al, &sa, &ca, k);
+        (sg[k], cg[k]) = sin_cos(&gam, &sg, &cg, k);
+        let vdot = (mul(&thr, &ca, k) - dg) * inv_m - sg[k] * v.g;
+        let gn = (lf + mul(&thr, &sa, k)) * inv_m - cg[k] * v.g;
+        gd[k] = div(gn, &vel, &gd, inv_v, k);
+        let r = (k + 1) as f64;
+        vel[k + 1] = vdot / r;
+        gam[k + 1] = gd[k] / r;
+        h[k + 1] = mul(&vel, &sg, k) / r;
+        if k < 2 {
+            // alpha, Q, phi, phi' beyond order 2 do not reach V''' or h''''.
+            let mo = thr[k] * v.z_t + mul(&qs, &cm, k) * v.cbar;
+            al[k + 1] = (q[k] - gd[k]) / r;
+            q[k + 1] = mo * inv_iyy / r;
+            phi[k + 1] = phid[k] / r;
+            phid[k + 1] = -(phid[k] * c_act_d + phi[k] * c_act) / r;
+        } else {
+            vdot2 = vdot;
+        }
+        }};
+    }
+    pass!(0);
+    pass!(1);
+    pass!(2);
+    // Order 3: only h' = V sin(gamma) is needed, for h''''.
+    sg[3] = sin_cos(&gam, &sg, &cg, 3).0;
+    let h4 = mul(&vel, &sg, 3) / 4.0;
+    let b = decoupling_from(v, x, qb[0], [sa[0], ca[0]], [sg[0], cg[0]]);
+    IoLinearization {
+        f: [6.0 * (vdot2 / 3.0), 24.0 * h4],
+        b,
+        v_dot: vel[1],
+        v_ddot: 2.0 * vel[2],
+        h_dot: h[1],
+        h_ddot: 2.0 * h[2],
+        h_dddot: 6.0 * h[3],
+    }
+}
+
+/// [`decoupling_matrix`] from the dynamic pressure and the sines and cosines already known.
+/// The elevator's frozen lift and drag do not depend on alpha or phi, so B does not see them.
+#[inline(always)]
+fn decoupling_from(v: &Vehicle, x: &[f64; ND], qbar: f64, sca: [f64; 2], scg: [f64; 2]) -> [[f64; 2]; 2] {
+    let tpd = crate::plant::thrust_poly(v, Dual::<2>::var(x[2], 0), Dual::<2>::var(x[5], 1));
+    let (t, t_a, t_phi) = if v.thrust_scales_with_qbar {
+        (qbar * tpd.v, qbar * tpd.d[0], qbar * tpd.d[1])
+    } else {
+        (tpd.v, tpd.d[0], tpd.d[1])
+    };
+    let qs = qbar * v.s;
+    let d_a = qs * ((x[2] + x[2]) * v.cd_alpha2 + v.cd_alpha);
+    let l_a = qs * v.cl_alpha;
+    let ([sa, ca], [sg, cg]) = (sca, scg);
+    let m = v.m;
+    let g_phi = v.omega_n * v.omega_n;
+    let g_q = qbar * v.s * v.cbar * (v.cm_de + v.k_ec * v.cm_dc) / v.iyy;
+    let dv_dphid = t_phi * ca / m;
+    let dv_da = (t_a * ca - t * sa - d_a) / m;
+    let dh_dphid = sg * dv_dphid + cg * t_phi * sa / m;
+    let dh_dq = sg * dv_da + cg * (l_a + t_a * sa + t * ca) / m;
+    [[g_phi * dv_dphid, g_q * dv_da], [g_phi * dh_dphid, g_q * dh_dq]]
 }
 
 /// B = [[L_g1 L_f^2 V, L_g2 L_f^2 V], [L_g1 L_f^3 h, L_g2 L_f^3 h]].
@@ -218,6 +348,49 @@ mod tests {
         let hdddd = io.f[1] + io.b[1][0] * u[0] + io.b[1][1] * u[1];
         assert!((fd_v - vddd).abs() < 1e-5 * vddd.abs(), "V''': fd {fd_v} vs {vddd}");
         assert!((fd_h - hdddd).abs() < 1e-5 * hdddd.abs(), "h'''': fd {fd_h} vs {hdddd}");
+    }
+
+    /// The hot path against the generic four-pass jets and the dual-number B, over a box of
+    /// off-trim states, both lift treatments and both shipped vehicles (one of them with
+    /// qbar-scaled thrust and a canard).
+    #[test]
+    fn fast_path_matches_the_generic_jets() {
+        let derived = Vehicle::from_toml_str(include_str!("../../../python/fahv/vehicles/fahv-derived.toml"), "fahv-derived.toml").unwrap();
+        let mut seed = 0x2545f4914f6cdd1du64;
+        let mut unif = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let mut worst = 0.0f64;
+        for v in [Vehicle::parker2007(), derived] {
+            for _ in 0..200 {
+                let x = [
+                    7700.0 + 600.0 * unif(),
+                    0.03 * unif(),
+                    0.03 + 0.05 * unif(),
+                    0.02 * unif(),
+                    85000.0 + 8000.0 * unif(),
+                    0.4 + 0.3 * unif(),
+                    0.5 * unif(),
+                ];
+                for lift in [ElevatorLift::Removed, ElevatorLift::Frozen(0.3 * unif())] {
+                    let (a, b) = (io_linearization(&v, &x, lift), io_linearization_generic(&v, &x, lift));
+                    let pairs = [
+                        (a.f[0], b.f[0]), (a.f[1], b.f[1]), (a.v_dot, b.v_dot), (a.v_ddot, b.v_ddot),
+                        (a.h_dot, b.h_dot), (a.h_ddot, b.h_ddot), (a.h_dddot, b.h_dddot),
+                        (a.b[0][0], b.b[0][0]), (a.b[0][1], b.b[0][1]), (a.b[1][0], b.b[1][0]), (a.b[1][1], b.b[1][1]),
+                    ];
+                    for (i, (p, r)) in pairs.into_iter().enumerate() {
+                        let err = (p - r).abs() / r.abs().max(1e-300);
+                        worst = worst.max(err);
+                        assert!(err < 1e-12, "{} {x:?} {lift:?} item {i}: {p} vs {r}", v.name);
+                    }
+                }
+            }
+        }
+        eprintln!("fast vs generic io_linearization: worst relative difference {worst:.2e}");
     }
 
     #[test]

@@ -278,6 +278,61 @@ impl<const N: usize> Scalar for Jet<N> {
     }
 }
 
+/// Order-by-order Taylor arithmetic on plain coefficient arrays: each function returns
+/// coefficient `k` of a result from coefficients `0..=k` of its operands (and `0..k` of the
+/// result itself). An evaluation that needs orders 0..=K then costs one pass with
+/// O(K^2 / 2) work per product, instead of K passes of [`Jet`] arithmetic. The sums run in
+/// the same order as [`Jet`]'s, so both give the same bits.
+pub mod series {
+    /// Coefficient k of a * b.
+    #[inline(always)]
+    pub fn mul<const N: usize>(a: &[f64; N], b: &[f64; N], k: usize) -> f64 {
+        let mut s = 0.0;
+        for i in 0..=k {
+            s += a[i] * b[k - i];
+        }
+        s
+    }
+
+    /// Coefficient k of q = a / b, given a_k, b and q_0..q_{k-1}; `inv` = 1 / b_0.
+    #[inline(always)]
+    pub fn div<const N: usize>(a_k: f64, b: &[f64; N], q: &[f64; N], inv: f64, k: usize) -> f64 {
+        let mut s = a_k;
+        for i in 1..=k {
+            s -= b[i] * q[k - i];
+        }
+        s * inv
+    }
+
+    /// Coefficient k of e = exp(a), given e_0..e_{k-1}.
+    #[inline(always)]
+    pub fn exp<const N: usize>(a: &[f64; N], e: &[f64; N], k: usize) -> f64 {
+        if k == 0 {
+            return a[0].exp();
+        }
+        let mut s = 0.0;
+        for j in 1..=k {
+            s += j as f64 * a[j] * e[k - j];
+        }
+        s / k as f64
+    }
+
+    /// Coefficient k of (sin a, cos a), given both up to k - 1.
+    #[inline(always)]
+    pub fn sin_cos<const N: usize>(a: &[f64; N], s: &[f64; N], c: &[f64; N], k: usize) -> (f64, f64) {
+        if k == 0 {
+            return a[0].sin_cos();
+        }
+        let (mut ss, mut cc) = (0.0, 0.0);
+        for j in 1..=k {
+            let ja = j as f64 * a[j];
+            ss += ja * c[k - j];
+            cc -= ja * s[k - j];
+        }
+        (ss / k as f64, cc / k as f64)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
