@@ -36,7 +36,10 @@ ENVELOPE = {
     "h": (80000.0, 95000.0),
     "alpha": (-2.0, 6.0),
     "de": (-10.0, 20.0),
-    "dc": (-10.0, 10.0),
+    # canard: the plant gangs dc = k_ec*de (k_ec = -CL_de/CL_dc, about -2 for this fit), so
+    # dc must cover k_ec*de for de in about [-5, 15] deg (trim and the Cases); with the
+    # earlier +-10 deg the ganged trim (dc ~ -19 deg) was an extrapolation of the fit
+    "dc": (-30.0, 10.0),
     "phi": (0.05, 0.45),
     "eta1": (-1.0, 1.0),
     "eta2": (-0.3, 0.3),
@@ -428,6 +431,288 @@ def validate(derived_path=OUT):
     return lines
 
 
+# ----------------------------------------------------------------------------- report
+#
+# The validation tables and the Cases table of docs/physics-model.md are generated here from
+# the Rust plant (fahv.trim, fahv.linearize, fahv.simulate), whose equations are the
+# reference semantics of a vehicle file (canard ganged as dc = k_ec*de in lift, drag, moment
+# and N_i; N_i = qbar*(...); M = z_T*T + qbar*S*cbar*C_M; thrust law of the file).
+# tests/test_derived_cases.py checks that the doc's blocks equal this output.
+
+DOC = ROOT / "docs" / "physics-model.md"
+FIG_DIR = ROOT / "docs" / "figures"
+H8 = 85000.0
+CASE_KEYS = ("max_abs_err_V_after", "max_abs_err_h_after", "final_abs_err_V", "final_abs_err_h",
+             "tv_delta_e")
+BOUNDS = {"max_abs_err_V_after": 0.05, "max_abs_err_h_after": 1.0,
+          "final_abs_err_V": 1e-3, "final_abs_err_h": 1e-2}        # issue 4 (HOSM issue)
+_ZERO3 = [0.0, 0.0, 0.0]
+RIGID_OVERRIDES = {**{k: _ZERO3 for k in ("CL_eta", "CD_eta", "CM_eta", "CT_eta", "N_alpha2",
+                                         "N_alpha", "N_de", "N_dc", "N_0")},
+                   "N_eta": [_ZERO3, _ZERO3, _ZERO3]}
+
+
+def v_mach8():
+    return 8.0 * load_physics().gasdynamics.atmosphere(H8).a
+
+
+def variant(overrides, name, path=OUT):
+    """A fahv.Vehicle from the vehicle file with some coefficient values replaced."""
+    import re
+    import fahv
+    s = Path(path).read_text().replace('name = "fahv-derived"', f'name = "{name}"')
+    for k, val in overrides.items():
+        pat = re.compile(rf"^({re.escape(k)}\s*=\s*\{{ value = )(.*?)(, units)", re.M)
+        if len(pat.findall(s)) != 1:
+            raise KeyError(k)
+        s = pat.sub(lambda m: m.group(1) + _fmt(val) + m.group(3), s)
+    return fahv.Vehicle.from_toml(s, f"<{name}>")
+
+
+def truth_trim(V, h, k_ec, x0=(0.05, 0.1, 0.3)):
+    """Rigid level-flight trim of the fahv.physics truth model itself, canard ganged
+    dc = k_ec*de like the plant; Newton with a central-difference Jacobian."""
+    P = load_physics()
+    model = P.TruthModel()
+    m = model.v.mass
+
+    def res(x):
+        a, de, phi = x
+        e = model.evaluate(V, h, a, Q=0.0, phi=phi, de=de, dc=k_ec * de, eta=np.zeros(3))
+        return np.array([(e.T * math.cos(a) - e.D) / 1e3, (e.L + e.T * math.sin(a) - m * G) / 1e3,
+                         e.M / 1e4]), e
+
+    x = np.array(x0, float)
+    for _ in range(30):
+        f, _e = res(x)
+        J = np.empty((3, 3))
+        for j in range(3):
+            dx = np.zeros(3)
+            dx[j] = 1e-6
+            J[:, j] = (res(x + dx)[0] - res(x - dx)[0]) / 2e-6
+        step = np.linalg.solve(J, f)
+        x = x - step
+        if np.max(np.abs(step)) < 1e-10:
+            break
+    f, e = res(x)
+    return x, e, float(np.max(np.abs(f)))
+
+
+def real_zeros(lin, inp=1, out=1, limit=1e3):
+    """Finite real transmission zeros of input `inp` -> output `out` of a fahv.Linearization
+    (generalized eigenvalues of the Rosenbrock pencil), |z| < limit."""
+    import scipy.linalg as sla
+    A, b, c = lin.A, lin.B[:, inp], lin.C[out]
+    n = A.shape[0]
+    M = np.block([[A, b[:, None]], [c[None, :], np.zeros((1, 1))]])
+    N = np.zeros((n + 1, n + 1))
+    N[:n, :n] = np.eye(n)
+    z = sla.eigvals(M, N)
+    z = z[np.isfinite(z) & (np.abs(z) < limit) & (np.abs(z.imag) < 1e-9 * np.maximum(1.0, np.abs(z)))]
+    return np.sort(z.real)
+
+
+def _g(x, d=3):
+    return f"{x:.{d}g}"
+
+
+def _zeros_text(z):
+    parts = []
+    for v in z:
+        parts.append(f"≈ 0 ({v:+.4f})" if abs(v) < 0.05 else (f"**{v:+.3f}**" if v > 0 else f"{v:+.3f}"))
+    return ", ".join(parts) if parts else "none"
+
+
+def trim_rows():
+    """(label, fahv.Vehicle or name, V, h) of the trim/linearization tables."""
+    der = tomllib.loads(OUT.read_text())
+    V8 = v_mach8()
+    return der, [
+        ("parker2007 (rigid)", "parker2007", V8, H8),
+        ("**fahv-derived** (canard ganged, flexible: the plant)", "fahv-derived", V8, H8),
+        ("fahv-derived at the Case 1 start", "fahv-derived", 7710.0, 85000.0),
+        ("fahv-derived at the Case 1 end", "fahv-derived", 7810.0, 87000.0),
+        ("fahv-derived, elastic couplings removed (design model)", variant(RIGID_OVERRIDES, "fahv-derived-rigid"), V8, H8),
+        ("fahv-derived, canard locked (k_ec = 0)", variant({"k_ec": 0.0}, "fahv-derived-kec0"), V8, H8),
+    ]
+
+
+def trim_table():
+    import fahv
+    der, rows = trim_rows()
+    k_ec = der["canard"]["k_ec"]["value"]
+    out = ["| model | V (ft/s), h (ft) | α (deg) | Φ | δe (deg) | δc (deg) | η (ft·slug^½) | L/D |",
+           "|---|---|---|---|---|---|---|---|"]
+    lins = []
+    for label, veh, V, h in rows:
+        t = fahv.trim(veh, V, h)
+        vv = fahv.vehicle(veh) if isinstance(veh, str) else veh
+        kk = float(tomllib.loads(vv.text)["canard"]["k_ec"]["value"])
+        f = fahv.Plant(vv).forces(t.state, t.inputs)
+        eta = t.eta
+        etas = "–" if not np.any(eta) else "(" + ", ".join(f"{e:.3f}" for e in eta) + ")"
+        out.append(f"| {label} | {V:.1f}, {h:.0f} | {math.degrees(t.alpha):.3f} | {t.phi:.3f} | "
+                   f"{math.degrees(t.delta_e):.2f} | {math.degrees(kk * t.delta_e):.2f} | {etas} | "
+                   f"{f['L'] / f['D']:.2f} |")
+        lins.append((label, veh, t))
+    x, e, r = truth_trim(v_mach8(), H8, k_ec)
+    out.append(f"| fahv.physics truth model itself, rigid, δc = k_ec δe (numpy Newton) | {v_mach8():.1f}, {H8:.0f} | "
+               f"{math.degrees(x[0]):.3f} | {x[2]:.3f} | {math.degrees(x[1]):.2f} | "
+               f"{math.degrees(k_ec * x[1]):.2f} | – | {e.L / e.D:.2f} |")
+    return "\n".join(out), lins
+
+
+def linear_table(lins):
+    import fahv
+    out = ["| model (at the trim above) | short-period poles (1/s) | first elastic mode (1/s) | δe → h real zeros (1/s) |",
+           "|---|---|---|---|"]
+    for label, veh, t in lins:
+        if "Case 1" in label:
+            continue
+        lin = fahv.linearize(veh, t.state, t.inputs)
+        ev = lin.eigenvalues
+        real = np.sort(ev[np.abs(ev.imag) < 1e-9].real)
+        sp = [real[0], real[-1]]
+        el = ev[(np.abs(ev.imag) > 15) & (np.abs(ev.imag) < 40)]
+        el = el[el.imag > 0]
+        elt = f"{el[0].real:.3f} ± {el[0].imag:.2f}j" if el.size else "–"
+        out.append(f"| {label} | {sp[0]:+.3f}, **{sp[1]:+.3f}** | {elt} | {_zeros_text(real_zeros(lin))} |")
+    return "\n".join(out)
+
+
+def run_cases():
+    """Case 1 (nominal, parker2007 for reference, the 16 corners of eq. 4) and Case 3 on
+    fahv-derived; returns {label: SimulationResult}."""
+    import itertools
+    import fahv
+    res = {"Case 1, parker2007 (reference)": fahv.simulate(fahv.scenarios.case1("parker2007")),
+           "Case 1, fahv-derived": fahv.simulate(fahv.scenarios.case1("fahv-derived"))}
+    for c in itertools.product((0.9, 1.1), repeat=4):
+        sc = fahv.scenarios.case1("fahv-derived")
+        sc.uncertainty = dict(zip(("C_L", "C_D", "C_M", "C_T"), c))
+        res["corner " + ",".join(f"{x:g}" for x in c)] = fahv.simulate(sc)
+    rigid = variant(RIGID_OVERRIDES, "fahv-derived-rigid")
+    res["Case 1, fahv-derived, elastic couplings removed"] = fahv.simulate(fahv.scenarios.case1(rigid))
+    res["Case 3 (smc_sign), fahv-derived"] = fahv.simulate(fahv.scenarios.case3("fahv-derived"))
+    res["Case 3 (smc_sign), fahv-derived, elastic couplings removed"] = fahv.simulate(fahv.scenarios.case3(rigid))
+    res["Case 3 (smc_sign), parker2007 (reference)"] = fahv.simulate(fahv.scenarios.case3("parker2007"))
+    return res
+
+
+def bounds_from(r):
+    """First recorded time from which |V - V_d| <= 0.05 ft/s and |h - h_d| <= 1 ft hold to the end."""
+    e = r.errors
+    bad = (np.abs(e["e_V"]) > BOUNDS["max_abs_err_V_after"]) | (np.abs(e["e_h"]) > BOUNDS["max_abs_err_h_after"])
+    if not bad.any():
+        return float(r.time[0])
+    i = int(np.nonzero(bad)[0][-1])
+    return float(r.time[i + 1]) if i + 1 < r.time.size else math.inf
+
+
+def cases_table(res):
+    head = ("| run | success | max \\|e_V\\| from 30 s (ft/s) | max \\|e_h\\| from 30 s (ft) | "
+            "final \\|e_V\\| (ft/s) | final \\|e_h\\| (ft) | tv δe (rad/s) | 0.05 ft/s & 1 ft hold from t = (s) |")
+    out = [head, "|---|---|---|---|---|---|---|---|",
+           "| issue 4 bound | – | 0.05 | 1 | 0.001 | 0.01 | – | 30 |"]
+
+    def row(label, r):
+        m = r.metrics
+        cells = []
+        for k in CASE_KEYS:
+            txt = _g(m[k])
+            cells.append(f"**{txt}**" if k in BOUNDS and m[k] > BOUNDS[k] else txt)
+        return f"| {label} | {'yes' if r.success else 'no'} | " + " | ".join(cells) + f" | {bounds_from(r):.1f} |"
+
+    corners = {k: v for k, v in res.items() if k.startswith("corner")}
+    for k, r in res.items():
+        if not k.startswith("corner"):
+            out.append(row(k, r))
+    # corners: the worst value of each metric over the 16 corners, and the corner it occurs at
+    cells = []
+    for k in CASE_KEYS:
+        worst = max(corners, key=lambda c: corners[c].metrics[k])
+        v = corners[worst].metrics[k]
+        txt = f"{_g(v)} ({worst[7:]})"
+        cells.append(f"**{txt}**" if k in BOUNDS and v > BOUNDS[k] else txt)
+    ok = all(r.success for r in corners.values())
+    tb = max(bounds_from(r) for r in corners.values())
+    out.append(f"| 16 corners C_L,C_D,C_M,C_T ∈ {{0.9, 1.1}}: worst (at corner) | {'all' if ok else 'not all'} | "
+               + " | ".join(cells) + f" | {tb:.1f} |")
+    n_in = sum(all(r.metrics[k] <= b for k, b in BOUNDS.items()) for r in corners.values())
+    out.append("")
+    out.append(f"Corners inside all four bounds: {n_in} of 16.")
+    return "\n".join(out)
+
+
+def fit_table():
+    d = tomllib.loads(OUT.read_text())["fit"]
+    out = ["| group (fitted quantity) | RMS residual | R² |", "|---|---|---|"]
+    for g in ("lift", "drag", "thrust", "moment", "N1", "N2", "N3"):
+        out.append(f"| {d[g]['of']} | {d[g]['rms']:.4g} | {d[g]['r2']:.3f} |")
+    return "\n".join(out)
+
+
+def coeff_table():
+    der = _coeffs(tomllib.loads(OUT.read_text()))
+    par = _coeffs(tomllib.loads((VEH_DIR / "parker2007.toml").read_text()))
+    q = 0.5 * der["rho0"] * math.exp(-(H8 - der["h0"]) / der["hs"]) * v_mach8() ** 2
+    out = ["| coefficient | Parker 2007 | fahv-derived | difference |", "|---|---|---|---|"]
+
+    def pct(a, b):
+        return f"{100.0 * (b - a) / abs(a):+.0f} %" if a != 0 else "–"
+    for k in ("CL_alpha", "CL_de", "CL_dc", "CL_0", "CD_alpha2", "CD_alpha", "CD_de2", "CD_de",
+              "CD_dc2", "CD_dc", "CD_0", "CM_alpha2", "CM_alpha", "CM_0", "CM_de", "CM_dc"):
+        a, b = float(par[k]), float(der[k])
+        out.append(f"| {k} | {_g(a, 5) if a else '0 (no canard)'} | {_g(b, 5)} | {pct(a, b)} |")
+    out.append(f"| k_ec | 0 (no canard) | {_g(float(tomllib.loads(OUT.read_text())['canard']['k_ec']['value']), 4)} | – |")
+    out.append(f"| z_T (ft) | {_g(par['z_T'], 3)} | {_g(der['z_T'], 4)} | {pct(par['z_T'], der['z_T'])} |")
+    names = ("a^3", "a^2", "a", "1")
+    for j in range(4):
+        for lab, key in (("phi*", "CT_phi"), ("", "CT")):
+            a, b = float(par[key][j]), float(der[key][j]) * q
+            out.append(f"| thrust {lab}{names[j]} (lbf/ft at q̄ = {q:.0f} psf) | {_g(a, 5)} | {_g(b, 5)} | {pct(a, b)} |")
+    return "\n".join(out)
+
+
+def tables(res=None):
+    """All generated blocks of docs/physics-model.md: name -> markdown text."""
+    tt, lins = trim_table()
+    res = run_cases() if res is None else res
+    return {"fit": fit_table(), "coeffs": coeff_table(), "trim": tt, "linear": linear_table(lins),
+            "cases": cases_table(res)}
+
+
+def _block_re(name):
+    import re
+    return re.compile(rf"(<!-- generated: {name} .*?-->\n)(.*?)(\n<!-- end {name} -->)", re.S)
+
+
+def doc_block(name, text=None):
+    """The generated block `name` of docs/physics-model.md (None if absent)."""
+    m = _block_re(name).search(DOC.read_text() if text is None else text)
+    return m.group(2) if m else None
+
+
+def write_doc(blocks):
+    s = DOC.read_text()
+    for name, body in blocks.items():
+        rx = _block_re(name)
+        if not rx.search(s):
+            raise KeyError(f"no generated block {name!r} in {DOC}")
+        s = rx.sub(lambda m: m.group(1) + body + m.group(3), s)
+    DOC.write_text(s)
+
+
+def figures(res):
+    import matplotlib
+    matplotlib.use("Agg")
+    FIG_DIR.mkdir(parents=True, exist_ok=True)
+    r = res["Case 1, fahv-derived"]
+    for name, fig in (("derived-elastic.png", r.plot_elastic()), ("derived-tracking.png", r.plot())):
+        fig.savefig(FIG_DIR / name, dpi=80)
+        print("wrote", FIG_DIR / name)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--n", type=int, default=N_SAMPLES)
@@ -435,6 +720,10 @@ def main(argv=None):
     ap.add_argument("--out", type=Path, default=OUT)
     ap.add_argument("--validate", action="store_true", help="print trim/eigenvalue/zero checks")
     ap.add_argument("--no-fit", action="store_true", help="only validate the existing file")
+    ap.add_argument("--tables", action="store_true",
+                    help="print the generated tables of docs/physics-model.md (needs the compiled fahv)")
+    ap.add_argument("--write-doc", action="store_true",
+                    help="write the generated tables into docs/physics-model.md and the docs/figures/derived-*.png")
     args = ap.parse_args(argv)
     if not args.no_fit:
         r = run_fit(args.n, args.seed)
@@ -445,6 +734,15 @@ def main(argv=None):
             print(f"  {gname:8s} rms {rms:.4g} ({of})  R^2 {r2:.5f}")
         print("  thrust alternatives", r["fit_thrust_alt"])
         print("  moment alternatives", r["moment_alt"], "z_T", r["z_T"])
+    if args.tables or args.write_doc:
+        res = run_cases()
+        blocks = tables(res)
+        for name, body in blocks.items():
+            print(f"<!-- {name} -->\n{body}\n")
+        if args.write_doc:
+            write_doc(blocks)
+            figures(res)
+            print("wrote", DOC)
     if args.validate:
         np.set_printoptions(precision=4, suppress=True)
         for l in validate(args.out):
