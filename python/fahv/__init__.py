@@ -4,6 +4,8 @@ Implements Wang, Zong, Su & Tian, ISA Transactions 53 (2014) 690-698, on a Rust 
 """
 
 from . import errors, scenarios
+from . import export, report, scenario_file  # noqa: E402  (CLI/report/export, issue 8)
+from .scenario_file import load_scenario
 from ._core import __version__
 from .compare import Comparison, compare
 from .errors import (
@@ -50,6 +52,10 @@ __all__ = [
     "envelope_map",
     "compare",
     "errors",
+    "export",
+    "load_scenario",
+    "report",
+    "scenario_file",
     "io_linearization",
     "linearize",
     "scenarios",
