@@ -20,6 +20,7 @@ from .errors import (
 )
 from .iolin import IOLinearization, envelope_map, io_linearization
 from .linearize import Linearization, linearize
+from .montecarlo import Campaign, CampaignInterrupted, monte_carlo
 from .plant import INPUT_NAMES, STATE_NAMES, Plant
 from .result import SimulationResult
 from .scenario import CONTROLLERS, ControllerOptions, Scenario
@@ -30,6 +31,8 @@ from .vehicle import Vehicle, vehicle, vehicles
 __all__ = [
     "__version__",
     "CONTROLLERS",
+    "Campaign",
+    "CampaignInterrupted",
     "Comparison",
     "ControllerOptions",
     "DomainError",
@@ -58,6 +61,7 @@ __all__ = [
     "scenario_file",
     "io_linearization",
     "linearize",
+    "monte_carlo",
     "scenarios",
     "simulate",
     "trim",

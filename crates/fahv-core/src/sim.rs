@@ -398,7 +398,9 @@ pub fn simulate(sc: &Scenario, should_stop: &dyn Fn() -> bool) -> Result<Outcome
 pub fn simulate_many(scenarios: &[Scenario], workers: usize, should_stop: &(dyn Fn() -> bool + Sync)) -> Vec<Result<Outcome>> {
     use rayon::prelude::*;
     let run = || scenarios.par_iter().map(|s| simulate(s, should_stop)).collect();
-    match rayon::ThreadPoolBuilder::new().num_threads(workers.max(1)).build() {
+    // More threads than runs (or than any machine has cores) only costs memory and time.
+    let threads = workers.clamp(1, scenarios.len().clamp(1, 512));
+    match rayon::ThreadPoolBuilder::new().num_threads(threads).build() {
         Ok(pool) => pool.install(run),
         Err(_) => scenarios.iter().map(|s| simulate(s, should_stop)).collect(),
     }

@@ -1,0 +1,323 @@
+"""Monte-Carlo campaigns (Case 2, Fig 5): parallel, reproducible, resumable, distributed.
+
+Each run's random draws depend only on (seed, run index), so a campaign gives bitwise the
+same results whatever the number of workers, the executor or the order of completion.
+Work travels as picklable `(Scenario, run indices)` chunks; native objects are built
+inside the worker.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import sys
+import time
+from concurrent.futures import Executor, as_completed
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Optional, Sequence, Union
+
+import numpy as np
+
+from . import _core
+from ._validate import number
+from .errors import InvalidInputError
+from .plant import INPUT_NAMES, STATE_NAMES, UNCERTAINTY_KEYS
+from .scenario import Scenario
+
+TRACE_SIGNALS = ("V", "h", "phi_c", "delta_e", "alpha", "gamma", "V_d", "h_d")
+MANIFEST = "manifest.json"
+
+
+class CampaignInterrupted(KeyboardInterrupt):
+    """Ctrl-C during `monte_carlo`; `.campaign` holds every run finished before it."""
+
+    def __init__(self, campaign: "Campaign") -> None:
+        super().__init__(f"Monte-Carlo interrupted after {len(campaign.summary)} of {campaign.runs} runs")
+        self.campaign = campaign
+
+
+def draw_multipliers(seed: int, run: int, bound: float = 0.1) -> dict:
+    """The eq (4) multipliers of one run: uniform in [1 - bound, 1 + bound] per coefficient."""
+    rng = np.random.default_rng([int(seed), int(run)])
+    return dict(zip(UNCERTAINTY_KEYS, (1.0 + rng.uniform(-bound, bound, len(UNCERTAINTY_KEYS))).tolist()))
+
+
+def _run_scenario(scenario: Scenario, seed: int, run: int, bound: float, record_every: int) -> Scenario:
+    return scenario.copy(uncertainty=draw_multipliers(seed, run, bound), record_every=record_every)
+
+
+def _traces(out: dict) -> dict:
+    states, inputs = out["states"], out["inputs"]
+    tr = {n: states[STATE_NAMES.index(n)] for n in ("V", "h", "alpha", "gamma")}
+    tr.update({n: inputs[INPUT_NAMES.index(n)] for n in ("phi_c", "delta_e")})
+    tr["V_d"], tr["h_d"] = out["ref_V"][0], out["ref_h"][0]
+    return {k: np.asarray(tr[k]) for k in TRACE_SIGNALS}
+
+
+def run_chunk(scenario: Scenario, runs: Sequence[int], seed: int, bound: float, record_every: int,
+              threads: int = 1) -> list[dict]:
+    """Run some of a campaign's runs; returns one plain record per run (picklable)."""
+    scs = [_run_scenario(scenario, seed, i, bound, record_every) for i in runs]
+    natives = [s.to_native() for s in scs]
+    outs = _core.simulate_many(natives, max(1, int(threads)))
+    records = []
+    for i, sc, out in zip(runs, scs, outs):
+        rec = {"run": int(i), **sc.uncertainty}
+        if isinstance(out, BaseException):
+            rec.update(success=False, message=f"rejected: {out}", t_end=0.0, time=np.zeros(0),
+                       traces={k: np.zeros(0) for k in TRACE_SIGNALS}, metrics={})
+        else:
+            rec.update(success=bool(out["success"]), message=str(out["message"]), t_end=float(out["t_end"]),
+                       time=np.asarray(out["time"]), traces=_traces(out), metrics=dict(out["metrics"]))
+        records.append(rec)
+    return records
+
+
+@dataclass
+class Campaign:
+    """Finished runs of a campaign, sorted by run index."""
+
+    scenario: Scenario = field(repr=False)
+    runs: int
+    seed: int
+    bound: float
+    record_every: int
+    records: list = field(repr=False, default_factory=list)
+    wall_time: float = 0.0
+
+    def __repr__(self) -> str:
+        return (f"<Campaign {getattr(self.scenario, 'name', '?')}: {len(self.records)}/{self.runs} runs, "
+                f"{self.n_success} succeeded, seed {self.seed}>")
+
+    @property
+    def n_success(self) -> int:
+        return sum(r["success"] for r in self.records)
+
+    @property
+    def summary(self) -> list[dict]:
+        """One row per run: run, multipliers, success, message, t_end and every metric."""
+        rows = []
+        for r in self.records:
+            row = {k: r[k] for k in ("run", *UNCERTAINTY_KEYS, "success", "message", "t_end")}
+            row.update(r["metrics"])
+            rows.append(row)
+        return rows
+
+    def to_pandas(self):
+        try:
+            import pandas as pd
+        except ImportError:
+            raise ImportError("to_pandas() needs pandas: pip install 'fahv[pandas]'") from None
+        return pd.DataFrame(self.summary).set_index("run")
+
+    @property
+    def time(self) -> np.ndarray:
+        longest = max(self.records, key=lambda r: r["time"].size, default=None)
+        return np.zeros(0) if longest is None else longest["time"]
+
+    @property
+    def traces(self) -> dict:
+        """name -> (runs, n) array; a run that stopped early is NaN after its stop."""
+        n = self.time.size
+        out = {}
+        for k in TRACE_SIGNALS:
+            a = np.full((len(self.records), n), np.nan)
+            for i, r in enumerate(self.records):
+                a[i, : r["traces"][k].size] = r["traces"][k]
+            out[k] = a
+        return out
+
+    def worst(self) -> dict:
+        """Largest value of each metric over the successful runs (and the run it came from)."""
+        ok = [r for r in self.records if r["success"]]
+        if not ok:
+            return {}
+        out = {}
+        for k in ok[0]["metrics"]:
+            r = max(ok, key=lambda rr: rr["metrics"][k])
+            out[k] = {"value": r["metrics"][k], "run": r["run"]}
+        return out
+
+    def plot(self):
+        """Fig 5: V, h, phi_c, delta_e, alpha, gamma of every run."""
+        import matplotlib.pyplot as plt
+
+        tr, t = self.traces, self.time
+        fig, axes = plt.subplots(3, 2, figsize=(11, 9), constrained_layout=True)
+        panels = (("V", "V [ft/s]", 1.0), ("h", "h [ft]", 1.0), ("phi_c", r"$\phi_c$", 1.0),
+                  ("delta_e", r"$\delta_e$ [deg]", 180 / np.pi), ("alpha", r"$\alpha$ [deg]", 180 / np.pi),
+                  ("gamma", r"$\gamma$ [deg]", 180 / np.pi))
+        for ax, (k, label, scale) in zip(axes.flat, panels):
+            ax.plot(t, (tr[k] * scale).T, lw=0.5, alpha=0.35, color="tab:blue")
+            if k in ("V", "h"):
+                ax.plot(t, tr[k + "_d"][0], "k--", lw=1, label="reference")
+                ax.legend(loc="lower right")
+            ax.set_ylabel(label)
+            ax.grid(True, alpha=0.3)
+        for ax in axes[-1]:
+            ax.set_xlabel("Time [s]")
+        fig.suptitle(f"Monte-Carlo: {len(self.records)} runs, C_L, C_D, C_M, C_T x U[{1 - self.bound:g}, {1 + self.bound:g}] "
+                     f"({self.n_success} succeeded)")
+        return fig
+
+    def plot_histograms(self, metrics: Sequence[str] = ("max_abs_err_V_after", "max_abs_err_h_after",
+                                                          "final_abs_err_V", "final_abs_err_h")):
+        import matplotlib.pyplot as plt
+
+        fig, axes = plt.subplots(1, len(metrics), figsize=(3.2 * len(metrics), 3.2), constrained_layout=True)
+        ok = [r for r in self.records if r["success"]]
+        for ax, k in zip(np.atleast_1d(axes), metrics):
+            vals = np.array([r["metrics"][k] for r in ok])
+            ax.hist(vals, bins=20)
+            ax.set_title(k, fontsize=9)
+            ax.grid(True, alpha=0.3)
+        fig.suptitle("Tracking metrics over the campaign")
+        return fig
+
+
+# ---- persistence ------------------------------------------------------------------------
+
+def _fingerprint(scenario: Scenario, seed: int, bound: float, record_every: int, runs: int) -> dict:
+    native = scenario.to_native()
+    desc = {k: v for k, v in native.items() if k not in ("truth", "design")}
+    desc["truth"] = native["truth"].text
+    desc["design"] = native["design"].text
+    blob = json.dumps(desc, sort_keys=True, default=str).encode()
+    return {"scenario_sha256": hashlib.sha256(blob).hexdigest(), "seed": int(seed), "bound": float(bound),
+            "record_every": int(record_every), "runs": int(runs), "scenario_name": scenario.name,
+            "fahv_version": _core.__version__}
+
+
+def _run_path(out: Path, run: int) -> Path:
+    return out / f"run-{run:06d}.npz"
+
+
+def _save_record(out: Path, rec: dict) -> None:
+    meta = {k: rec[k] for k in ("run", *UNCERTAINTY_KEYS, "success", "message", "t_end", "metrics")}
+    arrays = {f"trace_{k}": v for k, v in rec["traces"].items()}
+    final = _run_path(out, rec["run"])
+    tmp = final.with_name(final.name + ".tmp")
+    with open(tmp, "wb") as f:
+        np.savez(f, time=rec["time"], meta=np.array(json.dumps(meta)), **arrays)
+    os.replace(tmp, final)  # atomic: a run file is complete or absent
+
+
+def _load_record(path: Path) -> dict:
+    with np.load(path) as z:
+        rec = json.loads(str(z["meta"]))
+        rec["time"] = z["time"]
+        rec["traces"] = {k: z[f"trace_{k}"] for k in TRACE_SIGNALS}
+    return rec
+
+
+def _open_store(out: Path, fp: dict) -> dict:
+    out.mkdir(parents=True, exist_ok=True)
+    mpath = out / MANIFEST
+    if mpath.exists():
+        old = json.loads(mpath.read_text())
+        for k in ("scenario_sha256", "seed", "bound", "record_every"):
+            if old.get(k) != fp[k]:
+                raise InvalidInputError(f"out: {out} holds a different campaign ({k} differs); use another folder")
+        fp = {**old, "runs": max(old.get("runs", 0), fp["runs"])}
+    mpath.write_text(json.dumps(fp, indent=2))
+    done = {}
+    for p in sorted(out.glob("run-*.npz")):
+        rec = _load_record(p)
+        done[rec["run"]] = rec
+    return done
+
+
+# ---- progress ---------------------------------------------------------------------------
+
+class _Progress:
+    def __init__(self, total: int, enabled: Union[None, bool, Callable]) -> None:
+        self.total, self.done, self.t0 = total, 0, time.perf_counter()
+        self.callback = enabled if callable(enabled) else None
+        self.bar = enabled is True or (enabled is None and sys.stderr.isatty())
+
+    def update(self, n: int) -> None:
+        self.done += n
+        if self.callback is not None:
+            self.callback(self.done, self.total)
+        if self.bar:
+            frac = self.done / max(self.total, 1)
+            rate = self.done / max(time.perf_counter() - self.t0, 1e-9)
+            sys.stderr.write(f"\rMonte-Carlo [{'#' * int(30 * frac):<30}] {self.done}/{self.total} runs, {rate:.1f} runs/s")
+            sys.stderr.flush()
+
+    def close(self) -> None:
+        if self.bar:
+            sys.stderr.write("\n")
+
+
+# ---- the campaign -----------------------------------------------------------------------
+
+def monte_carlo(scenario: Scenario, runs: int = 200, seed: int = 0, workers: Optional[int] = None,
+                executor: Optional[Executor] = None, out: Union[None, str, os.PathLike] = None,
+                progress: Union[None, bool, Callable[[int, int], Any]] = None, record_every: int = 100,
+                bound: float = 0.1, chunk_size: Optional[int] = None) -> Campaign:
+    """Run `runs` copies of `scenario` with the truth plant's C_L, C_D, C_M, C_T multiplied by
+    draws from U[1 - bound, 1 + bound] (eq 4; the controller stays nominal).
+
+    workers: native threads (default: all cores); executor: any concurrent.futures.Executor
+    (e.g. `dask.distributed.Client(...).get_executor()`), which then receives picklable chunks;
+    out: folder where each finished run is saved at once; calling again with the same folder
+    resumes, skipping finished runs; progress: None (bar on a terminal), True, False, or a
+    callable(done, total). Ctrl-C raises `CampaignInterrupted` (a KeyboardInterrupt) carrying
+    the finished runs.
+    """
+    if not isinstance(scenario, Scenario):
+        raise InvalidInputError(f"scenario: expected a fahv Scenario, got {type(scenario).__name__}")
+    if not isinstance(runs, (int, np.integer)) or runs < 1:
+        raise InvalidInputError(f"runs: must be an integer >= 1, got {runs!r}")
+    if not isinstance(record_every, (int, np.integer)) or record_every < 1:
+        raise InvalidInputError(f"record_every: must be an integer >= 1, got {record_every!r}")
+    bound = number(bound, "bound", minimum=0.0)
+    if bound >= 1:
+        raise InvalidInputError(f"bound: must be < 1, got {bound}")
+    workers = (os.cpu_count() or 1) if workers is None else int(workers)
+    if workers < 1:
+        raise InvalidInputError(f"workers: must be >= 1, got {workers}")
+    scenario.to_native()  # validate once, before any work starts
+
+    t0 = time.perf_counter()
+    store = Path(out) if out is not None else None
+    done: dict = _open_store(store, _fingerprint(scenario, seed, bound, record_every, runs)) if store else {}
+    done = {k: v for k, v in done.items() if k < runs}
+    todo = [i for i in range(runs) if i not in done]
+    camp = Campaign(scenario, runs, int(seed), bound, int(record_every))
+    bar = _Progress(len(todo), progress)
+    size = chunk_size or (4 * workers if executor is None else 4)
+    chunks = [todo[i: i + size] for i in range(0, len(todo), size)]
+
+    def finish(records: list) -> None:
+        for rec in records:
+            if store is not None:
+                _save_record(store, rec)
+            done[rec["run"]] = rec
+        bar.update(len(records))
+
+    try:
+        if executor is None:
+            for chunk in chunks:
+                finish(run_chunk(scenario, chunk, seed, bound, record_every, workers))
+        else:
+            futures = [executor.submit(run_chunk, scenario, c, seed, bound, record_every, 1) for c in chunks]
+            try:
+                for fut in as_completed(futures):
+                    finish(fut.result())
+            except BaseException:
+                for f in futures:
+                    f.cancel()
+                raise
+    except KeyboardInterrupt:
+        bar.close()
+        camp.records = [done[k] for k in sorted(done)]
+        camp.wall_time = time.perf_counter() - t0
+        raise CampaignInterrupted(camp) from None
+    bar.close()
+    camp.records = [done[k] for k in sorted(done)]
+    camp.wall_time = time.perf_counter() - t0
+    return camp

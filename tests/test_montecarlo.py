@@ -1,0 +1,118 @@
+"""Monte-Carlo campaigns (issue 6): reproducible, resumable, distributed."""
+
+import pickle
+
+import matplotlib.figure
+import numpy as np
+import pytest
+
+import fahv
+from fahv.montecarlo import draw_multipliers
+
+
+def short_case2(duration=20.0):
+    sc = fahv.scenarios.case2()
+    sc.duration = duration
+    return sc
+
+
+def same_summary(a, b):
+    assert len(a.summary) == len(b.summary)
+    for ra, rb in zip(a.summary, b.summary):
+        assert ra == rb  # bitwise: floats compared exactly
+    for k in a.traces:
+        np.testing.assert_array_equal(a.traces[k], b.traces[k])
+
+
+def test_draws_depend_only_on_seed_and_run():
+    d = draw_multipliers(7, 3)
+    assert d == draw_multipliers(7, 3) and d != draw_multipliers(7, 4) and d != draw_multipliers(8, 3)
+    assert set(d) == {"C_L", "C_D", "C_M", "C_T"}
+    many = np.array([list(draw_multipliers(0, i).values()) for i in range(2000)])
+    assert many.min() >= 0.9 and many.max() <= 1.1
+    assert abs(many.mean() - 1.0) < 0.005  # uniform on [0.9, 1.1]
+
+
+def test_full_paper_campaign_succeeds_and_tracks():
+    """Case 2: 200 runs on parker2007, all succeed and converge (worst case stated in docs)."""
+    c = fahv.monte_carlo(fahv.scenarios.case2(), runs=200, seed=0, progress=False)
+    assert c.n_success == 200 and len(c.summary) == 200
+    w = c.worst()
+    assert w["final_abs_err_V"]["value"] < 1e-3
+    assert w["final_abs_err_h"]["value"] < 0.1
+    assert w["max_abs_err_V_after"]["value"] < 0.5
+    assert w["max_abs_alpha"]["value"] < np.radians(3)
+    assert isinstance(c.plot(), matplotlib.figure.Figure)
+    assert isinstance(c.plot_histograms(), matplotlib.figure.Figure)
+    assert c.traces["V"].shape == (200, c.time.size)
+
+
+def test_same_seed_same_results_whatever_the_workers():
+    sc = short_case2()
+    a = fahv.monte_carlo(sc, runs=6, seed=3, workers=1, progress=False)
+    b = fahv.monte_carlo(sc, runs=6, seed=3, workers=2, progress=False, chunk_size=5)
+    same_summary(a, b)
+    c = fahv.monte_carlo(sc, runs=6, seed=4, workers=2, progress=False)
+    assert a.summary[0]["C_L"] != c.summary[0]["C_L"]
+
+
+def test_thread_pool_executor_matches():
+    from concurrent.futures import ThreadPoolExecutor
+
+    sc = short_case2()
+    a = fahv.monte_carlo(sc, runs=5, seed=1, progress=False)
+    with ThreadPoolExecutor(2) as ex:
+        b = fahv.monte_carlo(sc, runs=5, seed=1, executor=ex, progress=False)
+    same_summary(a, b)
+
+
+def test_dask_local_cluster_matches():
+    distributed = pytest.importorskip("distributed")  # in the test extra; optional for users
+    sc = short_case2()
+    a = fahv.monte_carlo(sc, runs=5, seed=2, progress=False)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+        b = fahv.monte_carlo(sc, runs=5, seed=2, executor=client.get_executor(), progress=False)
+    same_summary(a, b)
+
+
+def test_resume_after_interruption_gives_the_uninterrupted_campaign(tmp_path):
+    sc = short_case2(duration=5.0)
+    full = fahv.monte_carlo(sc, runs=200, seed=5, progress=False)
+
+    def stop_midway(done, total):
+        if done >= 100:
+            raise KeyboardInterrupt
+
+    with pytest.raises(fahv.CampaignInterrupted) as info:
+        fahv.monte_carlo(sc, runs=200, seed=5, out=tmp_path, progress=stop_midway, chunk_size=10)
+    assert 100 <= len(info.value.campaign.summary) < 200
+    assert len(list(tmp_path.glob("run-*.npz"))) == len(info.value.campaign.summary)
+    resumed = fahv.monte_carlo(sc, runs=200, seed=5, out=tmp_path, progress=False)
+    assert [r["run"] for r in resumed.summary] == list(range(200))
+    assert len(list(tmp_path.glob("run-*.npz"))) == 200
+    same_summary(full, resumed)
+    # A folder holding another campaign is refused.
+    with pytest.raises(fahv.InvalidInputError, match="different campaign"):
+        fahv.monte_carlo(sc, runs=200, seed=6, out=tmp_path, progress=False)
+
+
+def test_failed_runs_are_recorded_and_the_campaign_goes_on():
+    sc = short_case2(duration=30.0)
+    sc.dh = 40000.0  # every run leaves the envelope
+    c = fahv.monte_carlo(sc, runs=3, seed=0, progress=False)
+    assert c.n_success == 0 and len(c.summary) == 3
+    assert all("domain" in r["message"] and 0 < r["t_end"] < 30 for r in c.summary)
+
+
+def test_chunks_are_picklable():
+    sc = short_case2()
+    assert pickle.loads(pickle.dumps(sc)).to_native()["command"] == sc.to_native()["command"]
+
+
+def test_bad_arguments():
+    sc = short_case2()
+    for kw, match in [({"runs": 0}, "runs"), ({"workers": 0}, "workers"), ({"bound": 1.5}, "bound"),
+                      ({"record_every": 0}, "record_every")]:
+        with pytest.raises(fahv.InvalidInputError, match=match):
+            fahv.monte_carlo(sc, progress=False, **kw)
