@@ -347,7 +347,10 @@ def static_eta(c, V, h, alpha, de, phi):
 
 
 def trim(c, V, h, flexible=True, x0=(0.03, 0.2, 0.3)):
-    """Level-flight trim (alpha, de, phi) of the curve-fit model by Newton (FD Jacobian)."""
+    """Level-flight trim (alpha, de, phi) of the curve-fit model by Newton (FD Jacobian).
+
+    NOTE: numpy cross-check with the canard LOCKED (dc = 0); the plant gangs dc = k_ec*de.
+    The doc's tables come from the Rust plant (trim_table / linear_table below)."""
     g, m = c["g"], c["m"]
 
     def res(x):
