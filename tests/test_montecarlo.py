@@ -116,3 +116,20 @@ def test_bad_arguments():
                       ({"record_every": 0}, "record_every")]:
         with pytest.raises(fahv.InvalidInputError, match=match):
             fahv.monte_carlo(sc, progress=False, **kw)
+
+
+def test_declared_dispersions_are_drawn_per_run_without_changing_the_multipliers():
+    sc = short_case2(duration=10.0)
+    base = fahv.monte_carlo(sc, runs=4, seed=9, progress=False)
+    sc.dispersions = {"V0": 20.0, "mass": 0.05, "inertia": 0.1}
+    disp = fahv.monte_carlo(sc, runs=4, seed=9, progress=False)
+    for a, b in zip(base.summary, disp.summary):
+        assert [a[k] for k in ("C_L", "C_D", "C_M", "C_T")] == [b[k] for k in ("C_L", "C_D", "C_M", "C_T")]
+        assert a["V0"] == 7710.0 and abs(b["V0"] - 7710.0) <= 20.0 and b["V0"] != 7710.0
+        assert abs(b["mass_scale"] - 1) <= 0.05 and abs(b["inertia_scale"] - 1) <= 0.1
+        assert b["h0"] == 85000.0
+        assert b["success"]
+    assert base.summary[0]["max_abs_err_V"] != disp.summary[0]["max_abs_err_V"]
+    sc.dispersions = {"wind": 1.0}
+    with pytest.raises(fahv.InvalidInputError, match="dispersions"):
+        fahv.monte_carlo(sc, runs=1, progress=False)

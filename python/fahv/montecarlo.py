@@ -28,6 +28,7 @@ from .scenario import Scenario
 
 TRACE_SIGNALS = ("V", "h", "phi_c", "delta_e", "alpha", "gamma", "V_d", "h_d")
 MANIFEST = "manifest.json"
+RUN_KEYS = ("V0", "h0", "mass_scale", "inertia_scale")
 
 
 class CampaignInterrupted(KeyboardInterrupt):
@@ -38,14 +39,36 @@ class CampaignInterrupted(KeyboardInterrupt):
         self.campaign = campaign
 
 
+DISPERSIONS = ("V0", "h0", "mass", "inertia")
+
+
+def _draws(seed: int, run: int, bound: float) -> tuple[dict, dict]:
+    """A run's draws from its own stream: the four multipliers first, then one number in
+    [-1, 1] per dispersion in the fixed order of DISPERSIONS (declared or not), so adding a
+    dispersion never changes the multipliers of a run."""
+    rng = np.random.default_rng([int(seed), int(run)])
+    unc = dict(zip(UNCERTAINTY_KEYS, (1.0 + rng.uniform(-bound, bound, len(UNCERTAINTY_KEYS))).tolist()))
+    return unc, dict(zip(DISPERSIONS, rng.uniform(-1.0, 1.0, len(DISPERSIONS))))
+
+
 def draw_multipliers(seed: int, run: int, bound: float = 0.1) -> dict:
     """The eq (4) multipliers of one run: uniform in [1 - bound, 1 + bound] per coefficient."""
-    rng = np.random.default_rng([int(seed), int(run)])
-    return dict(zip(UNCERTAINTY_KEYS, (1.0 + rng.uniform(-bound, bound, len(UNCERTAINTY_KEYS))).tolist()))
+    return _draws(seed, run, bound)[0]
 
 
 def _run_scenario(scenario: Scenario, seed: int, run: int, bound: float, record_every: int) -> Scenario:
-    return scenario.copy(uncertainty=draw_multipliers(seed, run, bound), record_every=record_every)
+    """The run's copy of the scenario, with its multipliers and dispersions."""
+    unknown = set(scenario.dispersions) - set(DISPERSIONS)
+    if unknown:
+        raise InvalidInputError(f"dispersions: unknown keys {sorted(unknown)}; expected from {DISPERSIONS}")
+    unc, z = _draws(seed, run, bound)
+    w = {k: number(scenario.dispersions.get(k, 0.0), f"dispersions.{k}", minimum=0.0) for k in DISPERSIONS}
+    return scenario.copy(
+        uncertainty=unc, record_every=record_every,
+        V0=scenario.V0 + w["V0"] * z["V0"], h0=scenario.h0 + w["h0"] * z["h0"],
+        mass_scale=scenario.mass_scale * (1 + w["mass"] * z["mass"]),
+        inertia_scale=scenario.inertia_scale * (1 + w["inertia"] * z["inertia"]),
+    )
 
 
 def _traces(out: dict) -> dict:
@@ -64,7 +87,8 @@ def run_chunk(scenario: Scenario, runs: Sequence[int], seed: int, bound: float, 
     outs = _core.simulate_many(natives, max(1, int(threads)))
     records = []
     for i, sc, out in zip(runs, scs, outs):
-        rec = {"run": int(i), **sc.uncertainty}
+        rec = {"run": int(i), **sc.uncertainty, "V0": sc.V0, "h0": sc.h0, "mass_scale": sc.mass_scale,
+               "inertia_scale": sc.inertia_scale}
         if isinstance(out, BaseException):
             rec.update(success=False, message=f"rejected: {out}", t_end=0.0, time=np.zeros(0),
                        traces={k: np.zeros(0) for k in TRACE_SIGNALS}, metrics={})
@@ -100,7 +124,7 @@ class Campaign:
         """One row per run: run, multipliers, success, message, t_end and every metric."""
         rows = []
         for r in self.records:
-            row = {k: r[k] for k in ("run", *UNCERTAINTY_KEYS, "success", "message", "t_end")}
+            row = {k: r[k] for k in ("run", *UNCERTAINTY_KEYS, *RUN_KEYS, "success", "message", "t_end")}
             row.update(r["metrics"])
             rows.append(row)
         return rows
@@ -195,7 +219,7 @@ def _run_path(out: Path, run: int) -> Path:
 
 
 def _save_record(out: Path, rec: dict) -> None:
-    meta = {k: rec[k] for k in ("run", *UNCERTAINTY_KEYS, "success", "message", "t_end", "metrics")}
+    meta = {k: rec[k] for k in ("run", *UNCERTAINTY_KEYS, *RUN_KEYS, "success", "message", "t_end", "metrics")}
     arrays = {f"trace_{k}": v for k, v in rec["traces"].items()}
     final = _run_path(out, rec["run"])
     tmp = final.with_name(final.name + ".tmp")

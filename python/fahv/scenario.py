@@ -71,6 +71,12 @@ class Scenario:
     record_every: int = 10
     #: Multipliers on C_L, C_D, C_M, C_T of the truth plant (eq. 4: each in [0.9, 1.1]).
     uncertainty: dict = field(default_factory=lambda: {k: 1.0 for k in UNCERTAINTY_KEYS})
+    #: Truth-plant mass and pitch inertia factors (the design model keeps the nominal ones).
+    mass_scale: float = 1.0
+    inertia_scale: float = 1.0
+    #: Monte-Carlo dispersions beyond eq (4), uniform half-widths: "V0" (ft/s), "h0" (ft),
+    #: "mass" and "inertia" (relative). Each run draws them from its own (seed, run) stream.
+    dispersions: dict = field(default_factory=dict)
     #: Metric windows (s).
     tracking_from: float = 30.0
     chatter_from: float = 50.0
@@ -83,7 +89,7 @@ class Scenario:
         new = dataclasses.replace(self, **changes)
         if "controller_options" not in changes:
             new.controller_options = dataclasses.replace(self.controller_options)
-        for k in ("prefilter", "uncertainty"):
+        for k in ("prefilter", "uncertainty", "dispersions"):
             if k not in changes:
                 setattr(new, k, dict(getattr(self, k)))
         return new
@@ -125,6 +131,8 @@ class Scenario:
             "uncertainty": tuple(unc),
             "initial_state": tuple(x0),
             "initial_inputs": tuple(u0),
+            "truth_scale": (number(self.mass_scale, "mass_scale", positive=True),
+                            number(self.inertia_scale, "inertia_scale", positive=True)),
             "command": (float(x0[0]) + number(self.dV, "dV"), float(x0[4]) + number(self.dh, "dh")),
             "prefilter": {
                 "omega": number(self.prefilter.get("omega", 0.06), "prefilter.omega", positive=True),

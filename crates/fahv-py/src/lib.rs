@@ -335,8 +335,18 @@ fn scenario_from(d: &Bound<'_, PyDict>) -> PyResult<Scenario> {
         settle_eps: item(&s, "settle_eps", "sim")?,
         highpass_hz: item(&s, "highpass_hz", "sim")?,
     };
+    let mut truth = vehicle_of(d, "truth")?;
+    // Mass and inertia dispersions of the truth plant (Monte-Carlo), default 1.
+    if let Some(sc) = d.get_item("truth_scale")? {
+        let [m, iyy]: [f64; 2] = sc.extract().map_err(|_| invalid("truth_scale", "must be (mass, inertia) factors"))?;
+        if !(m.is_finite() && m > 0.0 && iyy.is_finite() && iyy > 0.0) {
+            return Err(invalid("truth_scale", format!("factors must be finite and > 0, got ({m}, {iyy})")));
+        }
+        truth.m *= m;
+        truth.iyy *= iyy;
+    }
     Ok(Scenario {
-        truth: vehicle_of(d, "truth")?,
+        truth,
         design: vehicle_of(d, "design")?,
         uncertainty: Uncertainty::from_array(item(d, "uncertainty", "")?),
         x0: item(d, "initial_state", "")?,
