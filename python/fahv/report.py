@@ -354,7 +354,7 @@ def markdown(rep: Reproduction, figures: dict) -> str:
     add("*Continuous high order sliding mode controller design for a flexible air-breathing hypersonic vehicle*, "
         "ISA Transactions 53 (2014) 690-698, reproduced by fahv.")
     add("")
-    add("| | |")
+    add("| run | |")
     add("|---|---|")
     add(f"| fahv version | {__version__} |")
     add(f"| vehicle (truth and design model) | `{rep.vehicle}` |")

@@ -1,0 +1,120 @@
+"""Scenario files: every shipped file loads, round trips, and errors name the file, line and key."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import fahv
+from fahv.scenario_file import ScenarioFileError, ScenarioValueError, dumps, find_line, load, loads
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIOS = sorted((ROOT / "scenarios").glob("*.toml"))
+
+
+def test_there_are_example_scenario_files():
+    assert len(SCENARIOS) >= 3
+
+
+@pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.name)
+def test_every_shipped_scenario_file_loads_and_round_trips(path):
+    sf = load(path)
+    assert sf.scenario.name == path.stem
+    again = loads(dumps(sf.scenario))
+    assert again.scenario == sf.scenario
+
+
+def test_case1_file_is_the_papers_case1():
+    assert fahv.load_scenario(ROOT / "scenarios" / "case1.toml") == fahv.scenarios.case1()
+
+
+def test_file_and_python_scenario_simulate_bitwise_equal(tmp_path):
+    text = """name = "short"
+dV = 50.0
+dh = 1000.0
+controller = "hosm"
+duration = 15.0
+[controller_options]
+lambda_h = 0.6
+[uncertainty]
+C_D = 1.05
+"""
+    p = tmp_path / "short.toml"
+    p.write_text(text)
+    a = fahv.simulate(fahv.load_scenario(p))
+    sc = fahv.Scenario(name="short", dV=50.0, dh=1000.0, controller="hosm", duration=15.0,
+                       uncertainty={"C_L": 1.0, "C_D": 1.05, "C_M": 1.0, "C_T": 1.0})
+    sc.controller_options.lambda_h = 0.6
+    b = fahv.simulate(sc)
+    np.testing.assert_array_equal(a.states, b.states)
+    assert a.metrics == b.metrics
+
+
+def test_round_trip_keeps_every_field():
+    sc = fahv.scenarios.case1().copy(name="rt", V0=7750.0, dh=-500.0, dt=5e-4, record_every=3, tracking_from=12.5,
+                                     uncertainty={"C_L": 0.93, "C_D": 1.07, "C_M": 1.0, "C_T": 0.95},
+                                     prefilter={"omega": 0.08, "zeta": 0.9, "order": 4})
+    sc.controller_options.gains_h = (0.1, 0.2, 0.3, 4.0)
+    sc.controller_options.limits = {"phi_c": (0.05, 1.2), "delta_e": (-0.3, 0.3)}
+    sc.controller_options.elevator_lift = "removed"
+    back = loads(dumps(sc)).scenario
+    assert back == sc
+
+
+def test_vehicle_path_is_relative_to_the_scenario_file(tmp_path):
+    (tmp_path / "veh").mkdir()
+    text = (ROOT / "python" / "fahv" / "vehicles" / "parker2007.toml").read_text().replace(
+        'name = "parker2007"', 'name = "my-copy"')
+    (tmp_path / "veh" / "mine.toml").write_text(text)
+    (tmp_path / "s.toml").write_text('vehicle = "veh/mine.toml"\nduration = 5.0\n')
+    sc = fahv.load_scenario(tmp_path / "s.toml")
+    assert Path(sc.vehicle) == tmp_path / "veh" / "mine.toml"
+    assert fahv.simulate(sc).success
+
+
+BAD = [
+    # (text, error class, line, text the message must contain)
+    ('name = "x"\ndt = "fast"\n', ScenarioFileError, 2, "dt: expected a number"),
+    ('name = "x"\n\nduraton = 10.0\n', ScenarioFileError, 3, "duraton: unknown key"),
+    ('dt = 0.001\n[controller_options]\nlambda_V = 0.5\ngain_V = [1.0, 2.0, 3.0]\n', ScenarioFileError, 4,
+     "controller_options.gain_V: unknown key"),
+    ('[controller_options]\ngains_h = [0.2, 0.3, 0.5]\n', ScenarioFileError, 2, "controller_options.gains_h: expected an array of 4"),
+    ('[controller_options]\nlimits = { phi_c = [0.0, 1.0], delta_e = ["a", 0.3] }\n', ScenarioFileError, 2,
+     "controller_options.limits.delta_e"),
+    ('[controller_options.limits]\nphi_c = [0.0, 1.0]\ndelta_e = 0.3\n', ScenarioFileError, 3, "controller_options.limits.delta_e"),
+    ('[uncertainty]\nC_L = 1.0\nC_Q = 1.0\n', ScenarioFileError, 3, "uncertainty.C_Q: unknown key"),
+    ('record_every = 2.5\n', ScenarioFileError, 1, "record_every: expected an integer"),
+    ('uncertainty = 3\n', ScenarioFileError, 1, "uncertainty: expected a table"),
+    ('name = "x"\ndt = = 1\n', ScenarioFileError, 2, "TOML syntax error"),
+    ('name = "x"\n\n\ndt = -0.001\n', ScenarioValueError, 4, "dt: must be > 0"),
+    ('controller = "pid"\n', ScenarioValueError, 1, "controller: unknown controller 'pid'"),
+    ('# a comment\nvehicle = "x-15"\n', ScenarioValueError, 2, "vehicle: unknown vehicle"),
+    ('[prefilter]\nomega = 0.06\norder = 3\n', ScenarioValueError, 3, "prefilter.order: must be 2 or 4"),
+    ('[metrics]\nfinal_window = -1.0\n', ScenarioValueError, 2, "final_window"),
+    ('[compare]\ncontrollers = ["hosm", "lqr"]\n', ScenarioValueError, 2, "unknown controller 'lqr'"),
+    ('[montecarlo]\nruns = 0\n', ScenarioValueError, 2, "montecarlo.runs: must be >= 1"),
+]
+
+
+@pytest.mark.parametrize("text,cls,line,needle", BAD, ids=[b[3] for b in BAD])
+def test_errors_name_file_line_and_key(text, cls, line, needle):
+    with pytest.raises(cls) as ei:
+        loads(text, "my.toml")
+    msg = str(ei.value)
+    assert msg.startswith(f"my.toml:{line}: "), msg
+    assert needle in msg, msg
+
+
+def test_error_classes_are_fahv_errors():
+    assert issubclass(ScenarioFileError, fahv.VehicleFileError)
+    assert issubclass(ScenarioValueError, fahv.InvalidInputError)
+    with pytest.raises(fahv.FahvError):
+        load("/nonexistent/scenario.toml")
+
+
+def test_find_line_distinguishes_tables():
+    text = 'dt = 0.001\n[prefilter]\nomega = 1\n[controller_options]\nlimits = { phi_c = [0, 1], delta_e = [0, 1] }\n'
+    assert find_line(text, "dt") == 1
+    assert find_line(text, "omega", "prefilter") == 3
+    assert find_line(text, "delta_e", "controller_options.limits") == 5
+    assert find_line(text, "nothing") is None
