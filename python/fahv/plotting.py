@@ -61,6 +61,9 @@ def plot_elastic(res, title: str | None = None):
             ax[i, j].plot(res.time, res.signal(name))
             unit = "ft slug$^{1/2}$" + ("/s" if suffix else "")
             ax[i, j].set_ylabel(rf"$\eta_{i + 1}{chr(39) if suffix else ''}$ [{unit}]".replace("'", r"'"))
+    if not np.any(res.states[7:]):
+        fig.text(0.5, 0.5, "all elastic states are zero: this vehicle has no aeroelastic coupling",
+                 ha="center", va="center", fontsize=12, color="tab:red", alpha=0.8)
     fig.suptitle(title or f"Elastic states ({_label(res)})")
     return fig
 
