@@ -104,9 +104,19 @@ def reference(y, yd, r, wf, cf):
     return y, yd, ydd, y3, -wf * ydd - cf * y3
 
 
-def simulate(s: Setup, record: bool = True):
+def rk4_step(rate, a, u, dt, wf, cf, cmd):
+    """One classical RK4 step with the control held."""
+    k1 = rate(a, u, wf, cf, cmd)
+    k2 = rate(a + 0.5 * dt * k1, u, wf, cf, cmd)
+    k3 = rate(a + 0.5 * dt * k2, u, wf, cf, cmd)
+    k4 = rate(a + dt * k3, u, wf, cf, cmd)
+    return a + dt / 6.0 * (k1 + 2.0 * (k2 + k3) + k4)
+
+
+def simulate(s: Setup, record: bool = True, step=rk4_step):
     """Run the closed loop; returns (time, states (13, n), inputs (2, n)) (or None, None,
-    None if record is False)."""
+    None if record is False). `step(rate, a, u, dt, wf, cf, cmd)` advances the augmented
+    state over one sample with the control held (RK4 by default)."""
     lie = lie_module().lie
     rate = make_plant(s.p)
     wf, cf = s.pf_omega**2, 2 * s.pf_zeta * s.pf_omega
@@ -148,10 +158,6 @@ def simulate(s: Setup, record: bool = True):
             inputs[:, k] = u
         if k == steps:
             break
-        k1 = rate(a, u, wf, cf, cmd)
-        k2 = rate(a + 0.5 * dt * k1, u, wf, cf, cmd)
-        k3 = rate(a + 0.5 * dt * k2, u, wf, cf, cmd)
-        k4 = rate(a + dt * k3, u, wf, cf, cmd)
-        a = a + dt / 6.0 * (k1 + 2.0 * (k2 + k3) + k4)
+        a = step(rate, a, u, dt, wf, cf, cmd)
     t = np.arange(steps + 1) * dt if record else None
     return t, states, inputs
