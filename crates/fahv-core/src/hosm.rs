@@ -11,6 +11,20 @@ pub fn spow(x: f64, k: f64) -> f64 {
     }
 }
 
+/// spow(spow(a, b) - spow(c, b), e). When |a|^b or |c|^b overflows for finite a, c (huge chain
+/// errors with b > 1), the difference is evaluated on a / m, c / m with m = max(|a|, |c|) and
+/// rescaled by m^(b e): in Hong's law b e = (q + p) / q < 1, so the result stays finite.
+/// Inputs whose direct evaluation is finite take the direct path (bitwise unchanged).
+#[inline(always)]
+fn nested_spow(a: f64, c: f64, b: f64, e: f64) -> f64 {
+    let d = spow(a, b) - spow(c, b);
+    if d.is_finite() || !(a.is_finite() && c.is_finite()) {
+        return spow(d, e);
+    }
+    let m = a.abs().max(c.abs());
+    spow(spow(a / m, b) - spow(c / m, b), e) * m.powf(b * e)
+}
+
 /// The law for a chain of length `r` <= 4.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct HongLaw {
@@ -56,7 +70,7 @@ impl HongLaw {
         let mut prev = 0.0;
         for k in 0..self.r {
             let b = self.beta[k];
-            prev = -self.gains[k] * spow(spow(z[k], b) - spow(prev, b), self.outer[k]);
+            prev = -self.gains[k] * nested_spow(z[k], prev, b, self.outer[k]);
             w[k] = prev;
         }
         w

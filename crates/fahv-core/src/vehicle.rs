@@ -265,21 +265,37 @@ impl Vehicle {
                 return Err(invalid("modes.zeta", format!("element {i} must be >= 0, got {}", self.zeta[i])));
             }
         }
-        let mut all = vec![
-            self.z_t, self.h0, self.cl_alpha, self.cl_de, self.cl_dc, self.cl_0, self.cd_alpha2,
-            self.cd_alpha, self.cd_de2, self.cd_de, self.cd_dc2, self.cd_dc, self.cd_0,
-            self.cm_alpha2, self.cm_alpha, self.cm_0, self.cm_de, self.cm_dc, self.k_ec,
+        let scalars = [
+            ("geometry.z_T", self.z_t), ("atmosphere.h0", self.h0), ("lift.CL_alpha", self.cl_alpha),
+            ("lift.CL_de", self.cl_de), ("lift.CL_dc", self.cl_dc), ("lift.CL_0", self.cl_0),
+            ("drag.CD_alpha2", self.cd_alpha2), ("drag.CD_alpha", self.cd_alpha), ("drag.CD_de2", self.cd_de2),
+            ("drag.CD_de", self.cd_de), ("drag.CD_dc2", self.cd_dc2), ("drag.CD_dc", self.cd_dc),
+            ("drag.CD_0", self.cd_0), ("moment.CM_alpha2", self.cm_alpha2), ("moment.CM_alpha", self.cm_alpha),
+            ("moment.CM_0", self.cm_0), ("moment.CM_de", self.cm_de), ("moment.CM_dc", self.cm_dc),
+            ("canard.k_ec", self.k_ec),
         ];
-        for a in [self.cl_eta, self.cd_eta, self.cm_eta, self.ct_eta, self.n_alpha2, self.n_alpha, self.n_de, self.n_dc, self.n_0] {
-            all.extend_from_slice(&a);
+        for (k, v) in scalars {
+            crate::error::check_finite(k, &[v]).map_err(|_| invalid(k, format!("must be finite, got {v}")))?;
         }
-        all.extend_from_slice(&self.ct_phi);
-        all.extend_from_slice(&self.ct);
-        for r in self.n_eta {
-            all.extend_from_slice(&r);
+        let arrays: [(&str, &[f64]); 14] = [
+            ("lift.CL_eta", &self.cl_eta), ("drag.CD_eta", &self.cd_eta), ("moment.CM_eta", &self.cm_eta),
+            ("thrust.CT_eta", &self.ct_eta), ("thrust.CT_phi", &self.ct_phi), ("thrust.CT", &self.ct),
+            ("modes.N_alpha2", &self.n_alpha2), ("modes.N_alpha", &self.n_alpha), ("modes.N_de", &self.n_de),
+            ("modes.N_dc", &self.n_dc), ("modes.N_0", &self.n_0),
+            ("modes.N_eta", &self.n_eta[0]), ("modes.N_eta", &self.n_eta[1]), ("modes.N_eta", &self.n_eta[2]),
+        ];
+        for (k, a) in arrays {
+            crate::error::check_finite(k, a)?;
         }
-        crate::error::check_finite("coefficients", &all)?;
         let e = &self.envelope;
+        for (k, v) in [
+            ("envelope.V_min", e.v_min), ("envelope.V_max", e.v_max), ("envelope.h_min", e.h_min),
+            ("envelope.h_max", e.h_max), ("envelope.alpha_min", e.alpha_min), ("envelope.alpha_max", e.alpha_max),
+        ] {
+            if !v.is_finite() {
+                return Err(invalid(k, format!("must be finite, got {v}")));
+            }
+        }
         for (k, lo, hi) in [
             ("envelope.V", e.v_min, e.v_max),
             ("envelope.h", e.h_min, e.h_max),
