@@ -49,6 +49,12 @@ def test_report_numbers_come_from_the_runs(reproduced):
     worst = camp.worst()["max_abs_err_h_after"]
     assert m["case2"]["worst"]["max_abs_err_h_after"]["value"] == pytest.approx(worst["value"], rel=1e-12)
     assert len(m["case3"]["table"]) == 8  # 4 controllers x (dt, dt/2)
+    claims = {c["claim"]: c for c in m["claims"]}
+    assert len(claims) == 5
+    alpha = next(c for k, c in claims.items() if "angle of attack" in k)
+    assert f"{np.ptp(np.degrees(camp.traces['alpha'][:, -1])):.3g} deg" in alpha["measured"]
+    chatter = next(c for k, c in claims.items() if "chattering" in k)
+    assert chatter["holds"] is True, chatter  # a sign law's total variation doubles with dt/2
     md = (out / "report.md").read_text()
     assert f"{ref['max_abs_err_h_after']:.4g}" in md
     assert f"**{RUNS} of {RUNS} runs finished.**" in md

@@ -126,6 +126,7 @@ class Reproduction:
             "success": self.success,
             "timings_s": self.timings,
             "trims": self.trims,
+            "claims": claims(self),
             "case1": {"success": self.case1.success, "message": self.case1.message, "metrics": self.case1.metrics},
             "case2": {"runs": self.campaign.runs, "n_success": self.campaign.n_success, "seed": self.seed,
                       "stats": stats, "worst": self.campaign.worst(), "summary": summary,
@@ -203,6 +204,61 @@ def run(vehicle: str = "parker2007", runs: int = 200, seed: int = 0, duration: O
     failed = [f"{c} at dt = {dt:g}" for (c, dt), r in comparison.results.items() if not r.success]
     say(f"case 3: {'all runs ok' if not failed else 'FAILED: ' + ', '.join(failed)} ({timings['case3']:.1f} s)")
     return Reproduction(vehicle, runs, seed, case1, campaign, comparison, timings, trims, duration, started)
+
+
+def claims(rep: "Reproduction") -> list[dict]:
+    """The paper's qualitative claims (section 4), each with the number fahv measured and an
+    explicit pass criterion. `holds` is None when the number cannot be computed."""
+    c1 = rep.case1.metrics
+    sc1 = rep.case1.scenario
+    cmp = rep.comparison
+    camp = rep.campaign
+    out = []
+
+    def add(case, claim, measured, criterion, holds):
+        out.append({"case": case, "claim": claim, "measured": measured, "criterion": criterion,
+                    "holds": None if holds is None else bool(holds)})
+
+    fv, fh = c1.get("final_abs_err_V", np.nan), c1.get("final_abs_err_h", np.nan)
+    add("1", "the tracking error is small during the manoeuvre and vanishes asymptotically",
+        f"max |e_V|, |e_h| over the last {sc1.final_window:g} s: {_fmt(fv)} ft/s, {_fmt(fh)} ft "
+        f"(whole run: {_fmt(c1.get('max_abs_err_V'))} ft/s, {_fmt(c1.get('max_abs_err_h'))} ft)",
+        "final |e_V| < 0.01 ft/s and final |e_h| < 0.1 ft", fv < 0.01 and fh < 0.1)
+    s1, s2 = c1.get("settle_time_s1", np.nan), c1.get("settle_time_s2", np.nan)
+    limit = sc1.duration - sc1.final_window
+    add("1", "s1, s2 and their derivatives converge to zero in finite time",
+        f"last time above {sc1.settle_eps:g}: s1 chain {_fmt(s1)} s, s2 chain {_fmt(s2)} s",
+        f"both settle before t = {limit:g} s (duration - final window)", s1 < limit and s2 < limit)
+
+    def growth(metric, c):
+        try:
+            g = cmp.dt_growth(metric, c)
+            return float(g) if np.isfinite(g) else np.nan
+        except (KeyError, ZeroDivisionError, ValueError, TypeError):
+            return np.nan
+
+    gh, gs = growth("tv_delta_e", "hosm_smdo"), growth("tv_delta_e", "smc_sign")
+    add("1, 3", "the continuous HOSM inputs settle with no chattering; the traditional SMC chatters",
+        f"total variation of delta_e at dt/2 over dt: hosm_smdo {_fmt(gh)}, smc_sign {_fmt(gs)}",
+        "hosm_smdo <= 1.2 (does not grow as the step shrinks) and smc_sign >= 1.8 (about one switch per step)",
+        None if not (np.isfinite(gh) and np.isfinite(gs)) else (gh <= 1.2 and gs >= 1.8))
+    ok = [r for r in camp.summary if r.get("success")]
+    wv = max((r.get("final_abs_err_V", np.nan) for r in ok), default=np.nan)
+    wh = max((r.get("final_abs_err_h", np.nan) for r in ok), default=np.nan)
+    add("2", "velocity and altitude track the commands in spite of the eq (4) uncertainties",
+        f"{camp.n_success}/{camp.runs} runs finished; worst final |e_V| {_fmt(wv)} ft/s, worst final |e_h| {_fmt(wh)} ft",
+        "every run finishes, worst final |e_V| < 0.01 ft/s and |e_h| < 0.1 ft",
+        camp.n_success == camp.runs and wv < 0.01 and wh < 0.1)
+    tr = camp.traces
+    if tr["alpha"].size and camp.n_success:
+        keep = np.array([r["success"] for r in camp.summary], dtype=bool)
+        a_end = np.degrees(tr["alpha"][keep, -1])
+        g_end = np.degrees(tr["gamma"][keep, -1])
+        spread_a, spread_g = float(np.ptp(a_end)), float(np.ptp(g_end))
+        add("2", "the steady-state angle of attack differs between runs; the flight-path angle does not",
+            f"spread of the final alpha over the runs {spread_a:.3g} deg, of the final gamma {spread_g:.3g} deg",
+            "alpha spread > 0.05 deg and > 100 x the gamma spread", spread_a > 0.05 and spread_a > 100 * spread_g)
+    return out
 
 
 def _monte_carlo():
@@ -373,6 +429,18 @@ def markdown(rep: Reproduction, figures: dict) -> str:
     for k in ("initial", "final"):
         t, p = rep.trims[k], PAPER_TABLE1[k]
         add(f"| {k} | {t['V']:g} | {t['h']:g} | {p['alpha_deg']:.4f} | {t['alpha_deg']:.4f} | {t['phi']:.4f} | {t['delta_e_deg']:.4f} |")
+    add("")
+
+    add("## The paper's claims, checked")
+    add("")
+    add("Each qualitative claim of the paper's section 4 with the number measured here and the "
+        "criterion used (fahv's, stated; the paper gives no numbers).")
+    add("")
+    add("| case | claim | measured | criterion | holds |")
+    add("|---|---|---|---|---|")
+    for c in claims(rep):
+        verdict = "n/a" if c["holds"] is None else ("yes" if c["holds"] else "**no**")
+        add(f"| {c['case']} | {_cell(c['claim'])} | {_cell(c['measured'])} | {_cell(c['criterion'])} | {verdict} |")
     add("")
 
     add("## Case 1: nominal test (Figs. 2-4)")
