@@ -1,5 +1,5 @@
 //! Runs one core operation `n` times, for instruction counting with callgrind
-//! (`benches/callgrind.sh`) and for profiling with perf.
+//! (`benches/instructions.py`) and for profiling with perf.
 //!
 //! Usage: `ops <derivatives|iolin|update|step|case1|case1_short> [n]`.
 
@@ -27,13 +27,13 @@ fn main() {
     match op {
         "derivatives" => {
             for _ in 0..n {
-                acc += derivatives(&sc.truth, black_box(&x), black_box(&u), &unc)[0];
+                acc += black_box(derivatives(&sc.truth, black_box(&x), black_box(&u), &unc))[0];
             }
         }
         "iolin" => {
             let xd = design_state(&x);
             for _ in 0..n {
-                acc += io_linearization(&sc.design, black_box(&xd), ElevatorLift::Frozen(black_box(u[1]))).f[1];
+                acc += black_box(io_linearization(&sc.design, black_box(&xd), ElevatorLift::Frozen(black_box(u[1])))).f[1];
             }
         }
         "update" => {
@@ -45,7 +45,7 @@ fn main() {
                 int_e: [0.01, 0.1],
             };
             for _ in 0..n {
-                acc += c.update(black_box(&m), 1e-3).unwrap().u[0];
+                acc += black_box(c.update(black_box(&m), 1e-3).unwrap()).u[0];
             }
         }
         "case1" | "case1_short" | "step" => {

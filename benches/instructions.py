@@ -1,0 +1,65 @@
+"""Instruction counts of fahv's hot path with `valgrind --tool=callgrind`: stable on a
+noisy, shared machine where wall times are not.
+
+    python benches/instructions.py          # builds the `ops` example (release) first
+
+Each operation of `crates/fahv-core/examples/ops.rs` runs n times and 0 times; the
+difference divided by n is its cost (the set-up, mostly the trim, cancels). Writes
+benches/results/instructions.json and leaves the callgrind files in target/callgrind/ for
+`callgrind_annotate`.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+OPS = {
+    # name: (ops argument, n, steps per repetition to report per step as well)
+    "plant derivatives (13 states)": ("derivatives", 20000, None),
+    "io_linearization (single pass)": ("iolin", 20000, None),
+    "controller update (HOSM + SMDO)": ("update", 20000, None),
+    "closed-loop step (1-s run / 1000)": ("case1_short", 4, 1000),
+    "Case 1, 300 s at 1 ms (whole run)": ("case1", 1, None),
+}
+
+
+def count(exe: Path, op: str, n: int, out: Path) -> int:
+    p = subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", str(exe), op, str(n)],
+                       capture_output=True, text=True, check=True)
+    m = re.search(r"Collected\s*:\s*(\d+)", p.stderr)
+    if not m:
+        raise RuntimeError(p.stderr[-2000:])
+    return int(m.group(1))
+
+
+def main() -> None:
+    if shutil.which("valgrind") is None:
+        sys.exit("valgrind not found (apt-get install valgrind)")
+    subprocess.run(["cargo", "build", "--release", "-q", "-p", "fahv-core", "--example", "ops"], cwd=ROOT, check=True)
+    exe = ROOT / "target" / "release" / "examples" / "ops"
+    outdir = ROOT / "target" / "callgrind"
+    outdir.mkdir(parents=True, exist_ok=True)
+    per_op = {}
+    for name, (op, n, steps) in OPS.items():
+        full = count(exe, op, n, outdir / f"{op}.{n}.out")
+        base = count(exe, op, 0, outdir / f"{op}.0.out")
+        per = (full - base) / n
+        per_op[name] = per / steps if steps else per
+        print(f"{name:40s} {per_op[name]:>14,.0f} instructions")
+    rustc = subprocess.run(["rustc", "--version"], capture_output=True, text=True).stdout.strip()
+    res = {"tool": "valgrind --tool=callgrind (Ir)", "binary": "crates/fahv-core/examples/ops.rs, release profile",
+           "rustc": rustc, "note": "The closed-loop step includes the controller update, four plant evaluations and the metrics.",
+           "per_op": per_op}
+    path = ROOT / "benches" / "results" / "instructions.json"
+    path.write_text(json.dumps(res, indent=2) + "\n")
+    print(f"wrote {path}")
+
+
+if __name__ == "__main__":
+    main()
