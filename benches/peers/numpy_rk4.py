@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 
-from common import Setup, hong_exponents, lie_module
+from peer_common import Setup, hong_exponents, lie_module
 
 
 def spow(x, k):

@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 import numpy_rk4
-from common import Setup
+from peer_common import Setup
 
 
 def make_step(rtol: float = 1e-11):
