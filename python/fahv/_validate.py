@@ -13,8 +13,12 @@ from .errors import InvalidInputError
 def vector(value: Any, n: int, field: str) -> np.ndarray:
     """A finite float vector of length `n`."""
     try:
+        if np.iscomplexobj(value):
+            raise InvalidInputError(f"{field}: complex values are not accepted")
         arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as e:
+    except (TypeError, ValueError, OverflowError) as e:
+        if isinstance(e, InvalidInputError):
+            raise
         raise InvalidInputError(f"{field}: not convertible to a float array ({e})") from None
     if arr.shape != (n,):
         raise InvalidInputError(f"{field}: expected shape ({n},), got {arr.shape}")
@@ -27,7 +31,7 @@ def vector(value: Any, n: int, field: str) -> np.ndarray:
 def number(value: Any, field: str, *, positive: bool = False, minimum: float | None = None) -> float:
     try:
         x = float(value)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise InvalidInputError(f"{field}: expected a number, got {value!r}") from None
     if not math.isfinite(x):
         raise InvalidInputError(f"{field}: must be finite, got {x}")

@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any, Union
 
 from . import _core
-from .errors import UnknownNameError, VehicleFileError
+from .errors import InvalidInputError, UnknownNameError, VehicleFileError
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -79,7 +79,13 @@ def vehicle(name_or_path: Union[str, os.PathLike, Vehicle]) -> Vehicle:
     """Load a shipped vehicle by name (see `vehicles()`) or a vehicle file by path."""
     if isinstance(name_or_path, Vehicle):
         return name_or_path
+    if not isinstance(name_or_path, (str, os.PathLike)):
+        raise InvalidInputError(
+            f"vehicle: expected a vehicle name, a path to a vehicle file or a fahv.Vehicle, got {type(name_or_path).__name__}"
+        )
     s = os.fspath(name_or_path)
+    if not isinstance(s, str):
+        raise InvalidInputError(f"vehicle: expected a str path, got {type(s).__name__}")
     path = Path(s)
     if not (s.endswith(".toml") or path.exists()):
         path = VEHICLE_DIR / f"{s}.toml"
@@ -89,4 +95,6 @@ def vehicle(name_or_path: Union[str, os.PathLike, Vehicle]) -> Vehicle:
         text = path.read_text(encoding="utf-8")
     except OSError as e:
         raise VehicleFileError(f"{path}: cannot read ({e.strerror})") from None
+    except UnicodeDecodeError as e:
+        raise VehicleFileError(f"{path}: not UTF-8 text ({e.reason} at byte {e.start})") from None
     return Vehicle.from_toml(text, str(path))

@@ -63,7 +63,10 @@ struct PyVehicle {
 #[pymethods]
 impl PyVehicle {
     #[new]
-    fn new(text: &str, file: &str) -> PyResult<Self> {
+    fn new(text: &Bound<'_, PyAny>, file: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let text: String = text.extract().map_err(|_| invalid("text", format!("expected the TOML text as str, got {}", describe(text))))?;
+        let file: String = file.extract().map_err(|_| invalid("file", format!("expected str, got {}", describe(file))))?;
+        let (text, file) = (text.as_str(), file.as_str());
         guard(|| {
             let inner = Vehicle::from_toml_str(text, file).map_err(to_py)?;
             Ok(PyVehicle { inner, text: text.to_string(), file: file.to_string() })
@@ -111,11 +114,52 @@ fn fixed<const N: usize>(a: &PyReadonlyArray1<f64>, field: &str) -> PyResult<[f6
     Ok(out)
 }
 
-fn unc_from(a: Option<PyReadonlyArray1<f64>>) -> PyResult<Uncertainty> {
+/// What a rejected argument was, for messages: its type, and dtype and shape for arrays.
+fn describe(obj: &Bound<'_, PyAny>) -> String {
+    let ty = obj.get_type().name().map(|n| n.to_string()).unwrap_or_default();
+    match (obj.getattr("dtype"), obj.getattr("shape")) {
+        (Ok(d), Ok(s)) => format!("{ty} of dtype {} and shape {}", d.str().map(|x| x.to_string()).unwrap_or_default(), s.str().map(|x| x.to_string()).unwrap_or_default()),
+        _ => ty,
+    }
+}
+
+/// A 1-D float64 numpy array of N finite numbers (lists, other dtypes and 2-D arrays are
+/// rejected with `InvalidInputError` naming the field; the `fahv` package converts for you).
+fn arr<const N: usize>(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<[f64; N]> {
+    let a = obj
+        .extract::<PyReadonlyArray1<f64>>()
+        .map_err(|_| invalid(field, format!("expected a 1-D float64 numpy array of {N} elements, got {}", describe(obj))))?;
+    fixed::<N>(&a, field)
+}
+
+/// The `vehicle` argument: a `fahv._core.Vehicle` (what `fahv.vehicle(...)._native` holds).
+fn vehicle_arg<'a, 'py>(obj: &'a Bound<'py, PyAny>) -> PyResult<&'a PyVehicle> {
+    obj.cast::<PyVehicle>()
+        .map(|b| b.get())
+        .map_err(|_| invalid("vehicle", format!("expected a fahv._core.Vehicle (fahv.vehicle(name)._native), got {}", describe(obj))))
+}
+
+/// A Python number as f64, or `InvalidInputError` naming the field.
+fn num(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<f64> {
+    if obj.is_instance_of::<pyo3::types::PyString>() {
+        return Err(invalid(field, format!("expected a number, got {}", describe(obj))));
+    }
+    obj.extract::<f64>().map_err(|_| invalid(field, format!("expected a number, got {}", describe(obj))))
+}
+
+fn opt_num(obj: Option<&Bound<'_, PyAny>>, field: &str) -> PyResult<Option<f64>> {
+    match obj {
+        Some(o) if !o.is_none() => Ok(Some(num(o, field)?)),
+        _ => Ok(None),
+    }
+}
+
+fn unc_from(a: Option<&Bound<'_, PyAny>>) -> PyResult<Uncertainty> {
     match a {
         None => Ok(Uncertainty::default()),
+        Some(a) if a.is_none() => Ok(Uncertainty::default()),
         Some(a) => {
-            let m = fixed::<4>(&a, "uncertainty")?;
+            let m = arr::<4>(a, "uncertainty")?;
             if m.iter().any(|x| *x <= 0.0) {
                 return Err(invalid("uncertainty", "multipliers must be > 0"));
             }
@@ -128,13 +172,14 @@ fn unc_from(a: Option<PyReadonlyArray1<f64>>) -> PyResult<Uncertainty> {
 #[pyo3(signature = (vehicle, x, u, uncertainty=None))]
 fn derivatives<'py>(
     py: Python<'py>,
-    vehicle: &PyVehicle,
-    x: PyReadonlyArray1<f64>,
-    u: PyReadonlyArray1<f64>,
-    uncertainty: Option<PyReadonlyArray1<f64>>,
+    vehicle: &Bound<'py, PyAny>,
+    x: &Bound<'py, PyAny>,
+    u: &Bound<'py, PyAny>,
+    uncertainty: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     guard(|| {
-        let (x, u) = (fixed::<NX>(&x, "state")?, fixed::<NU>(&u, "inputs")?);
+        let vehicle = vehicle_arg(vehicle)?;
+        let (x, u) = (arr::<NX>(x, "state")?, arr::<NU>(u, "inputs")?);
         let dx = plant::derivatives(&vehicle.inner, &x, &u, &unc_from(uncertainty)?);
         Ok(PyArray1::from_slice(py, &dx))
     })
@@ -144,13 +189,14 @@ fn derivatives<'py>(
 #[pyo3(signature = (vehicle, x, u, uncertainty=None))]
 fn forces<'py>(
     py: Python<'py>,
-    vehicle: &PyVehicle,
-    x: PyReadonlyArray1<f64>,
-    u: PyReadonlyArray1<f64>,
-    uncertainty: Option<PyReadonlyArray1<f64>>,
+    vehicle: &Bound<'py, PyAny>,
+    x: &Bound<'py, PyAny>,
+    u: &Bound<'py, PyAny>,
+    uncertainty: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     guard(|| {
-        let (x, u) = (fixed::<NX>(&x, "state")?, fixed::<NU>(&u, "inputs")?);
+        let vehicle = vehicle_arg(vehicle)?;
+        let (x, u) = (arr::<NX>(x, "state")?, arr::<NU>(u, "inputs")?);
         let f = plant::truth_forces(&vehicle.inner, &x, &u, &unc_from(uncertainty)?);
         let d = PyDict::new(py);
         for (k, v) in [("L", f.lift), ("D", f.drag), ("T", f.thrust), ("M", f.moment), ("N1", f.n[0]), ("N2", f.n[1]), ("N3", f.n[2]), ("qbar", f.qbar)] {
@@ -165,12 +211,14 @@ fn forces<'py>(
 #[pyo3(signature = (vehicle, v, h, uncertainty=None))]
 fn trim<'py>(
     py: Python<'py>,
-    vehicle: &PyVehicle,
-    v: f64,
-    h: f64,
-    uncertainty: Option<PyReadonlyArray1<f64>>,
+    vehicle: &Bound<'py, PyAny>,
+    v: &Bound<'py, PyAny>,
+    h: &Bound<'py, PyAny>,
+    uncertainty: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, f64, usize)> {
     guard(|| {
+        let vehicle = vehicle_arg(vehicle)?;
+        let (v, h) = (num(v, "V")?, num(h, "h")?);
         let t = fahv_core::trim::trim(&vehicle.inner, v, h, &unc_from(uncertainty)?).map_err(to_py)?;
         Ok((PyArray1::from_slice(py, &t.state), PyArray1::from_slice(py, &t.inputs), t.residual, t.iterations))
     })
@@ -188,13 +236,14 @@ fn mat<'py, const R: usize, const C: usize>(py: Python<'py>, m: &nalgebra::SMatr
 #[pyo3(signature = (vehicle, x, u, uncertainty=None))]
 fn linearize<'py>(
     py: Python<'py>,
-    vehicle: &PyVehicle,
-    x: PyReadonlyArray1<f64>,
-    u: PyReadonlyArray1<f64>,
-    uncertainty: Option<PyReadonlyArray1<f64>>,
+    vehicle: &Bound<'py, PyAny>,
+    x: &Bound<'py, PyAny>,
+    u: &Bound<'py, PyAny>,
+    uncertainty: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<(Mat<'py>, Mat<'py>, Mat<'py>, Mat<'py>)> {
     guard(|| {
-        let (x, u) = (fixed::<NX>(&x, "state")?, fixed::<NU>(&u, "inputs")?);
+        let vehicle = vehicle_arg(vehicle)?;
+        let (x, u) = (arr::<NX>(x, "state")?, arr::<NU>(u, "inputs")?);
         let l = fahv_core::linearize::linearize(&vehicle.inner, &x, &u, &unc_from(uncertainty)?).map_err(to_py)?;
         Ok((mat(py, &l.a)?, mat(py, &l.b)?, mat(py, &l.c)?, mat(py, &l.d)?))
     })
@@ -213,13 +262,14 @@ fn lift_of(frozen_delta_e: Option<f64>) -> PyResult<ElevatorLift> {
 #[pyo3(signature = (vehicle, x, frozen_delta_e=None))]
 fn io_linearize<'py>(
     py: Python<'py>,
-    vehicle: &PyVehicle,
-    x: PyReadonlyArray1<f64>,
-    frozen_delta_e: Option<f64>,
+    vehicle: &Bound<'py, PyAny>,
+    x: &Bound<'py, PyAny>,
+    frozen_delta_e: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<(Bound<'py, PyArray1<f64>>, Mat<'py>, Bound<'py, PyDict>)> {
     guard(|| {
-        let x = fixed::<NX>(&x, "state")?;
-        let io = io_linearization(&vehicle.inner, &fahv_core::iolin::design_state(&x), lift_of(frozen_delta_e)?);
+        let vehicle = vehicle_arg(vehicle)?;
+        let x = arr::<NX>(x, "state")?;
+        let io = io_linearization(&vehicle.inner, &fahv_core::iolin::design_state(&x), lift_of(opt_num(frozen_delta_e, "frozen_delta_e")?)?);
         let lower = PyDict::new(py);
         for (k, v) in [("V_dot", io.v_dot), ("V_ddot", io.v_ddot), ("h_dot", io.h_dot), ("h_ddot", io.h_ddot), ("h_dddot", io.h_dddot)] {
             lower.set_item(k, v)?;
@@ -232,10 +282,11 @@ fn io_linearize<'py>(
 /// Decoupling matrix B only (cheaper, for envelope maps).
 #[pyfunction]
 #[pyo3(signature = (vehicle, x, frozen_delta_e=None))]
-fn decoupling<'py>(py: Python<'py>, vehicle: &PyVehicle, x: PyReadonlyArray1<f64>, frozen_delta_e: Option<f64>) -> PyResult<Mat<'py>> {
+fn decoupling<'py>(py: Python<'py>, vehicle: &Bound<'py, PyAny>, x: &Bound<'py, PyAny>, frozen_delta_e: Option<&Bound<'py, PyAny>>) -> PyResult<Mat<'py>> {
     guard(|| {
-        let x = fixed::<NX>(&x, "state")?;
-        let b = decoupling_matrix(&vehicle.inner, &fahv_core::iolin::design_state(&x), lift_of(frozen_delta_e)?);
+        let vehicle = vehicle_arg(vehicle)?;
+        let x = arr::<NX>(x, "state")?;
+        let b = decoupling_matrix(&vehicle.inner, &fahv_core::iolin::design_state(&x), lift_of(opt_num(frozen_delta_e, "frozen_delta_e")?)?);
         Ok(PyArray2::from_vec2(py, &[b[0].to_vec(), b[1].to_vec()])?)
     })
 }
@@ -258,6 +309,14 @@ fn hong_virtual_controls<'py>(py: Python<'py>, z: Vec<f64>, gains: Vec<f64>, p: 
 #[pyo3(signature = (zeta, s, a, u, lipschitz=3.0, lambdas=(1.5, 1.3, 1.1)))]
 fn smdo_rate(zeta: [f64; 3], s: f64, a: f64, u: f64, lipschitz: f64, lambdas: (f64, f64, f64)) -> PyResult<[f64; 3]> {
     guard(|| {
+        fahv_core::error::check_finite("zeta", &zeta).map_err(to_py)?;
+        fahv_core::error::check_finite("(s, a, u)", &[s, a, u]).map_err(to_py)?;
+        if !(lipschitz.is_finite() && lipschitz > 0.0) {
+            return Err(invalid("lipschitz", format!("must be finite and > 0, got {lipschitz}")));
+        }
+        if ![lambdas.0, lambdas.1, lambdas.2].iter().all(|l| l.is_finite() && *l > 0.0) {
+            return Err(invalid("lambdas", format!("must be finite and > 0, got {lambdas:?}")));
+        }
         let o = Smdo { gains: SmdoGains { lipschitz, lambda: [lambdas.0, lambdas.1, lambdas.2] }, z: zeta };
         Ok(o.rate(s, a, u))
     })
@@ -268,7 +327,7 @@ fn smdo_rate(zeta: [f64; 3], s: f64, a: f64, u: f64, lipschitz: f64, lambdas: (f
 fn item<'py, T: for<'a> FromPyObject<'a, 'py>>(d: &Bound<'py, PyDict>, key: &str, ctx: &str) -> PyResult<T> {
     let field = if ctx.is_empty() { key.to_string() } else { format!("{ctx}.{key}") };
     let v = d.get_item(key)?.ok_or_else(|| invalid(&field, "missing"))?;
-    v.extract::<T>().map_err(|_| invalid(&field, format!("has the wrong type ({})", v.get_type().name().map(|n| n.to_string()).unwrap_or_default())))
+    v.extract::<T>().map_err(|_| invalid(&field, format!("has the wrong type or length ({}: {})", describe(&v), v.repr().map(|r| r.to_string()).unwrap_or_default().chars().take(80).collect::<String>())))
 }
 
 fn sub<'py>(d: &Bound<'py, PyDict>, key: &str) -> PyResult<Bound<'py, PyDict>> {
@@ -297,7 +356,13 @@ fn scenario_from(d: &Bound<'_, PyDict>) -> PyResult<Scenario> {
     let limits = match c.get_item("limits")? {
         Some(l) if !l.is_none() => {
             let l = l.cast_into::<PyDict>().map_err(|_| invalid("controller.limits", "must be a dict or None"))?;
-            Some(Limits { phi_c: item(&l, "phi_c", "controller.limits")?, delta_e: item(&l, "delta_e", "controller.limits")? })
+            let lim = Limits { phi_c: item(&l, "phi_c", "controller.limits")?, delta_e: item(&l, "delta_e", "controller.limits")? };
+            for (k, [lo, hi]) in [("controller.limits.phi_c", lim.phi_c), ("controller.limits.delta_e", lim.delta_e)] {
+                if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+                    return Err(invalid(k, format!("needs finite lo < hi, got ({lo}, {hi})")));
+                }
+            }
+            Some(lim)
         }
         _ => None,
     };
@@ -335,6 +400,19 @@ fn scenario_from(d: &Bound<'_, PyDict>) -> PyResult<Scenario> {
         settle_eps: item(&s, "settle_eps", "sim")?,
         highpass_hz: item(&s, "highpass_hz", "sim")?,
     };
+    for (k, v) in [("sim.tracking_from", sim.tracking_from), ("sim.chatter_from", sim.chatter_from), ("sim.final_window", sim.final_window), ("sim.settle_eps", sim.settle_eps), ("sim.highpass_hz", sim.highpass_hz)] {
+        if !v.is_finite() {
+            return Err(invalid(k, format!("must be finite, got {v}")));
+        }
+    }
+    if sim.final_window < 0.0 {
+        return Err(invalid("sim.final_window", format!("must be >= 0, got {}", sim.final_window)));
+    }
+    for (k, v) in [("sim.settle_eps", sim.settle_eps), ("sim.highpass_hz", sim.highpass_hz)] {
+        if v <= 0.0 {
+            return Err(invalid(k, format!("must be > 0, got {v}")));
+        }
+    }
     let mut truth = vehicle_of(d, "truth")?;
     // Mass and inertia dispersions of the truth plant (Monte-Carlo), default 1.
     if let Some(sc) = d.get_item("truth_scale")? {
@@ -416,8 +494,9 @@ fn run_detached(py: Python<'_>, scenarios: Vec<Scenario>, workers: usize) -> PyR
 }
 
 #[pyfunction]
-fn simulate<'py>(py: Python<'py>, scenario: &Bound<'py, PyDict>) -> PyResult<Bound<'py, PyDict>> {
+fn simulate<'py>(py: Python<'py>, scenario: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
     guard(|| {
+        let scenario = scenario.cast::<PyDict>().map_err(|_| invalid("scenario", format!("must be a dict (Scenario.to_native()), got {}", describe(scenario))))?;
         let sc = scenario_from(scenario)?;
         let mut out = run_detached(py, vec![sc], 1)?;
         let o = out.pop().expect("one result").map_err(to_py)?;
@@ -432,9 +511,27 @@ fn simulate<'py>(py: Python<'py>, scenario: &Bound<'py, PyDict>) -> PyResult<Bou
 /// scenario was rejected. Ctrl-C raises KeyboardInterrupt (results of the batch are lost;
 /// callers keep batches small).
 #[pyfunction]
-fn simulate_many<'py>(py: Python<'py>, scenarios: &Bound<'py, PyList>, workers: usize) -> PyResult<Bound<'py, PyList>> {
+fn simulate_many<'py>(py: Python<'py>, scenarios: &Bound<'py, PyAny>, workers: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyList>> {
     guard(|| {
-        let scs: Vec<Scenario> = scenarios.iter().map(|s| scenario_from(&s.cast_into::<PyDict>().map_err(|_| invalid("scenarios", "must be dicts"))?)).collect::<PyResult<_>>()?;
+        let workers: i64 = workers.extract().map_err(|_| invalid("workers", format!("expected an integer, got {}", describe(workers))))?;
+        if workers < 0 {
+            return Err(invalid("workers", format!("must be >= 0 (0 means 1), got {workers}")));
+        }
+        if scenarios.is_instance_of::<pyo3::types::PyString>() || scenarios.is_instance_of::<PyDict>() {
+            return Err(invalid("scenarios", format!("expected a list of dicts, got {}", describe(scenarios))));
+        }
+        let items: Vec<Bound<'py, PyAny>> = scenarios
+            .try_iter()
+            .and_then(|it| it.collect::<PyResult<Vec<_>>>())
+            .map_err(|_| invalid("scenarios", format!("expected a list of dicts, got {}", describe(scenarios))))?;
+        let scs: Vec<Scenario> = items
+            .iter()
+            .enumerate()
+            .map(|(i, s)| scenario_from(s.cast::<PyDict>().map_err(|_| invalid(&format!("scenarios[{i}]"), format!("must be a dict, got {}", describe(s))))?))
+            .collect::<PyResult<_>>()?;
+        // More threads than scenarios only costs thread start-up (and a huge count would
+        // try to start that many threads).
+        let workers = (workers.max(1) as usize).min(scs.len().max(1));
         let results = run_detached(py, scs, workers)?;
         let out = PyList::empty(py);
         for r in results {
