@@ -35,49 +35,8 @@ impl Scalar for f64 {
     }
     #[inline(always)]
     fn sin_cos(self) -> (Self, Self) {
-        sin_cos_small(self)
+        f64::sin_cos(self)
     }
-}
-
-/// sin and cos together, inlined: Taylor polynomials (through x^17 and x^18, truncation
-/// below 1e-19 relative) for |x| <= pi/4, which covers every angle of the flight envelope,
-/// and libm beyond. Within 1 ulp of libm (tested); about a quarter of libm's sincos cost,
-/// and the plant evaluates two per right-hand side.
-#[inline(always)]
-pub fn sin_cos_small(x: f64) -> (f64, f64) {
-    if !(x.abs() <= std::f64::consts::FRAC_PI_4) {
-        return x.sin_cos();
-    }
-    // Coefficients (-1)^k / n!, rounded once.
-    const S: [f64; 8] = [
-        -1.0 / 6.0,
-        1.0 / 120.0,
-        -1.0 / 5040.0,
-        1.0 / 362880.0,
-        -1.0 / 39916800.0,
-        1.0 / 6227020800.0,
-        -1.0 / 1307674368000.0,
-        1.0 / 355687428096000.0,
-    ];
-    const C: [f64; 8] = [
-        1.0 / 24.0,
-        -1.0 / 720.0,
-        1.0 / 40320.0,
-        -1.0 / 3628800.0,
-        1.0 / 479001600.0,
-        -1.0 / 87178291200.0,
-        1.0 / 20922789888000.0,
-        -1.0 / 6402373705728000.0,
-    ];
-    let z = x * x;
-    let ps = S[0] + z * (S[1] + z * (S[2] + z * (S[3] + z * (S[4] + z * (S[5] + z * (S[6] + z * S[7]))))));
-    let pc = C[0] + z * (C[1] + z * (C[2] + z * (C[3] + z * (C[4] + z * (C[5] + z * (C[6] + z * C[7]))))));
-    let s = x + x * z * ps;
-    // cos = 1 - z/2 + z^2 pc, with the rounding error of 1 - z/2 carried into the tail.
-    let hz = 0.5 * z;
-    let w = 1.0 - hz;
-    let c = w + (((1.0 - w) - hz) + z * z * pc);
-    (s, c)
 }
 
 /// Forward-mode dual number with `N` directional derivatives.
@@ -182,7 +141,7 @@ impl<const N: usize> Scalar for Dual<N> {
         self.map(e, e)
     }
     fn sin_cos(self) -> (Self, Self) {
-        let (s, c) = sin_cos_small(self.v);
+        let (s, c) = self.v.sin_cos();
         (self.map(s, c), self.map(c, -s))
     }
 }
@@ -304,7 +263,7 @@ impl<const N: usize> Scalar for Jet<N> {
         // s' = a' c, c' = -a' s
         let mut s = [0.0; N];
         let mut c = [0.0; N];
-        (s[0], c[0]) = sin_cos_small(self.c[0]);
+        (s[0], c[0]) = self.c[0].sin_cos();
         for k in 1..N {
             let (mut ss, mut cc) = (0.0, 0.0);
             for j in 1..=k {
@@ -362,7 +321,7 @@ pub mod series {
     #[inline(always)]
     pub fn sin_cos<const N: usize>(a: &[f64; N], s: &[f64; N], c: &[f64; N], k: usize) -> (f64, f64) {
         if k == 0 {
-            return super::sin_cos_small(a[0]);
+            return a[0].sin_cos();
         }
         let (mut ss, mut cc) = (0.0, 0.0);
         for j in 1..=k {
@@ -399,33 +358,6 @@ mod tests {
         let (s, c) = t.sin_cos();
         assert_eq!(s.c, [0.0, 1.0, 0.0, -1.0 / 6.0, 0.0]);
         assert!((c.c[4] - 1.0 / 24.0).abs() < 1e-16 && (c.c[2] + 0.5).abs() < 1e-16);
-    }
-
-    #[test]
-    fn small_angle_sin_cos_is_within_one_ulp_of_libm() {
-        let ulp = |v: f64| f64::from_bits(v.abs().to_bits() + 1) - v.abs();
-        let (mut worst_s, mut worst_c) = (0.0f64, 0.0f64);
-        let n = 200_000;
-        for i in 0..=n {
-            // Uniform over [-pi/4, pi/4] plus a dense set of tiny angles.
-            for x in [std::f64::consts::FRAC_PI_4 * (2.0 * i as f64 / n as f64 - 1.0), 1e-9 * i as f64] {
-                let (s, c) = sin_cos_small(x);
-                let (s0, c0) = x.sin_cos();
-                if s0 != 0.0 {
-                    worst_s = worst_s.max((s - s0).abs() / ulp(s0));
-                }
-                worst_c = worst_c.max((c - c0).abs() / ulp(c0));
-            }
-        }
-        assert!(worst_s <= 1.0 && worst_c <= 1.0, "worst sin {worst_s} ulp, cos {worst_c} ulp");
-        assert_eq!(sin_cos_small(0.0), (0.0, 1.0));
-        assert_eq!(sin_cos_small(-0.3).0, -sin_cos_small(0.3).0);
-        // Beyond pi/4 and for non-finite input: libm's values.
-        for x in [0.8, -2.0, 100.0, f64::NAN, f64::INFINITY] {
-            let (s, c) = sin_cos_small(x);
-            let (s0, c0) = x.sin_cos();
-            assert!(s.to_bits() == s0.to_bits() && c.to_bits() == c0.to_bits(), "{x}");
-        }
     }
 
     #[test]
