@@ -1,0 +1,80 @@
+"""Determinism: the same inputs give bitwise identical outputs across repeated runs, thread
+counts and the order of a batch."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import fahv
+from fahv import _core
+
+ARRAYS = ("time", "states", "inputs", "ref_V", "ref_h", "chain_V", "chain_h", "d_hat", "surface")
+
+
+def natives():
+    """Four different short runs: Case 1, uncertainty corners and another controller."""
+    base = fahv.scenarios.case1().copy(duration=3.0, record_every=7)
+    scs = [
+        base,
+        base.copy(uncertainty={"C_L": 0.9, "C_D": 1.1, "C_M": 0.9, "C_T": 1.1}),
+        base.copy(uncertainty={"C_L": 1.1, "C_D": 0.9, "C_M": 1.1, "C_T": 0.9}, dV=-50.0),
+        base.copy(controller="smc_sat", dh=-1000.0),
+    ]
+    return [s.to_native() for s in scs]
+
+
+def assert_bitwise_equal(a: dict, b: dict):
+    for k in ARRAYS:
+        x, y = np.asarray(a[k]), np.asarray(b[k])
+        assert x.shape == y.shape, k
+        assert x.dtype == y.dtype == np.float64, k
+        assert x.tobytes() == y.tobytes(), f"{k} differs"
+    for k in a["metrics"]:
+        assert np.float64(a["metrics"][k]).tobytes() == np.float64(b["metrics"][k]).tobytes(), k
+    for k in ("success", "message", "t_end", "steps", "interrupted"):
+        assert a[k] == b[k], k
+
+
+def test_the_four_runs_differ():
+    """Otherwise the order test below could not catch a mix-up."""
+    outs = _core.simulate_many(natives(), 1)
+    for i in range(len(outs)):
+        for j in range(i):
+            assert outs[i]["states"].tobytes() != outs[j]["states"].tobytes()
+
+
+def test_repeated_runs_are_bitwise_identical():
+    n = natives()[1]
+    first = _core.simulate(n)
+    for _ in range(2):
+        assert_bitwise_equal(first, _core.simulate(n))
+    r1, r2 = fahv.simulate(fahv.scenarios.case1().copy(duration=1.0)), fahv.simulate(fahv.scenarios.case1().copy(duration=1.0))
+    assert r1.states.tobytes() == r2.states.tobytes()
+    assert r1.metrics.keys() == r2.metrics.keys()
+    for k in r1.metrics:  # NaN (windows not reached) compares by its bits
+        assert np.float64(r1.metrics[k]).tobytes() == np.float64(r2.metrics[k]).tobytes(), k
+
+
+@pytest.mark.parametrize("workers", [1, 2, 4])
+def test_thread_count_and_order_do_not_change_results(workers):
+    ns = natives()
+    serial = [_core.simulate(n) for n in ns]
+    batch = _core.simulate_many(ns, workers)
+    for a, b in zip(serial, batch):
+        assert_bitwise_equal(a, b)
+    order = [2, 0, 3, 1]
+    shuffled = _core.simulate_many([ns[i] for i in order], workers)
+    for k, i in enumerate(order):
+        assert_bitwise_equal(serial[i], shuffled[k])
+    # The same scenario several times in one batch, run concurrently.
+    dup = _core.simulate_many([ns[0]] * 3, workers)
+    for d in dup:
+        assert_bitwise_equal(serial[0], d)
+
+
+def test_plant_and_trim_are_deterministic():
+    t1, t2 = fahv.trim("parker2007", 7800.0, 86000.0), fahv.trim("parker2007", 7800.0, 86000.0)
+    assert t1.state.tobytes() == t2.state.tobytes() and t1.inputs.tobytes() == t2.inputs.tobytes()
+    p = fahv.Plant("parker2007")
+    assert p.derivatives(t1.state, t1.inputs).tobytes() == p.derivatives(t1.state, t1.inputs).tobytes()
