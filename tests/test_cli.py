@@ -56,7 +56,10 @@ def test_simulate_json_matches_the_api(capsys):
     sc.duration = 35.0
     ref = fahv.simulate(sc)
     assert d["success"] is True and d["t_end"] == pytest.approx(35.0)
-    assert d["metrics"] == pytest.approx(ref.metrics)
+    # JSON has no NaN: metrics whose window the 35-s run never reached come back as null.
+    got = {k: (float("nan") if v is None else v) for k, v in d["metrics"].items()}
+    assert got == pytest.approx(ref.metrics, nan_ok=True)
+    assert d["metrics"]["tv_delta_e"] is None and d["metrics"]["max_abs_err_V_after"] is not None
     assert "simulating case1" in err  # progress on stderr, stdout stays pure JSON
 
 

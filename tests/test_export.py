@@ -1,6 +1,7 @@
 """Export of a SimulationResult to CSV, NPZ, Parquet and MAT, with metadata."""
 
 import json
+import math
 import sys
 
 import numpy as np
@@ -26,7 +27,10 @@ def _check_meta(meta, res):
     assert meta["scenario"]["controller_options"]["gains_h"] == list(res.scenario.controller_options.gains_h)
     assert meta["metrics"].keys() == res.metrics.keys()
     for k, v in res.metrics.items():
-        assert meta["metrics"][k] == pytest.approx(v, rel=0, abs=0)
+        if math.isnan(v):  # a window the short run never reached: stored as null
+            assert meta["metrics"][k] is None
+        else:
+            assert meta["metrics"][k] == pytest.approx(v, rel=0, abs=0)
 
 
 def test_columns_cover_every_signal(result):

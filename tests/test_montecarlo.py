@@ -19,7 +19,7 @@ def short_case2(duration=20.0):
 def same_summary(a, b):
     assert len(a.summary) == len(b.summary)
     for ra, rb in zip(a.summary, b.summary):
-        assert ra == rb  # bitwise: floats compared exactly
+        np.testing.assert_equal(ra, rb)  # exact, NaN-aware
     for k in a.traces:
         np.testing.assert_array_equal(a.traces[k], b.traces[k])
 

@@ -47,7 +47,7 @@ C_D = 1.05
     sc.controller_options.lambda_h = 0.6
     b = fahv.simulate(sc)
     np.testing.assert_array_equal(a.states, b.states)
-    assert a.metrics == b.metrics
+    np.testing.assert_equal(a.metrics, b.metrics)  # NaN-aware, still exact
 
 
 def test_round_trip_keeps_every_field():

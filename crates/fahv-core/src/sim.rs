@@ -105,7 +105,8 @@ impl Record {
     }
 }
 
-/// Streaming metrics, computed at every step (not from the decimated record).
+/// Streaming metrics, computed at every step (not from the decimated record). A windowed
+/// metric is NaN when the run ended before its window began.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Metrics {
     pub max_abs_err_v: f64,
@@ -283,7 +284,20 @@ pub fn simulate(sc: &Scenario, should_stop: &dyn Fn() -> bool) -> Result<Outcome
     a[NX + 4..NX + 8].copy_from_slice(&sc.prefilter.rest(sc.x0[ix::H]));
 
     let mut rec = Record::with_capacity(steps / cfg.record_every + 2);
-    let mut mt = Metrics::default();
+    // Windowed metrics stay NaN when the run never reaches their window.
+    let mut mt = Metrics {
+        max_abs_err_v_after: f64::NAN,
+        max_abs_err_h_after: f64::NAN,
+        final_abs_err_v: f64::NAN,
+        final_abs_err_h: f64::NAN,
+        tv_phi_c: f64::NAN,
+        tv_delta_e: f64::NAN,
+        hp_rms_phi_c: f64::NAN,
+        hp_rms_delta_e: f64::NAN,
+        max_step_phi_c: f64::NAN,
+        max_step_delta_e: f64::NAN,
+        ..Metrics::default()
+    };
     let (mut sum_ev, mut sum_eh, mut n_err) = (0.0, 0.0, 0usize);
     let (mut hp_sum, mut n_hp) = ([0.0; 2], 0usize);
     let mut hp = [0.0; 2];
