@@ -192,7 +192,7 @@ def test_simulate_gives_a_result_or_a_fahv_error(fields, options):
 sensible_fields = st.fixed_dictionaries(
     {"duration": st.floats(0.05, 1.0)},
     optional={
-        "dt": st.sampled_from([1e-3, 2e-3, 5e-4, 1e-2]),
+        "dt": st.sampled_from([1e-3, 2e-3, 5e-4, 5e-3]),  # stable for both vehicles (fastest mode 113 rad/s)
         "record_every": st.integers(1, 500),
         "dV": st.floats(-3000.0, 3000.0),
         "dh": st.floats(-30000.0, 30000.0),
