@@ -3,6 +3,8 @@ result or a `fahv.FahvError` subclass, never another exception, a crash or a han
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, event, given, settings
@@ -14,8 +16,10 @@ from fahv import _core
 
 PLANT = fahv.Plant("parker2007")
 TRIM = fahv.trim("parker2007")
-FAST = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-SLOW = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+# Random search locally; a fixed search under CI so that a run there is reproducible.
+_CI = bool(os.environ.get("CI"))
+FAST = settings(max_examples=150, deadline=None, derandomize=_CI, suppress_health_check=[HealthCheck.too_slow])
+SLOW = settings(max_examples=40, deadline=None, derandomize=_CI, suppress_health_check=[HealthCheck.too_slow])
 
 any_float = st.floats(allow_nan=True, allow_infinity=True, width=64)
 shapes = st.one_of(st.just((13,)), st.just((2,)), hnp.array_shapes(min_dims=0, max_dims=2, min_side=0, max_side=14))
