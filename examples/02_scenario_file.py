@@ -30,4 +30,4 @@ except ImportError as e:
 
 cols, meta = fahv.export.read_csv(out / "run.csv")
 print(f"CSV round trip: {len(cols)} columns, {cols['time'].size} rows, fahv {meta['fahv_version']}, "
-      f"max_abs_err_h_after = {meta['metrics']['max_abs_err_h_after']:.4g} ft")
+      f"max_abs_err_h = {meta['metrics']['max_abs_err_h']:.4g} ft")

@@ -181,8 +181,8 @@ def test_simulate_gives_a_result_or_a_fahv_error(fields, options):
     assert r.message
     assert r.states.shape == (13, r.time.size)
     if r.time.size == 0:
-        # Known gap (sim.rs, docs/reliability.md): a controller that fails at the very first
-        # update (e.g. V = 0 in the initial state) leaves no sample. Anything later must.
+        # A controller that fails at its very first update (a singular B inside the
+        # envelope) leaves no sample. Anything later must.
         assert not r.success and r.t_end == 0.0 and "t = 0 s" in r.message, r.message
         return
     assert np.all(np.isfinite(r.states)), "non-finite samples must not be recorded"

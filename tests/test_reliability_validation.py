@@ -131,8 +131,7 @@ SCENARIO_CASES = [
     ("highpass_hz inf", sim(highpass_hz=INF), "highpass_hz"),
 ]
 
-# Bad scenario fields that scenario.py does not check yet: they raise a plain Python
-# exception instead of a FahvError (reported for scenario.py; see docs/reliability.md).
+# Malformed containers in a scenario (None, wrong types, incomplete dicts).
 SCENARIO_GAPS = [
     ("uncertainty None", sim(uncertainty=None), "uncertainty"),
     ("prefilter None", sim(prefilter=None), "prefilter"),
@@ -162,10 +161,10 @@ def test_simulate_rejects_bad_scenario_fields(label, call, text):
 
 @pytest.mark.parametrize(
     "label,call,text",
-    [pytest.param(*c, marks=pytest.mark.xfail(reason="scenario.py does not validate this field yet", strict=False)) for c in SCENARIO_GAPS],
+    SCENARIO_GAPS,
     ids=[c[0] for c in SCENARIO_GAPS],
 )
-def test_simulate_rejects_scenario_fields_not_yet_checked(label, call, text):
+def test_simulate_rejects_malformed_scenario_containers(label, call, text):
     _check(call, InvalidInputError, text)
 
 
@@ -345,8 +344,6 @@ def test_guard_reports_a_non_finite_state():
     _leaves(r, "not finite")
 
 
-@pytest.mark.xfail(reason="sim.rs: the initial state is not checked against the envelope before the first "
-                          "controller update, so V = 0 fails in the controller (singular B) instead", strict=False)
 def test_guard_names_V_when_started_at_zero_speed():
     r = fahv.simulate(SHORT.copy(initial_state=with_(X, 0, 0.0), initial_inputs=U))
     assert not r.success and "V = " in r.message

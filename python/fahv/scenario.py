@@ -108,6 +108,15 @@ class Scenario:
         """The plain dict `fahv._core.simulate` takes (validates every field)."""
         if self.controller not in CONTROLLERS:
             raise UnknownNameError(f"controller: unknown controller {self.controller!r}; expected one of {list(CONTROLLERS)}")
+        if not isinstance(self.controller_options, ControllerOptions):
+            raise InvalidInputError(f"controller_options: expected a fahv.ControllerOptions, got {type(self.controller_options).__name__}")
+        if not isinstance(self.prefilter, dict):
+            raise InvalidInputError(f"prefilter: expected a dict with omega, zeta, order, got {type(self.prefilter).__name__}")
+        unknown = set(self.prefilter) - {"omega", "zeta", "order"}
+        if unknown:
+            raise InvalidInputError(f"prefilter: unknown keys {sorted(unknown)}; expected omega, zeta, order")
+        if not isinstance(self.uncertainty, dict):
+            raise InvalidInputError(f"uncertainty: expected a dict of multipliers on {UNCERTAINTY_KEYS}, got {type(self.uncertainty).__name__}")
         truth = load_vehicle(self.vehicle)
         design = load_vehicle(self.design_vehicle) if self.design_vehicle is not None else truth
         x0, u0 = self.initial_condition()
@@ -116,7 +125,15 @@ class Scenario:
             raise InvalidInputError(f"controller_options.elevator_lift: expected 'filtered' or 'removed', got {o.elevator_lift!r}")
         limits = None
         if o.limits is not None:
-            limits = {k: tuple(vector(o.limits[k], 2, f"controller_options.limits.{k}")) for k in ("phi_c", "delta_e")}
+            if not isinstance(o.limits, dict) or set(o.limits) != {"phi_c", "delta_e"}:
+                raise InvalidInputError("controller_options.limits: expected None or {'phi_c': (lo, hi), 'delta_e': (lo, hi)}, "
+                                        f"got {o.limits!r}")
+            limits = {}
+            for k in ("phi_c", "delta_e"):
+                lo, hi = vector(o.limits[k], 2, f"controller_options.limits.{k}")
+                if not lo < hi:
+                    raise InvalidInputError(f"controller_options.limits.{k}: needs lo < hi, got ({lo}, {hi})")
+                limits[k] = (float(lo), float(hi))
         unc = uncertainty_array(self.uncertainty)
         dt = number(self.dt, "dt", positive=True)
         duration = number(self.duration, "duration", positive=True)

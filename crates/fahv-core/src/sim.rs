@@ -308,6 +308,13 @@ pub fn simulate(sc: &Scenario, should_stop: &dyn Fn() -> bool) -> Result<Outcome
     let mut t_tv0 = f64::NAN;
     let t_final0 = sc.sim.duration - cfg.final_window;
     let (mut success, mut message, mut interrupted) = (true, String::from("completed"), false);
+    if let Some(why) = lp.domain_violation(&sc.x0) {
+        // Nothing to integrate: keep the initial sample so the result is not empty.
+        let m = lp.measure(&a);
+        rec.push(0.0, &sc.x0, &m, &crate::control::ControlOutput { u: sc.u0, ..Default::default() });
+        let message = format!("started outside the model's domain at t = 0 s: {why}");
+        return Ok(Outcome { record: rec, metrics: mt, success: false, message, t_end: 0.0, steps: 0, interrupted: false });
+    }
     let mut k = 0usize;
     loop {
         let t = k as f64 * dt;
