@@ -3,30 +3,21 @@ docs/physics-model.md against a fresh run of tools/fit_derived.py's report code.
 
 About 25 s: 23 closed-loop runs of 300 s at dt = 1 ms plus a few trims."""
 
-import importlib.util
 import math
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from _support import load_fit_script
 
 import fahv
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _load_script():
-    name = "fahv_fit_derived_script"
-    if name not in sys.modules:
-        spec = importlib.util.spec_from_file_location(name, ROOT / "tools" / "fit_derived.py")
-        mod = importlib.util.module_from_spec(spec)
-        sys.modules[name] = mod
-        spec.loader.exec_module(mod)
-    return sys.modules[name]
 
 
-F = _load_script()
+F = load_fit_script()
 
 
 @pytest.fixture(scope="module")

@@ -1,27 +1,12 @@
 """Conservation checks of the quasi-1-D scramjet and sanity of the assembled model."""
 
-import importlib.util
 import math
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
+from fahv import physics as P
 
-def _load_physics():
-    name = "fahv_physics_standalone"
-    if name not in sys.modules:
-        d = Path(__file__).resolve().parents[1] / "python" / "fahv" / "physics"
-        spec = importlib.util.spec_from_file_location(
-            name, d / "__init__.py", submodule_search_locations=[str(d)])
-        mod = importlib.util.module_from_spec(spec)
-        sys.modules[name] = mod
-        spec.loader.exec_module(mod)
-    return sys.modules[name]
-
-
-P = _load_physics()
 gd = P.gasdynamics
 MODEL = P.TruthModel()
 VEH = MODEL.v

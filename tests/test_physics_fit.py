@@ -1,28 +1,19 @@
 """The checked-in fahv-derived.toml is what tools/fit_derived.py produces, and it is sane."""
 
-import importlib.util
 import math
-import sys
 import tomllib
 from pathlib import Path
 
 import numpy as np
 import pytest
+from _support import load_fit_script
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _load_script():
-    name = "fahv_fit_derived_script"
-    if name not in sys.modules:
-        spec = importlib.util.spec_from_file_location(name, ROOT / "tools" / "fit_derived.py")
-        mod = importlib.util.module_from_spec(spec)
-        sys.modules[name] = mod
-        spec.loader.exec_module(mod)
-    return sys.modules[name]
 
 
-F = _load_script()
+F = load_fit_script()
 DERIVED = ROOT / "python" / "fahv" / "vehicles" / "fahv-derived.toml"
 PARKER = ROOT / "python" / "fahv" / "vehicles" / "parker2007.toml"
 

@@ -1,26 +1,11 @@
 """Gas-dynamics relations of fahv.physics against textbook values (NACA 1135, US-1976)."""
 
-import importlib.util
 import math
-import sys
-from pathlib import Path
 
 import pytest
 
+from fahv.physics import gasdynamics as gd
 
-def _load_physics():
-    name = "fahv_physics_standalone"
-    if name not in sys.modules:
-        d = Path(__file__).resolve().parents[1] / "python" / "fahv" / "physics"
-        spec = importlib.util.spec_from_file_location(
-            name, d / "__init__.py", submodule_search_locations=[str(d)])
-        mod = importlib.util.module_from_spec(spec)
-        sys.modules[name] = mod
-        spec.loader.exec_module(mod)
-    return sys.modules[name]
-
-
-gd = _load_physics().gasdynamics
 rad = math.radians
 
 

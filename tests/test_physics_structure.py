@@ -1,27 +1,12 @@
 """Euler-Bernoulli beam model of fahv.physics against analytic beam theory."""
 
-import importlib.util
 import math
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
+from fahv.physics import structure as st
 
-def _load_physics():
-    name = "fahv_physics_standalone"
-    if name not in sys.modules:
-        d = Path(__file__).resolve().parents[1] / "python" / "fahv" / "physics"
-        spec = importlib.util.spec_from_file_location(
-            name, d / "__init__.py", submodule_search_locations=[str(d)])
-        mod = importlib.util.module_from_spec(spec)
-        sys.modules[name] = mod
-        spec.loader.exec_module(mod)
-    return sys.modules[name]
-
-
-st = _load_physics().structure
 
 L, M_LEN, EI = 100.0, 3.0, 2.4e8
 

@@ -15,9 +15,7 @@ The script loads fahv.physics standalone (no compiled fahv extension needed).
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import math
-import sys
 import tomllib
 from pathlib import Path
 
@@ -48,15 +46,10 @@ ENVELOPE = {
 
 
 def load_physics():
-    name = "fahv_physics_standalone"
-    if name not in sys.modules:
-        d = ROOT / "python" / "fahv" / "physics"
-        spec = importlib.util.spec_from_file_location(
-            name, d / "__init__.py", submodule_search_locations=[str(d)])
-        mod = importlib.util.module_from_spec(spec)
-        sys.modules[name] = mod
-        spec.loader.exec_module(mod)
-    return sys.modules[name]
+    """The first-principles model (fahv.physics)."""
+    from fahv import physics
+
+    return physics
 
 
 # ----------------------------------------------------------------------------- sampling

@@ -93,7 +93,6 @@ def scramjet(V: float, M_inf: float, p_inf: float, T_inf: float, alpha: float, p
     # forebody shock (lower side: compressive turn alpha - psi_r)
     theta_f = alpha - psi_r
     sh = gd.turn_flow(M_inf, theta_f, g)
-    beta = gd.shock_angle(M_inf, theta_f, g) if theta_f > 0 else math.asin(1.0 / M_inf)
     Ma, pa, Ta = sh.M2, p_inf * sh.p_ratio, T_inf * sh.T_ratio
     rho_a = pa / (R * Ta)
     u_a = Ma * math.sqrt(g * R * Ta)
