@@ -32,7 +32,7 @@ PEERS = ROOT / "benches" / "peers"
 sys.path.insert(0, str(PEERS))
 
 import fahv  # noqa: E402
-import common  # noqa: E402
+import peer_common as common  # noqa: E402
 
 CHECK_HORIZON = 2.0
 CHECK_TOL = 1e-6
@@ -128,7 +128,14 @@ MEMORY_CHILD = r"""
 import json, resource, sys
 import numpy as np
 import fahv
-base_rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+def status(key):
+    try:
+        for line in open("/proc/self/status"):
+            if line.startswith(key + ":"):
+                return int(line.split()[1])
+    except OSError:
+        return None
+base_rss = status("VmRSS") or resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
 rng = np.random.default_rng(2)
 base = fahv.scenarios.case1()
 base.record_every = 100
@@ -138,13 +145,7 @@ res = fahv._core.simulate_many(dicts, 2)
 ok = sum(1 for r in res if isinstance(r, dict) and r["success"])
 samples = sum(r["time"].size for r in res if isinstance(r, dict))
 peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-hwm = None
-try:
-    for line in open("/proc/self/status"):
-        if line.startswith("VmHWM:"):
-            hwm = int(line.split()[1])
-except OSError:
-    pass
+hwm = status("VmHWM")
 print(json.dumps({"runs": n, "succeeded": ok, "samples_kept": samples, "rss_after_import_kib": base_rss,
                   "peak_rss_kib": peak, "vm_hwm_kib": hwm}))
 """
@@ -171,7 +172,11 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="fewer repeats and shorter horizons (smoke test)")
     ap.add_argument("--out", default=str(ROOT / "benches" / "results" / "compare.json"))
     ap.add_argument("--doc", default=str(ROOT / "docs" / "performance.md"))
+    ap.add_argument("--render-only", action="store_true", help="rewrite the document from the existing JSON")
     args = ap.parse_args()
+    if args.render_only:
+        Path(args.doc).write_text(render(json.loads(Path(args.out).read_text())))
+        return
     quick = args.quick
     reps = 2 if quick else 7
     T = 300.0
@@ -330,8 +335,9 @@ def render(r: dict) -> str:
              f"{mc['speedup_2_vs_1']:.2f}x. Scaling is limited by whatever else runs on the two cores (load average above).\n")
     L.append(f"Campaign memory: {mem['runs']} runs in one `simulate_many` call (2 workers, all results kept), measured with "
              f"a fresh subprocess: peak RSS {mem['peak_rss_mib']:.0f} MiB (kernel VmHWM; `resource.getrusage` "
-             f"ru_maxrss {mem['ru_maxrss_mib']:.0f} MiB), against {mem['rss_after_import_mib']:.0f} MiB (ru_maxrss) "
-             f"for the interpreter with fahv and NumPy imported; "
+             f"ru_maxrss {mem['ru_maxrss_mib']:.0f} MiB, which on Linux also carries the launching process's "
+             f"high-water mark), against {mem['rss_after_import_mib']:.0f} MiB resident for the interpreter with fahv and NumPy "
+             f"imported; "
              f"{mem['samples_kept']} samples kept, {mem['succeeded']} runs succeeded.\n")
     ins = r.get("instructions")
     if ins:
@@ -349,19 +355,35 @@ def render(r: dict) -> str:
 
 
 NOTES = """See the instruction counts above (and `callgrind_annotate` on the files `benches/instructions.py`
-leaves in `target/callgrind/`). After the single-pass Taylor evaluation of the design model
-(`iolin.rs`), one closed-loop step of fahv is dominated by work outside `iolin.rs`/`num.rs`:
+leaves in `target/callgrind/`). What was optimised, and what limits fahv now:
 
-- `powf` in Hong's law and the observer (`hosm.rs`, `smdo.rs`): about 23 calls to libm `pow`
-  per step, about 30% of the instructions. The exponents are fixed when the law is built
-  (beta_k, the outer exponents, 2/3, 1/2), `cbrt(L)` and `sqrt(L)` are recomputed at every
-  observer step, and `spow(x, 1)` still calls `pow`. The Numba peer has its constants
-  folded by LLVM (`pow(x, 0.5)` -> `sqrt`, `pow(x, 1)` -> `x`, `cbrt(L)` precomputed).
-- the plant right-hand side evaluated four times per RK4 step (`sim.rs`/`plant.rs`), about a
-  third of the instructions, with every coefficient read from the runtime `Vehicle` (the
-  Numba peer folds the parker2007 constants, many of them zero, at compile time), and the
-  first evaluation recomputing exp(h) and the sines and cosines the controller has just
-  computed at the same state.
+- `iolin.rs`: the controller's input-output linearization now runs one incremental Taylor
+  pass (pass k computes only coefficient k of every intermediate, the last pass only what
+  the fourth derivative of h needs, B from the order-0 quantities) instead of four generic
+  `Jet<4>` passes plus a dual-number force evaluation: 5,560 -> 1,047 instructions per call,
+  about 820 -> 185 ns (criterion), results bitwise equal to the generic route (kept as
+  `io_linearization_generic` and tested against it). Case 1 went from 13.5k to 8.9k
+  instructions per step (about 0.45 -> 0.30 s CPU).
+- What is left (sampled with `perf record` on the `ops` example, Case 1): libm `pow` 36%
+  of the time (21 calls per step from Hong's law in `hosm.rs`, 2 from the observer in
+  `smdo.rs`, which also recomputes `cbrt(L)` and `sqrt(L)` at every step), the plant
+  right-hand side 18% plus most of the 9% in `sincos` and the 4% in `exp` (four
+  evaluations per RK4 step in `sim.rs`/`plant.rs`), `io_linearization` 9.5%, the step
+  loop with its metrics 9%. An experiment outside the committed tree (special cases
+  `spow(x, 1) = x` and `spow(x, 1/2)` by `sqrt` in `hosm.rs`; `cbrt(L)`, `sqrt(L)` hoisted and
+  `|x|^(2/3)` by `cbrt(x^2)` in `smdo.rs`) took the Rust Case 1 from 0.30 to 0.25 s CPU; the
+  remaining general exponents (beta_k = 10/9, 11/8, 12/7, outer 0.8, 7/11) need `pow`, or an
+  exp/log pair sharing the logarithm of each chain level.
+- An inlined small-angle `sin_cos` (Taylor, within 1 ulp of libm) cut the plant from 557 to
+  443 instructions and the step by 6%, but it changes trajectories at the rounding level and
+  broke a test that compares a noise-level metric printed to three digits in
+  `docs/physics-model.md` (`tests/test_derived_cases.py`), so it was reverted.
+- The Numba peer is specialised to parker2007 at compile time: its coefficients (many of
+  them zero for this rigid vehicle: elastic couplings, canard) are LLVM constants, and the
+  observer's `cbrt(L)`, `sqrt(L)` are precomputed. fahv reads every coefficient from a
+  runtime `Vehicle`, so that one build serves every vehicle file and uncertainty draw.
+- Monte-Carlo scaling on this 2-core machine depends on what the other users run at the same
+  time: the same measurement gave 1.96x and 1.03x in two runs an hour apart.
 """
 
 
