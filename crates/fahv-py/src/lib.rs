@@ -139,6 +139,11 @@ fn vehicle_arg<'a, 'py>(obj: &'a Bound<'py, PyAny>) -> PyResult<&'a PyVehicle> {
         .map_err(|_| invalid("vehicle", format!("expected a fahv._core.Vehicle (fahv.vehicle(name)._native), got {}", describe(obj))))
 }
 
+/// The (vehicle, state, inputs) arguments shared by the plant functions.
+fn plant_args<'a, 'py>(vehicle: &'a Bound<'py, PyAny>, x: &Bound<'py, PyAny>, u: &Bound<'py, PyAny>) -> PyResult<(&'a PyVehicle, [f64; NX], [f64; NU])> {
+    Ok((vehicle_arg(vehicle)?, arr::<NX>(x, "state")?, arr::<NU>(u, "inputs")?))
+}
+
 /// A Python number as f64, or `InvalidInputError` naming the field.
 fn num(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<f64> {
     if obj.is_instance_of::<pyo3::types::PyString>() {
@@ -178,8 +183,7 @@ fn derivatives<'py>(
     uncertainty: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     guard(|| {
-        let vehicle = vehicle_arg(vehicle)?;
-        let (x, u) = (arr::<NX>(x, "state")?, arr::<NU>(u, "inputs")?);
+        let (vehicle, x, u) = plant_args(vehicle, x, u)?;
         let dx = plant::derivatives(&vehicle.inner, &x, &u, &unc_from(uncertainty)?);
         Ok(PyArray1::from_slice(py, &dx))
     })
@@ -195,8 +199,7 @@ fn forces<'py>(
     uncertainty: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     guard(|| {
-        let vehicle = vehicle_arg(vehicle)?;
-        let (x, u) = (arr::<NX>(x, "state")?, arr::<NU>(u, "inputs")?);
+        let (vehicle, x, u) = plant_args(vehicle, x, u)?;
         let f = plant::truth_forces(&vehicle.inner, &x, &u, &unc_from(uncertainty)?);
         let d = PyDict::new(py);
         for (k, v) in [("L", f.lift), ("D", f.drag), ("T", f.thrust), ("M", f.moment), ("N1", f.n[0]), ("N2", f.n[1]), ("N3", f.n[2]), ("qbar", f.qbar)] {
@@ -242,8 +245,7 @@ fn linearize<'py>(
     uncertainty: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<(Mat<'py>, Mat<'py>, Mat<'py>, Mat<'py>)> {
     guard(|| {
-        let vehicle = vehicle_arg(vehicle)?;
-        let (x, u) = (arr::<NX>(x, "state")?, arr::<NU>(u, "inputs")?);
+        let (vehicle, x, u) = plant_args(vehicle, x, u)?;
         let l = fahv_core::linearize::linearize(&vehicle.inner, &x, &u, &unc_from(uncertainty)?).map_err(to_py)?;
         Ok((mat(py, &l.a)?, mat(py, &l.b)?, mat(py, &l.c)?, mat(py, &l.d)?))
     })
