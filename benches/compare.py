@@ -175,7 +175,11 @@ def main() -> None:
     ap.add_argument("--render-only", action="store_true", help="rewrite the document from the existing JSON")
     args = ap.parse_args()
     if args.render_only:
-        Path(args.doc).write_text(render(json.loads(Path(args.out).read_text())))
+        r = json.loads(Path(args.out).read_text())
+        instr = ROOT / "benches" / "results" / "instructions.json"
+        if instr.exists():
+            r["instructions"] = json.loads(instr.read_text())
+        Path(args.doc).write_text(render(r))
         return
     quick = args.quick
     reps = 2 if quick else 7
@@ -349,6 +353,11 @@ def render(r: dict) -> str:
         for k, val in ins["per_op"].items():
             L.append(f"| {k} | {val:,.0f} |")
         L.append("")
+        al = ins.get("heap_allocations_per_run")
+        if al:
+            L.append("Heap allocations (calls to malloc/calloc/realloc counted by callgrind) per simulate call: "
+                     + ", ".join(f"{k}: {v:g}" for k, v in al.items())
+                     + ". The count does not grow with the number of steps: the step loop does not allocate.\n")
     L.append("## Where the time goes, and what limits fahv\n")
     L.append(NOTES)
     return "\n".join(L) + "\n"

@@ -38,6 +38,23 @@ def count(exe: Path, op: str, n: int, out: Path) -> int:
     return int(m.group(1))
 
 
+def heap_calls(path: Path) -> int:
+    """Calls to malloc, calloc and realloc recorded in a callgrind file."""
+    names, total, cur = {}, 0, None
+    for line in path.read_text().splitlines():
+        if line.startswith(("fn=", "cfn=")):
+            m = re.match(r"c?fn=\((\d+)\)(?: (.*))?", line)
+            if m.group(2):
+                names[m.group(1)] = m.group(2)
+            if line.startswith("cfn="):
+                cur = names.get(m.group(1), "")
+        elif line.startswith("calls=") and cur is not None:
+            if re.fullmatch(r"(.*:)?(malloc|calloc|realloc)", cur):
+                total += int(line.split("=")[1].split()[0])
+            cur = None
+    return total
+
+
 def main() -> None:
     if shutil.which("valgrind") is None:
         sys.exit("valgrind not found (apt-get install valgrind)")
@@ -52,10 +69,17 @@ def main() -> None:
         per = (full - base) / n
         per_op[name] = per / steps if steps else per
         print(f"{name:40s} {per_op[name]:>14,.0f} instructions")
+    # Heap allocations per run: a 1-s run (1000 steps) and the 300-s run (300 000 steps)
+    # must allocate the same number of times if the step loop does not allocate.
+    allocs = {
+        "1-s run (1000 steps)": (heap_calls(outdir / "case1_short.4.out") - heap_calls(outdir / "case1_short.0.out")) / 4,
+        "300-s run (300000 steps)": heap_calls(outdir / "case1.1.out") - heap_calls(outdir / "case1.0.out"),
+    }
+    print("heap allocations per run:", allocs)
     rustc = subprocess.run(["rustc", "--version"], capture_output=True, text=True).stdout.strip()
     res = {"tool": "valgrind --tool=callgrind (Ir)", "binary": "crates/fahv-core/examples/ops.rs, release profile",
            "rustc": rustc, "note": "The closed-loop step includes the controller update, four plant evaluations and the metrics.",
-           "per_op": per_op}
+           "per_op": per_op, "heap_allocations_per_run": allocs}
     path = ROOT / "benches" / "results" / "instructions.json"
     path.write_text(json.dumps(res, indent=2) + "\n")
     print(f"wrote {path}")
