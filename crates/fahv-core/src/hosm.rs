@@ -11,6 +11,19 @@ pub fn spow(x: f64, k: f64) -> f64 {
     }
 }
 
+/// spow for the outer exponents of Hong's law: 1 (first level) and 1/2 (last level of the
+/// r = 4 chain at p = -0.1) avoid the general `powf`, which dominates the law's cost.
+#[inline(always)]
+fn spow_outer(x: f64, k: f64) -> f64 {
+    if k == 1.0 {
+        x // pow(x, 1) is x exactly
+    } else if k == 0.5 {
+        x.abs().sqrt().copysign(x)
+    } else {
+        spow(x, k)
+    }
+}
+
 /// spow(spow(a, b) - spow(c, b), e). When |a|^b or |c|^b overflows for finite a, c (huge chain
 /// errors with b > 1), the difference is evaluated on a / m, c / m with m = max(|a|, |c|) and
 /// rescaled by m^(b e): in Hong's law b e = (q + p) / q < 1, so the result stays finite.
@@ -19,10 +32,10 @@ pub fn spow(x: f64, k: f64) -> f64 {
 fn nested_spow(a: f64, c: f64, b: f64, e: f64) -> f64 {
     let d = spow(a, b) - spow(c, b);
     if d.is_finite() || !(a.is_finite() && c.is_finite()) {
-        return spow(d, e);
+        return spow_outer(d, e);
     }
     let m = a.abs().max(c.abs());
-    spow(spow(a / m, b) - spow(c / m, b), e) * m.powf(b * e)
+    spow_outer(spow(a / m, b) - spow(c / m, b), e) * m.powf(b * e)
 }
 
 /// The law for a chain of length `r` <= 4.

@@ -46,6 +46,15 @@ impl Prefilter {
         }
     }
 
+    /// The reference y itself (the last stage's position), without its derivatives.
+    #[inline]
+    pub fn value(&self, s: &FilterState) -> f64 {
+        match self.order {
+            PrefilterOrder::Second => s[0],
+            PrefilterOrder::Fourth => s[2],
+        }
+    }
+
     /// Reference and its derivatives (y, y', y'', y''', y'''') under command `r`.
     #[inline]
     pub fn output(&self, s: &FilterState, r: f64) -> [f64; 5] {
@@ -99,6 +108,7 @@ mod tests {
                 let k4 = f.rate(&add(&s, &k3, dt), 1.0);
                 s = std::array::from_fn(|i| s[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
                 let out = f.output(&s, 1.0);
+                assert_eq!(f.value(&s), out[0]);
                 for k in 0..4 {
                     let fd = (out[k] - prev[k]) / dt;
                     let mid = 0.5 * (out[k + 1] + prev[k + 1]);

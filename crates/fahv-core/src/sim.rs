@@ -198,8 +198,8 @@ impl Loop<'_> {
         out[NX..NX + 4].copy_from_slice(&rv);
         out[NX + 4..NX + 8].copy_from_slice(&rh);
         // Error integrals: the reference is the last filter stage's output.
-        out[NX + 8] = x[ix::V] - p.output(&fv, sc.command[0])[0];
-        out[NX + 9] = x[ix::H] - p.output(&fh, sc.command[1])[0];
+        out[NX + 8] = x[ix::V] - p.value(&fv);
+        out[NX + 9] = x[ix::H] - p.value(&fh);
         out
     }
 

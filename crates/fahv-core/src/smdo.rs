@@ -2,8 +2,6 @@
 //! controller.md §3.2): a Levant differentiator of the top chain state S with the known part
 //! of its rate fed forward, so that zeta_1 estimates the unknown part Delta.
 
-use crate::hosm::spow;
-
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SmdoGains {
     /// Lipschitz constant L of Delta''.
@@ -47,8 +45,13 @@ impl Smdo {
     pub fn rate(&self, s: f64, a: f64, u: f64) -> [f64; 3] {
         let l = self.gains.lipschitz;
         let [g0, g1, g2] = self.gains.lambda;
-        let v0 = -g0 * l.cbrt() * spow(self.z[0] - s, 2.0 / 3.0) + self.z[1];
-        let v1 = -g1 * l.sqrt() * spow(self.z[1] - v0, 0.5) + self.z[2];
+        // |e|^(2/3) = cbrt(|e|)^2 and |e|^(1/2) = sqrt(|e|): cheaper than powf, and no
+        // overflow or underflow of an intermediate for finite e.
+        let e0 = self.z[0] - s;
+        let c0 = e0.abs().cbrt();
+        let v0 = -g0 * l.cbrt() * (c0 * c0).copysign(e0) + self.z[1];
+        let e1 = self.z[1] - v0;
+        let v1 = -g1 * l.sqrt() * e1.abs().sqrt().copysign(e1) + self.z[2];
         let sgn = if self.z[2] == v1 { 0.0 } else { (self.z[2] - v1).signum() };
         [v0 + a + u, v1, -g2 * l * sgn]
     }

@@ -56,8 +56,10 @@ proptest! {
         prop_assert!(!x.is_nan() || k == 0.0 || y.is_nan());
     }
 
+    // Up to 1e300 only: w_1 = -l |z|^(1+p) itself exceeds f64::MAX for |z| near f64::MAX when
+    // p -> 0- and l > MAX^(-p) (e.g. p = -0.0025, l > 5.9), so no implementation can be finite there.
     #[test]
-    fn hong_law_is_finite_for_finite_inputs(law in law(), z in prop::collection::vec(finite(), 4)) {
+    fn hong_law_is_finite_for_finite_inputs(law in law(), z in prop::collection::vec(finite().prop_map(|x| x.clamp(-1e300, 1e300)), 4)) {
         let w = law.virtual_controls(&z);
         for k in 0..law.r {
             prop_assert!(w[k].is_finite(), "r = {}, p = {}, z = {z:?} -> w = {w:?}", law.r, law.p);
