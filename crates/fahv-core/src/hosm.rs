@@ -49,6 +49,8 @@ pub struct HongLaw {
     pub beta: [f64; 4],
     /// Outer exponent of step k+1: (q_{k+1} + p) / (q_{k+1} beta_k).
     outer: [f64; 4],
+    /// ln of the gains.
+    ln_gains: [f64; 4],
 }
 
 impl HongLaw {
@@ -73,17 +75,42 @@ impl HongLaw {
             beta[k] = if k == 0 { q(2) } else { (2.0 + p) / q(k + 1) - 1.0 };
             outer[k] = (q(k + 1) + p) / (q(k + 1) * beta[k]);
         }
-        Ok(HongLaw { r, gains: l, p, beta, outer })
+        let ln_gains = l.map(f64::ln);
+        Ok(HongLaw { r, gains: l, p, beta, outer, ln_gains })
     }
 
     /// Virtual controls w_1..w_r (w_r is the control) for chain state `z`.
+    ///
+    /// Powers are taken as exp(k ln|x|) so that the logarithm of each level's output serves
+    /// the next level's |w_k|^beta: 2 ln and 3 exp per level instead of 3 general powf,
+    /// which dominated the controller's cost. A level whose powers overflow (finite but huge
+    /// chain states) falls back to the rescaled evaluation of `nested_spow`.
     #[inline]
     pub fn virtual_controls(&self, z: &[f64]) -> [f64; 4] {
         let mut w = [0.0; 4];
-        let mut prev = 0.0;
+        let (mut prev, mut ln_prev) = (0.0f64, f64::NEG_INFINITY); // w_k and ln|w_k|
         for k in 0..self.r {
-            let b = self.beta[k];
-            prev = -self.gains[k] * nested_spow(z[k], prev, b, self.outer[k]);
+            let (b, e) = (self.beta[k], self.outer[k]);
+            let ln_z = z[k].abs().ln();
+            let zb = (b * ln_z).exp().copysign(z[k]);
+            let wb = if prev == 0.0 { 0.0 } else { (b * ln_prev).exp().copysign(prev) };
+            let d = zb - wb;
+            let (out, ln_out) = if !d.is_finite() && z[k].is_finite() && prev.is_finite() {
+                let o = nested_spow(z[k], prev, b, e);
+                (o, o.abs().ln())
+            } else {
+                // At the first level (w_0 = 0) d = |z|^b sign z, whose log is b ln|z| itself.
+                let ln_d = if prev == 0.0 { b * ln_z } else { d.abs().ln() };
+                if e == 1.0 {
+                    (d, ln_d)
+                } else if e == 0.5 {
+                    (d.abs().sqrt().copysign(d), 0.5 * ln_d)
+                } else {
+                    ((e * ln_d).exp().copysign(d), e * ln_d)
+                }
+            };
+            prev = -self.gains[k] * out;
+            ln_prev = self.ln_gains[k] + ln_out;
             w[k] = prev;
         }
         w

@@ -2,6 +2,8 @@
 //! controller.md §3.2): a Levant differentiator of the top chain state S with the known part
 //! of its rate fed forward, so that zeta_1 estimates the unknown part Delta.
 
+use crate::hosm::spow;
+
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SmdoGains {
     /// Lipschitz constant L of Delta''.
@@ -26,12 +28,20 @@ impl SmdoGains {
 pub struct Smdo {
     pub gains: SmdoGains,
     pub z: [f64; 3],
+    /// lambda_0 L^(1/3), lambda_1 L^(1/2), lambda_2 L, computed once.
+    k: [f64; 3],
 }
 
 impl Smdo {
     /// Started at zeta_0 = S(0), zeta_1 = zeta_2 = 0 (controller.md §3.4).
     pub fn new(gains: SmdoGains, s0: f64) -> Self {
-        Smdo { gains, z: [s0, 0.0, 0.0] }
+        Smdo::at(gains, [s0, 0.0, 0.0])
+    }
+
+    /// An observer in state `z`.
+    pub fn at(gains: SmdoGains, z: [f64; 3]) -> Self {
+        let (l, [g0, g1, g2]) = (gains.lipschitz, gains.lambda);
+        Smdo { gains, z, k: [g0 * l.cbrt(), g1 * l.sqrt(), g2 * l] }
     }
 
     /// Disturbance estimate used by the control (zeta_1).
@@ -43,17 +53,13 @@ impl Smdo {
     /// d/dt of the observer state for measured S, known drift A and applied input u~.
     #[inline]
     pub fn rate(&self, s: f64, a: f64, u: f64) -> [f64; 3] {
-        let l = self.gains.lipschitz;
-        let [g0, g1, g2] = self.gains.lambda;
-        // |e|^(2/3) = cbrt(|e|)^2 and |e|^(1/2) = sqrt(|e|): cheaper than powf, and no
-        // overflow or underflow of an intermediate for finite e.
-        let e0 = self.z[0] - s;
-        let c0 = e0.abs().cbrt();
-        let v0 = -g0 * l.cbrt() * (c0 * c0).copysign(e0) + self.z[1];
+        let [k0, k1, k2] = self.k;
+        let v0 = -k0 * spow(self.z[0] - s, 2.0 / 3.0) + self.z[1];
+        // |e|^(1/2) by sqrt: cheaper than powf.
         let e1 = self.z[1] - v0;
-        let v1 = -g1 * l.sqrt() * e1.abs().sqrt().copysign(e1) + self.z[2];
+        let v1 = -k1 * e1.abs().sqrt().copysign(e1) + self.z[2];
         let sgn = if self.z[2] == v1 { 0.0 } else { (self.z[2] - v1).signum() };
-        [v0 + a + u, v1, -g2 * l * sgn]
+        [v0 + a + u, v1, -k2 * sgn]
     }
 
     /// Explicit Euler step (the observer runs as a sampled law).
@@ -73,7 +79,7 @@ mod tests {
     /// controller.md §3.2 test vector.
     #[test]
     fn test_vector() {
-        let o = Smdo { gains: SmdoGains::paper(), z: [0.5, 0.1, -0.2] };
+        let o = Smdo::at(SmdoGains::paper(), [0.5, 0.1, -0.2]);
         let r = o.rate(0.3, 0.05, -0.1);
         let want = [-0.6898636223, -2.136777882, -3.3];
         for i in 0..3 {

@@ -118,7 +118,7 @@ proptest! {
         z in prop::collection::vec(-1e100f64..1e100, 3), s in -1e100f64..1e100, a in -1e100f64..1e100,
         u in -1e100f64..1e100, l in 1e-6f64..1e3, lam in prop::collection::vec(1e-3f64..10.0, 3),
     ) {
-        let o = Smdo { gains: SmdoGains { lipschitz: l, lambda: [lam[0], lam[1], lam[2]] }, z: [z[0], z[1], z[2]] };
+        let o = Smdo::at(SmdoGains { lipschitz: l, lambda: [lam[0], lam[1], lam[2]] }, [z[0], z[1], z[2]]);
         let r = o.rate(s, a, u);
         prop_assert!(r.iter().all(|v| v.is_finite()), "{r:?}");
         // The top observer state moves by the discontinuous injection only.
@@ -130,7 +130,7 @@ proptest! {
         z in prop::collection::vec(finite(), 3), s in finite(), a in finite(), u in finite(),
         l in 1e-6f64..1e3, lam in prop::collection::vec(1e-3f64..10.0, 3),
     ) {
-        let o = Smdo { gains: SmdoGains { lipschitz: l, lambda: [lam[0], lam[1], lam[2]] }, z: [z[0], z[1], z[2]] };
+        let o = Smdo::at(SmdoGains { lipschitz: l, lambda: [lam[0], lam[1], lam[2]] }, [z[0], z[1], z[2]]);
         let r = o.rate(s, a, u);
         prop_assert!(r.iter().all(|v| !v.is_nan()), "{o:?} s={s} a={a} u={u} -> {r:?}");
     }
@@ -139,8 +139,8 @@ proptest! {
     fn smdo_rate_is_odd(
         z in prop::collection::vec(-1e6f64..1e6, 3), s in -1e6f64..1e6, a in -1e6f64..1e6, u in -1e6f64..1e6,
     ) {
-        let o = Smdo { gains: SmdoGains::paper(), z: [z[0], z[1], z[2]] };
-        let on = Smdo { gains: SmdoGains::paper(), z: [-z[0], -z[1], -z[2]] };
+        let o = Smdo::at(SmdoGains::paper(), [z[0], z[1], z[2]]);
+        let on = Smdo::at(SmdoGains::paper(), [-z[0], -z[1], -z[2]]);
         let (r, rn) = (o.rate(s, a, u), on.rate(-s, -a, -u));
         for i in 0..3 {
             prop_assert!(rn[i] == -r[i], "{i}: {r:?} vs {rn:?}");
@@ -152,7 +152,7 @@ proptest! {
         z in prop::collection::vec(anything(), 3), s in anything(), a in anything(), u in anything(),
         l in anything(), lam in prop::collection::vec(anything(), 3),
     ) {
-        let o = Smdo { gains: SmdoGains { lipschitz: l, lambda: [lam[0], lam[1], lam[2]] }, z: [z[0], z[1], z[2]] };
+        let o = Smdo::at(SmdoGains { lipschitz: l, lambda: [lam[0], lam[1], lam[2]] }, [z[0], z[1], z[2]]);
         let _ = o.rate(s, a, u);
     }
 }

@@ -319,7 +319,7 @@ fn smdo_rate(zeta: [f64; 3], s: f64, a: f64, u: f64, lipschitz: f64, lambdas: (f
         if ![lambdas.0, lambdas.1, lambdas.2].iter().all(|l| l.is_finite() && *l > 0.0) {
             return Err(invalid("lambdas", format!("must be finite and > 0, got {lambdas:?}")));
         }
-        let o = Smdo { gains: SmdoGains { lipschitz, lambda: [lambdas.0, lambdas.1, lambdas.2] }, z: zeta };
+        let o = Smdo::at(SmdoGains { lipschitz, lambda: [lambdas.0, lambdas.1, lambdas.2] }, zeta);
         Ok(o.rate(s, a, u))
     })
 }
