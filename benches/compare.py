@@ -373,16 +373,18 @@ leaves in `target/callgrind/`). What was optimised, and what limits fahv now:
   about 820 -> 185 ns (criterion), results bitwise equal to the generic route (kept as
   `io_linearization_generic` and tested against it). Case 1 went from 13.5k to 8.9k
   instructions per step (about 0.45 -> 0.30 s CPU).
-- What is left (sampled with `perf record` on the `ops` example, Case 1): libm `pow` 36%
-  of the time (21 calls per step from Hong's law in `hosm.rs`, 2 from the observer in
-  `smdo.rs`, which also recomputes `cbrt(L)` and `sqrt(L)` at every step), the plant
-  right-hand side 18% plus most of the 9% in `sincos` and the 4% in `exp` (four
-  evaluations per RK4 step in `sim.rs`/`plant.rs`), `io_linearization` 9.5%, the step
-  loop with its metrics 9%. An experiment outside the committed tree (special cases
-  `spow(x, 1) = x` and `spow(x, 1/2)` by `sqrt` in `hosm.rs`; `cbrt(L)`, `sqrt(L)` hoisted and
-  `|x|^(2/3)` by `cbrt(x^2)` in `smdo.rs`) took the Rust Case 1 from 0.30 to 0.25 s CPU; the
-  remaining general exponents (beta_k = 10/9, 11/8, 12/7, outer 0.8, 7/11) need `pow`, or an
-  exp/log pair sharing the logarithm of each chain level.
+- `hosm.rs`/`smdo.rs`: Hong's law now takes its powers as exp(k ln|x|), the logarithm of
+  each level's output serving the next level's |w_k|^beta (2 ln + 3 exp per level instead of
+  3 general `pow`; outer exponents 1 and 1/2 without any), and the observer scales its
+  gains by L^(1/3), L^(1/2) once: controller update 4,903 -> 3,778 instructions, Case 1
+  8.9k -> 7.8k instructions per step (about 0.28 -> 0.22 s CPU). Results agree with the
+  `powf` form to rounding (test vectors of controller.md to 2e-9; Case 1 metrics to the
+  digits the docs print).
+- What is left (callgrind on the `ops` example, one closed-loop step): the plant right-hand
+  side (`Loop::rate`, four evaluations per RK4 step, with their `sincos` and `exp`) about
+  40 %, the controller about 48 % (`io_linearization` 10 %, Hong's law with its `exp`/`log`
+  about 30 %), the step loop with its metrics the rest. Twice the Numba peer's speed would
+  need about half of all of it, which no single change here gives.
 - An inlined small-angle `sin_cos` (Taylor, within 1 ulp of libm) cut the plant from 557 to
   443 instructions and the step by 6%, but it changes trajectories at the rounding level and
   broke a test that compares a noise-level metric printed to three digits in
