@@ -192,7 +192,7 @@ def run(vehicle: str = "parker2007", runs: int = 200, seed: int = 0, duration: O
             tot = total if total is not None else runs
             say(f"case 2: {done}/{tot} runs ({now - t0:.0f} s)")
 
-    campaign = _monte_carlo()(sc2, runs=runs, seed=seed, workers=workers, progress=mc_progress)
+    campaign = fahv.monte_carlo(sc2, runs=runs, seed=seed, workers=workers, progress=mc_progress)
     timings["case2"] = time.perf_counter() - t0
     say(f"case 2: {campaign.n_success}/{campaign.runs} runs succeeded ({timings['case2']:.1f} s)")
 
@@ -259,15 +259,6 @@ def claims(rep: "Reproduction") -> list[dict]:
             f"spread of the final alpha over the runs {spread_a:.3g} deg, of the final gamma {spread_g:.3g} deg",
             "alpha spread > 0.05 deg and > 100 x the gamma spread", spread_a > 0.05 and spread_a > 100 * spread_g)
     return out
-
-
-def _monte_carlo():
-    import fahv
-
-    if hasattr(fahv, "monte_carlo"):
-        return fahv.monte_carlo
-    from .montecarlo import monte_carlo
-    return monte_carlo
 
 
 # --------------------------------------------------------------------------------------------
