@@ -18,12 +18,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 from pathlib import Path
 from typing import Any, Optional, Sequence
 
 import numpy as np
+
+from ._json import jsonable
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
 
@@ -35,24 +36,9 @@ def _say(msg: str) -> None:
     print(f"fahv: {msg}", file=sys.stderr, flush=True)
 
 
-def _clean(v: Any) -> Any:
-    if isinstance(v, dict):
-        return {str(k): _clean(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [_clean(x) for x in v]
-    if isinstance(v, np.ndarray):
-        return _clean(v.tolist())
-    if isinstance(v, (float, np.floating)):
-        return float(v) if math.isfinite(float(v)) else None
-    if isinstance(v, np.integer):
-        return int(v)
-    if isinstance(v, np.bool_):
-        return bool(v)
-    return v
-
 
 def _print_json(obj: Any) -> None:
-    print(json.dumps(_clean(obj), indent=2))
+    print(json.dumps(jsonable(obj), indent=2))
 
 
 def _agg() -> None:

@@ -15,34 +15,18 @@ from __future__ import annotations
 
 import csv
 import json
-import math
 import os
 from pathlib import Path
-from typing import Any, Union
+from typing import Union
 
 import numpy as np
 
+from ._json import jsonable
 from .errors import InvalidInputError
 
 FORMATS = ("csv", "npz", "parquet", "mat")
 _EXT = {".csv": "csv", ".npz": "npz", ".parquet": "parquet", ".pq": "parquet", ".mat": "mat"}
 
-
-def _jsonable(v: Any) -> Any:
-    if isinstance(v, dict):
-        return {str(k): _jsonable(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple, np.ndarray)):
-        return [_jsonable(x) for x in (v.tolist() if isinstance(v, np.ndarray) else v)]
-    if isinstance(v, (np.floating, float)):
-        f = float(v)
-        return f if math.isfinite(f) else None
-    if isinstance(v, (np.integer,)):
-        return int(v)
-    if isinstance(v, (np.bool_,)):
-        return bool(v)
-    if v is None or isinstance(v, (str, int, bool)):
-        return v
-    return str(v)
 
 
 def metadata(result) -> dict:
@@ -51,7 +35,7 @@ def metadata(result) -> dict:
     from .scenario_file import scenario_dict
 
     sc = result.scenario
-    return _jsonable({
+    return jsonable({
         "fahv_version": __version__,
         "scenario": scenario_dict(sc) if sc is not None else None,
         "success": bool(result.success),

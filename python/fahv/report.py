@@ -26,6 +26,8 @@ from typing import Any, Callable, Optional, Union
 
 import numpy as np
 
+from ._json import jsonable
+
 PACKAGE_DATA = Path(__file__).parent / "data"
 
 #: Confidence tags of the vehicle files' coefficients.
@@ -120,7 +122,7 @@ class Reproduction:
             vals = vals[np.isfinite(vals)]
             if vals.size:
                 stats[k] = {"min": float(vals.min()), "median": float(np.median(vals)), "max": float(vals.max())}
-        return _clean({
+        return jsonable({
             "fahv_version": __version__,
             "vehicle": self.vehicle,
             "success": self.success,
@@ -135,21 +137,6 @@ class Reproduction:
                       "table": self.comparison.table},
         })
 
-
-def _clean(v: Any) -> Any:
-    if isinstance(v, dict):
-        return {str(k): _clean(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [_clean(x) for x in v]
-    if isinstance(v, np.ndarray):
-        return _clean(v.tolist())
-    if isinstance(v, (np.floating, float)):
-        return float(v) if math.isfinite(float(v)) else None
-    if isinstance(v, np.integer):
-        return int(v)
-    if isinstance(v, np.bool_):
-        return bool(v)
-    return v
 
 
 def run(vehicle: str = "parker2007", runs: int = 200, seed: int = 0, duration: Optional[float] = None,
