@@ -71,3 +71,50 @@ def test_domain_guard_stops_with_reason_and_keeps_data():
     assert r.message.startswith("left the model's domain at t = ") and "alpha" in r.message
     assert 0 < r.t_end < 600 and r.time[-1] <= r.t_end and r.time.size > 10
     assert np.all(np.isfinite(r.states))
+
+
+def test_actuator_limits_clamp_and_count_saturation():
+    sc = fahv.scenarios.case1()
+    sc.duration = 60.0
+    free = fahv.simulate(sc)
+    assert free.metrics["saturation_events"] == 0 and free.metrics["max_abs_phi_c"] > 0.36
+    wide = fahv.simulate(sc.copy(controller_options=fahv.ControllerOptions(limits={"phi_c": (0.0, 1.2), "delta_e": (-0.5, 0.5)})))
+    np.testing.assert_array_equal(wide.inputs, free.inputs)  # limits that never bind change nothing
+    assert wide.metrics["saturation_events"] == 0
+    tight = fahv.simulate(sc.copy(controller_options=fahv.ControllerOptions(limits={"phi_c": (0.0, 0.35), "delta_e": (-0.5, 0.5)})))
+    assert tight.success, tight.message
+    assert tight.inputs[0].max() <= 0.35 and tight.metrics["max_abs_phi_c"] <= 0.35
+    assert tight.metrics["saturation_events"] > 0
+
+
+def test_fourth_order_prefilter_starts_the_chains_at_rest():
+    base = fahv.scenarios.case1()
+    base.duration = 120.0
+    second = fahv.simulate(base)
+    fourth = fahv.simulate(base.copy(prefilter={"omega": 0.06, "zeta": 0.95, "order": 4}))
+    assert fourth.success, fourth.message
+    # The paper's filter makes h_d'' jump to 7.2 ft/s^2 at t = 0; the cascade starts smoothly.
+    assert second.references["h_d_ddot"][1] == pytest.approx(7.2, rel=1e-2)
+    assert abs(fourth.references["h_d_ddot"][1]) < 0.01
+    assert np.max(np.abs(fourth.sliding["s2"])) < 0.1 * np.max(np.abs(second.sliding["s2"]))
+    assert fourth.metrics["final_abs_err_h"] < 1e-2
+
+
+def test_elevator_lift_treatment_matters_as_documented():
+    """docs/paper-deviations.md D9: dropping the elevator's lift from the design model leaves
+    about 100 ft of altitude error after 30 s on parker2007; the filtered deflection 0.46 ft."""
+    sc = fahv.scenarios.case1()
+    sc.duration = 60.0
+    removed = fahv.simulate(sc.copy(controller_options=fahv.ControllerOptions(elevator_lift="removed")))
+    filtered = fahv.simulate(sc)
+    assert removed.metrics["max_abs_err_h_after"] > 50
+    assert filtered.metrics["max_abs_err_h_after"] < 1
+
+
+def test_levant_observer_gains_are_an_option():
+    sc = fahv.scenarios.case1()
+    sc.duration = 60.0
+    lev = fahv.simulate(sc.copy(controller_options=fahv.ControllerOptions(smdo_lambda=(2.0, 1.5, 1.1))))
+    paper = fahv.simulate(sc)
+    assert lev.success and not np.array_equal(lev.disturbance_estimate, paper.disturbance_estimate)
+    assert lev.metrics["max_abs_err_h_after"] < 1
