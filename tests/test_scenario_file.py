@@ -118,3 +118,15 @@ def test_find_line_distinguishes_tables():
     assert find_line(text, "omega", "prefilter") == 3
     assert find_line(text, "delta_e", "controller_options.limits") == 5
     assert find_line(text, "nothing") is None
+
+
+def test_dispersions_and_truth_scales_round_trip_and_are_checked():
+    sc = fahv.scenarios.case2()
+    sc.mass_scale, sc.inertia_scale = 1.05, 0.97
+    sc.dispersions = {"V0": 10.0, "mass": 0.02}
+    text = fahv.scenario_file.dumps(sc)
+    assert "[dispersions]" in text and "mass_scale = 1.05" in text
+    assert fahv.scenario_file.loads(text).scenario == sc
+    bad = text.replace("[dispersions]\n", "[dispersions]\nwind = 3.0\n")
+    with pytest.raises(fahv.VehicleFileError, match=r"<string>:\d+: .*wind"):
+        fahv.scenario_file.loads(bad)

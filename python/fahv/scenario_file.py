@@ -87,6 +87,8 @@ _TOP = {
     "record_every": "int",
     "initial_state": ("floats", 13),
     "initial_inputs": ("floats", 2),
+    "mass_scale": "float",
+    "inertia_scale": "float",
     # Metric windows may also sit at the top level (they are Scenario fields).
     "tracking_from": "float",
     "chatter_from": "float",
@@ -113,12 +115,14 @@ _OPTIONS = {
 _LIMITS = {"phi_c": ("floats", 2), "delta_e": ("floats", 2)}
 _PREFILTER = {"omega": "float", "zeta": "float", "order": "int"}
 _UNCERTAINTY = {k: "float" for k in UNCERTAINTY_KEYS}
+_DISPERSIONS = {"V0": "float", "h0": "float", "mass": "float", "inertia": "float"}
 _MONTECARLO = {"runs": "int", "seed": "int", "workers": "int", "record_every": "int"}
 _COMPARE = {"controllers": ("strs", None), "dts": ("floats", None)}
 _TABLES = {
     "controller_options": _OPTIONS,
     "prefilter": _PREFILTER,
     "uncertainty": _UNCERTAINTY,
+    "dispersions": _DISPERSIONS,
     "metrics": _METRICS,
     "montecarlo": _MONTECARLO,
     "compare": _COMPARE,
@@ -271,7 +275,9 @@ def loads(text: str, file: str = "<string>", *, validate: bool = True) -> Scenar
     prefilter.update(doc.get("prefilter", {}))
     uncertainty = {k: 1.0 for k in UNCERTAINTY_KEYS}
     uncertainty.update({k: float(v) for k, v in doc.get("uncertainty", {}).items()})
-    sc = Scenario(**fields, controller_options=ControllerOptions(**opts), prefilter=prefilter, uncertainty=uncertainty)
+    dispersions = {k: float(v) for k, v in doc.get("dispersions", {}).items()}
+    sc = Scenario(**fields, controller_options=ControllerOptions(**opts), prefilter=prefilter, uncertainty=uncertainty,
+                  dispersions=dispersions)
     mc = dict(doc.get("montecarlo", {}))
     cmp = dict(doc.get("compare", {}))
     if "controllers" in cmp:
@@ -377,14 +383,17 @@ def dumps(sc: Scenario) -> str:
     d = scenario_dict(sc)
     lines = []
     for k in ("name", "vehicle", "design_vehicle", "V0", "h0", "dV", "dh", "controller", "dt", "duration",
-              "record_every", "initial_state", "initial_inputs"):
+              "record_every", "initial_state", "initial_inputs", "mass_scale", "inertia_scale"):
         if d[k] is not None:
             lines.append(f"{k} = {_toml_value(d[k])}")
     lines.append("\n[controller_options]")
     for k, v in d["controller_options"].items():
         if v is not None:
             lines.append(f"{k} = {_toml_value(v)}")
-    for table, keys in (("prefilter", None), ("uncertainty", None), ("metrics", list(_METRICS))):
+    tables = [("prefilter", None), ("uncertainty", None), ("metrics", list(_METRICS))]
+    if d["dispersions"]:
+        tables.insert(2, ("dispersions", None))
+    for table, keys in tables:
         lines.append(f"\n[{table}]")
         src = d[table] if keys is None else {k: d[k] for k in keys}
         for k, v in src.items():
