@@ -83,18 +83,9 @@ def timed(fn, repeats: int):
     return min(cpu), min(wall), cpu
 
 
-def fahv_reference(duration: float):
-    sc = fahv.scenarios.case1()
-    sc.duration = duration
-    sc.record_every = 1
-    r = fahv.simulate(sc)
-    assert r.success, r.message
-    return r
-
-
 def check(name: str, sim) -> dict:
     s, _ = common.case1_setup(duration=CHECK_HORIZON)
-    ref = fahv_reference(CHECK_HORIZON)
+    ref = common.fahv_reference(CHECK_HORIZON)
     _, X, U = sim(s)
     err = common.compare_trajectories(X, U, ref.states, ref.inputs)
     ok = bool(err <= CHECK_TOL)

@@ -19,18 +19,9 @@ import peer_common as common  # noqa: E402
 TOL = 1e-6
 
 
-def fahv_run(duration):
-    sc = fahv.scenarios.case1()
-    sc.duration = duration
-    sc.record_every = 1
-    r = fahv.simulate(sc)
-    assert r.success, r.message
-    return r
-
-
 @pytest.fixture(scope="module")
 def ref2():
-    return fahv_run(2.0)
+    return common.fahv_reference(2.0)
 
 
 def test_generated_lie_derivatives_match_fahv_io_linearization():
@@ -75,7 +66,7 @@ def test_scipy_peer_reproduces_fahv():
 
     s, _ = common.case1_setup(duration=0.3)
     _, X, U = scipy_ivp.simulate(s)
-    ref = fahv_run(0.3)
+    ref = common.fahv_reference(0.3)
     assert common.compare_trajectories(X, U, ref.states, ref.inputs) < TOL
 
 

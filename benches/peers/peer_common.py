@@ -95,6 +95,19 @@ def case1_setup(duration: float | None = None, dt: float | None = None):
     return setup, sc
 
 
+def fahv_reference(duration: float):
+    """fahv's own Case 1 over `duration`, every step recorded: what each peer must reproduce."""
+    import fahv
+
+    sc = fahv.scenarios.case1()
+    sc.duration = duration
+    sc.record_every = 1
+    r = fahv.simulate(sc)
+    if not r.success:
+        raise RuntimeError(f"fahv's reference run failed: {r.message}")
+    return r
+
+
 def hong_exponents(r: int, p: float):
     """beta_k and the outer exponents of Hong's law for a chain of length r."""
 
