@@ -284,7 +284,7 @@ def render(r: dict) -> str:
     L.append("## Case 1, 300 s at dt = 1 ms\n")
     L.append("Each peer reproduces fahv's closed loop (truth plant, prefilter, integral sliding variables, Hong's law, "
              "SMDO with A in its input, elevator lift frozen at a 1-s low-pass of the command, RK4 with zero-order-hold "
-             "control, observer by explicit Euler). Before it is timed, each peer is checked against fahv's trajectory "
+             "control, observer by implicit Euler, top level of Hong's law implicit). Before it is timed, each peer is checked against fahv's trajectory "
              f"(record_every = 1, {CHECK_HORIZON:g} s, same dt): largest error over each state's and input's largest magnitude.\n")
     L.append("| implementation | CPU time for 300 s | real-time factor | fahv faster by | trajectory check | how timed |")
     L.append("|---|---:|---:|---:|---|---|")

@@ -27,9 +27,9 @@ def test_sign_smc_chatters_and_hosm_does_not(comparison):
     # A sign law switches about every step: its TV grows when dt is halved ...
     assert comparison.dt_growth("tv_delta_e", "smc_sign") >= 1.5
     assert comparison.dt_growth("tv_phi_c", "smc_sign") >= 1.5
-    # ... while the continuous law's converges (does not grow).
-    assert comparison.dt_growth("tv_delta_e", "hosm_smdo") <= 1.05
-    assert comparison.dt_growth("tv_phi_c", "hosm_smdo") <= 1.05
+    # ... while the continuous law's does not depend on dt (issue 5: within 20 %).
+    assert abs(comparison.dt_growth("tv_delta_e", "hosm_smdo") - 1) < 0.2
+    assert abs(comparison.dt_growth("tv_phi_c", "hosm_smdo") - 1) < 0.2
     # The boundary layer removes the chattering.
     assert comparison.dt_growth("tv_delta_e", "smc_sat") <= 1.05
 
@@ -39,6 +39,18 @@ def test_hosm_tv_is_step_size_independent_under_uncertainty():
     sc.uncertainty = {"C_L": 0.9, "C_D": 1.1, "C_M": 0.9, "C_T": 1.1}
     c = fahv.compare(sc, controllers=("hosm_smdo",))
     assert abs(c.dt_growth("tv_delta_e", "hosm_smdo") - 1) < 0.2
+
+
+def test_explicit_evaluation_shows_the_sampling_artefact():
+    # D22: with the textbook explicit observer and law, delta_e alternates every sample in
+    # the middle of Case 1, and its TV shrinks when dt is halved; the implicit default does not.
+    sc = fahv.scenarios.case1()
+    sc.controller_options.observer_step = sc.controller_options.law_step = "explicit"
+    explicit = fahv.compare(sc, controllers=("hosm_smdo", "hosm"))
+    assert explicit.dt_growth("tv_delta_e", "hosm_smdo") < 0.85
+    assert explicit.ratio("tv_delta_e", "hosm_smdo", "hosm") > 10
+    implicit = fahv.compare(fahv.scenarios.case1(), controllers=("hosm_smdo", "hosm"))
+    assert implicit.ratio("tv_delta_e", "hosm_smdo", "hosm") < 1.1
 
 
 def test_table_and_figure(comparison):

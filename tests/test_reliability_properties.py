@@ -158,6 +158,8 @@ gains = st.fixed_dictionaries(
         "lambda_V": maybe(st.floats(0.1, 2.0)),
         "lift_tau": maybe(st.floats(0.1, 2.0)),
         "elevator_lift": st.sampled_from(["filtered", "removed", "other"]),
+        "observer_step": st.sampled_from(["implicit", "explicit", "other"]),
+        "law_step": st.sampled_from(["implicit", "explicit", "other"]),
         "limits": st.one_of(st.none(), st.fixed_dictionaries(
             {"phi_c": st.tuples(any_float, any_float), "delta_e": st.tuples(st.floats(-1, 0), st.floats(0, 1))})),
     },

@@ -57,6 +57,7 @@ def test_round_trip_keeps_every_field():
     sc.controller_options.gains_h = (0.1, 0.2, 0.3, 4.0)
     sc.controller_options.limits = {"phi_c": (0.05, 1.2), "delta_e": (-0.3, 0.3)}
     sc.controller_options.elevator_lift = "removed"
+    sc.controller_options.observer_step = "explicit"
     back = loads(dumps(sc)).scenario
     assert back == sc
 

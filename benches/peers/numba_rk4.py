@@ -40,7 +40,9 @@ def build(s: Setup):
     beta_v, outer_v = (np.array(x) for x in hong_exponents(3, s.p_hom))
     beta_h, outer_h = (np.array(x) for x in hong_exponents(4, s.p_hom))
     gains_v, gains_h = np.array(s.gains_v), np.array(s.gains_h)
-    c0, c1, c2 = s.smdo_lambda[0] * s.smdo_L ** (1.0 / 3.0), s.smdo_lambda[1] * math.sqrt(s.smdo_L), s.smdo_lambda[2] * s.smdo_L
+    # Observer gains of the non-recursive form: c1 = lambda_1 L^(1/2) c0^(1/2).
+    c0 = s.smdo_lambda[0] * s.smdo_L ** (1.0 / 3.0)
+    c1, c2 = s.smdo_lambda[1] * math.sqrt(s.smdo_L) * math.sqrt(c0), s.smdo_lambda[2] * s.smdo_L
     x0, de0 = s.x0.copy(), float(s.u0[1])
 
     @njit
@@ -92,20 +94,63 @@ def build(s: Setup):
 
     @njit
     def hong(z, gains, beta, outer):
+        """Hong's law, top level implicit (solved for u = -w / l by bracketed Newton)."""
         prev = 0.0
-        for k in range(gains.size):
+        r = gains.size
+        for k in range(r - 1):
             b = beta[k]
             prev = -gains[k] * spow(spow(z[k], b) - spow(prev, b), outer[k])
-        return prev
+        l, b, e = gains[r - 1], beta[r - 1], outer[r - 1]
+        c = spow(prev, b)
+        u = spow(spow(z[r - 1], b) - c, e)
+        if u == 0.0:
+            return 0.0
+        lo, hi = min(0.0, u), max(0.0, u)
+        for _ in range(60):
+            x = z[r - 1] - dt * l * u
+            f = spow(u, 1.0 / e) + c - spow(x, b)
+            if f == 0.0:
+                break
+            if f > 0.0:
+                hi = u
+            else:
+                lo = u
+            df = abs(u) ** (1.0 / e - 1.0) / e + dt * l * b * abs(x) ** (b - 1.0)
+            new = u - f / df
+            if not (lo < new < hi):
+                new = 0.5 * (lo + hi)
+            done = abs(new - u) <= 4 * 2.220446049250313e-16 * max(abs(u), abs(new))
+            u = new
+            if done or lo == hi:
+                break
+        return -l * u
 
     @njit
-    def smdo_step(zeta_, s_, a_, u_):
-        v0 = -c0 * spow(zeta_[0] - s_, 2.0 / 3.0) + zeta_[1]
-        v1 = -c1 * spow(zeta_[1] - v0, 0.5) + zeta_[2]
-        sgn = 0.0 if zeta_[2] == v1 else math.copysign(1.0, zeta_[2] - v1)
-        zeta_[0] += dt * (v0 + a_ + u_)
-        zeta_[1] += dt * v1
-        zeta_[2] += dt * (-c2 * sgn)
+    def cubic_root(a_, b_, c_):
+        y = min(c_ ** (1.0 / 3.0), math.sqrt(c_ / a_), c_ / b_)
+        for _ in range(100):
+            f = ((y + a_) * y + b_) * y - c_
+            df = (3.0 * y + 2.0 * a_) * y + b_
+            if not (f > 0.0 and df > 0.0):
+                break
+            new = y - f / df
+            if not new < y:
+                break
+            y = max(new, 0.0)
+        return y
+
+    @njit
+    def smdo_sample(zeta_, s_, a_, u_):
+        """Implicit Euler over the interval that ended with sample s_ (a_, u_ held)."""
+        r = zeta_[0] - s_ + dt * (zeta_[1] + a_ + u_) + dt * dt * zeta_[2]
+        dead = dt * dt * dt * c2
+        if abs(r) <= dead:
+            y, sgn = 0.0, r / dead
+        else:
+            y, sgn = cubic_root(dt * c0, dt * dt * c1, abs(r) - dead), math.copysign(1.0, r)
+        zeta_[2] -= dt * c2 * sgn
+        zeta_[1] += dt * (-c1 * y * sgn + zeta_[2])
+        zeta_[0] = s_ + y * y * y * sgn
 
     @njit
     def run(steps, record_every):
@@ -119,6 +164,7 @@ def build(s: Setup):
         k1, k2, k3, k4, tmp = np.empty(23), np.empty(23), np.empty(23), np.empty(23), np.empty(23)
         zv, zh = np.empty(3), np.empty(4)
         obs_v, obs_h = np.zeros(3), np.zeros(3)
+        held = np.zeros(4)  # (A, u~) of each channel, held over the current interval
         de_f = de0
         j = 0
         for k in range(steps + 1):
@@ -138,6 +184,9 @@ def build(s: Setup):
             ar_v, ar_h = -rv3 + lv * ev2, -rh4 + lh * eh3
             if k == 0:
                 obs_v[0], obs_h[0] = zv[2], zh[3]
+            else:
+                smdo_sample(obs_v, zv[2], held[0], held[1])
+                smdo_sample(obs_h, zh[3], held[2], held[3])
             nu0 = hong(zv, gains_v, beta_v, outer_v) - obs_v[1] - ar_v
             nu1 = hong(zh, gains_h, beta_h, outer_h) - obs_h[1] - ar_h
             det = b11 * b22 - b12 * b21
@@ -145,8 +194,8 @@ def build(s: Setup):
             u0 = (b22 * r0 - b12 * r1) / det
             u1 = (b11 * r1 - b21 * r0) / det
             de_f += dt / (tau + dt) * (u1 - de_f)
-            smdo_step(obs_v, zv[2], fV + ar_v, b11 * u0 + b12 * u1)
-            smdo_step(obs_h, zh[3], fh + ar_h, b21 * u0 + b22 * u1)
+            held[0], held[1] = fV + ar_v, b11 * u0 + b12 * u1
+            held[2], held[3] = fh + ar_h, b21 * u0 + b22 * u1
             if k % record_every == 0 or k == steps:
                 states[:, j] = a[:13]
                 inputs[0, j], inputs[1, j] = u0, u1

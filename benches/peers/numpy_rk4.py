@@ -20,27 +20,83 @@ class Hong:
         self.gains = list(gains)
         self.beta, self.outer = hong_exponents(len(gains), p)
 
-    def control(self, z):
+    def control(self, z, dt):
+        """Top level implicit: w = -l [[z_r + dt w]^b - [w_(r-1)]^b]^e, solved for
+        u = -w / l from phi(u) = [u]^(1/e) + [w_(r-1)]^b - [z_r - dt l u]^b = 0."""
         prev = 0.0
-        for k, l in enumerate(self.gains):
+        r = len(self.gains)
+        for k in range(r - 1):
             b = self.beta[k]
-            prev = -l * spow(spow(z[k], b) - spow(prev, b), self.outer[k])
-        return prev
+            prev = -self.gains[k] * spow(spow(z[k], b) - spow(prev, b), self.outer[k])
+        l, b, e = self.gains[-1], self.beta[-1], self.outer[-1]
+        c = spow(prev, b)
+        u = spow(spow(z[-1], b) - c, e)  # the explicit value brackets the root with 0
+        if u == 0.0:
+            return 0.0
+        lo, hi = min(0.0, u), max(0.0, u)
+        for _ in range(60):
+            x = z[-1] - dt * l * u
+            f = spow(u, 1.0 / e) + c - spow(x, b)
+            if f == 0.0:
+                break
+            if f > 0.0:
+                hi = u
+            else:
+                lo = u
+            df = abs(u) ** (1.0 / e - 1.0) / e + dt * l * b * abs(x) ** (b - 1.0)
+            new = u - f / df
+            if not lo < new < hi:
+                new = 0.5 * (lo + hi)
+            done = abs(new - u) <= 4 * 2.220446049250313e-16 * max(abs(u), abs(new))
+            u = new
+            if done or lo == hi:
+                break
+        return -l * u
+
+
+def cubic_root(a, b, c):
+    """Positive root of y^3 + a y^2 + b y = c (a, b >= 0, c > 0): Newton from above."""
+    y = min(c ** (1.0 / 3.0), math.sqrt(c / a) if a > 0 else math.inf, c / b if b > 0 else math.inf)
+    for _ in range(100):
+        f = ((y + a) * y + b) * y - c
+        df = (3.0 * y + 2.0 * a) * y + b
+        if not (f > 0.0 and df > 0.0):
+            break
+        new = y - f / df
+        if not new < y:
+            break
+        y = max(new, 0.0)
+    return y
 
 
 class Smdo:
+    """Implicit Euler with the set-valued sign, closed when the interval's end sample of S
+    arrives (`sample`); `hold` gives the drift and input held over the next interval."""
+
     def __init__(self, L, lam, s0):
         self.c0 = lam[0] * L ** (1.0 / 3.0)
-        self.c1 = lam[1] * math.sqrt(L)
+        self.c1 = lam[1] * math.sqrt(L) * math.sqrt(self.c0)
         self.c2 = lam[2] * L
-        self.z = np.array([s0, 0.0, 0.0])
+        self.z = [s0, 0.0, 0.0]
+        self.held = None
 
-    def step(self, s, a, u, dt):
+    def sample(self, s, dt):
+        if self.held is None:
+            return
+        a, u = self.held
+        self.held = None
         z0, z1, z2 = self.z
-        v0 = -self.c0 * spow(z0 - s, 2.0 / 3.0) + z1
-        v1 = -self.c1 * spow(z1 - v0, 0.5) + z2
-        sgn = 0.0 if z2 == v1 else math.copysign(1.0, z2 - v1)
-        self.z = self.z + dt * np.array([v0 + a + u, v1, -self.c2 * sgn])
+        r = z0 - s + dt * (z1 + a + u) + dt * dt * z2
+        dead = dt**3 * self.c2
+        if abs(r) <= dead:
+            y, sgn = 0.0, r / dead
+        else:
+            y, sgn = cubic_root(dt * self.c0, dt * dt * self.c1, abs(r) - dead), math.copysign(1.0, r)
+        z2 = z2 - dt * self.c2 * sgn
+        self.z = [s + y**3 * sgn, z1 + dt * (-self.c1 * y * sgn + z2), z2]
+
+    def hold(self, a, u):
+        self.held = (a, u)
 
 
 def make_plant(p):
@@ -144,15 +200,17 @@ def simulate(s: Setup, record: bool = True, step=rk4_step):
         sv, sh = zv[2], zh[3]
         if obs is None:
             obs = (Smdo(s.smdo_L, s.smdo_lambda, sv), Smdo(s.smdo_L, s.smdo_lambda, sh))
+        obs[0].sample(sv, dt)
+        obs[1].sample(sh, dt)
         d_hat = (obs[0].z[1], obs[1].z[1])
-        nu0 = law_v.control(zv) - d_hat[0] - a_ref[0]
-        nu1 = law_h.control(zh) - d_hat[1] - a_ref[1]
+        nu0 = law_v.control(zv, dt) - d_hat[0] - a_ref[0]
+        nu1 = law_h.control(zh, dt) - d_hat[1] - a_ref[1]
         det = b11 * b22 - b12 * b21
         r0, r1 = nu0 - fV, nu1 - fh
         u = ((b22 * r0 - b12 * r1) / det, (b11 * r1 - b21 * r0) / det)
         de_f += dt / (s.lift_tau + dt) * (u[1] - de_f)
-        obs[0].step(sv, fV + a_ref[0], b11 * u[0] + b12 * u[1], dt)
-        obs[1].step(sh, fh + a_ref[1], b21 * u[0] + b22 * u[1], dt)
+        obs[0].hold(fV + a_ref[0], b11 * u[0] + b12 * u[1])
+        obs[1].hold(fh + a_ref[1], b21 * u[0] + b22 * u[1])
         if record:
             states[:, k] = a[:13]
             inputs[:, k] = u

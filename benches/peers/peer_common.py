@@ -4,8 +4,8 @@ commands, step), the vehicle coefficients, and the generated Lie derivatives.
 The peers re-implement fahv's closed loop from its documented equations
 (crates/fahv-core/src/{plant,iolin,control,sim,hosm,smdo,reference}.rs): the 13-state truth
 plant, the second-order prefilter with exact reference derivatives, integral sliding
-variables, Hong's homogeneous law, the sliding-mode disturbance observer with A in its
-input (explicit Euler), the elevator's lift in the design model frozen at a 1-s low-pass of
+variables, Hong's homogeneous law with its top level implicit, the sliding-mode disturbance
+observer with A in its input (implicit Euler), the elevator's lift in the design model frozen at a 1-s low-pass of
 the commanded deflection, and RK4 with zero-order-hold control at dt.
 """
 
@@ -71,8 +71,10 @@ def case1_setup(duration: float | None = None, dt: float | None = None):
         sc.dt = dt
     n = sc.to_native()
     c = n["controller"]
-    if c["kind"] != "hosm_smdo" or c["lift"] != "filtered" or c["limits"] is not None or n["prefilter"]["order"] != 2:
-        raise ValueError("the peers implement hosm_smdo with the filtered elevator lift, no limits, 2nd-order prefilter")
+    if (c["kind"] != "hosm_smdo" or c["lift"] != "filtered" or c["limits"] is not None or n["prefilter"]["order"] != 2
+            or c["observer_step"] != "implicit" or c["law_step"] != "implicit"):
+        raise ValueError("the peers implement hosm_smdo with the filtered elevator lift, no limits, 2nd-order prefilter, "
+                         "implicit observer and top level of Hong's law")
     if any(m != 1.0 for m in n["uncertainty"]):
         raise ValueError("the peers implement the nominal plant")
     setup = Setup(

@@ -31,6 +31,11 @@ class ControllerOptions:
     p: float = -0.1
     smdo_L: float = 3.0
     smdo_lambda: tuple = (1.5, 1.3, 1.1)
+    #: "implicit" (default): the observer by implicit Euler with the set-valued sign, and
+    #: the top level of Hong's law at the top state the sample leads to; neither adds
+    #: chattering at a fixed step. "explicit": the textbook explicit evaluation (D22).
+    observer_step: str = "implicit"
+    law_step: str = "implicit"
     #: "filtered": the design model keeps the elevator lift at a low-pass of the commanded
     #: delta_e (time constant lift_tau); "removed": Parker 2007's simplification.
     elevator_lift: str = "filtered"
@@ -121,6 +126,9 @@ class Scenario:
         design = load_vehicle(self.design_vehicle) if self.design_vehicle is not None else truth
         x0, u0 = self.initial_condition()
         o = self.controller_options
+        for key in ("observer_step", "law_step"):
+            if getattr(o, key) not in ("implicit", "explicit"):
+                raise InvalidInputError(f"controller_options.{key}: expected 'implicit' or 'explicit', got {getattr(o, key)!r}")
         if o.elevator_lift not in ("filtered", "removed"):
             raise InvalidInputError(f"controller_options.elevator_lift: expected 'filtered' or 'removed', got {o.elevator_lift!r}")
         limits = None
@@ -165,6 +173,8 @@ class Scenario:
                 "p": number(o.p, "controller_options.p"),
                 "smdo_L": number(o.smdo_L, "controller_options.smdo_L", positive=True),
                 "smdo_lambda": tuple(vector(o.smdo_lambda, 3, "controller_options.smdo_lambda")),
+                "observer_step": o.observer_step,
+                "law_step": o.law_step,
                 "lift": o.elevator_lift,
                 "lift_tau": number(o.lift_tau, "controller_options.lift_tau", positive=True),
                 "smc_lambda": tuple(vector(o.smc_lambda, 2, "controller_options.smc_lambda")),

@@ -105,6 +105,8 @@ _OPTIONS = {
     "p": "float",
     "smdo_L": "float",
     "smdo_lambda": ("floats", 3),
+    "observer_step": "str",
+    "law_step": "str",
     "elevator_lift": "str",
     "lift_tau": "float",
     "smc_lambda": ("floats", 2),

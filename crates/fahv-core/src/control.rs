@@ -6,6 +6,7 @@ use crate::error::{Error, Result};
 use crate::hosm::HongLaw;
 use crate::iolin::{design_state, io_linearization, ElevatorLift, IoLinearization};
 use crate::plant::{ix, NX};
+use crate::discretization::Discretization;
 use crate::smdo::{Smdo, SmdoGains};
 use crate::vehicle::Vehicle;
 
@@ -71,6 +72,10 @@ pub struct ControllerConfig {
     pub gains_h: [f64; 4],
     pub p: f64,
     pub smdo: SmdoGains,
+    /// How the sampled observer and the top level of Hong's law are evaluated
+    /// (docs/paper-deviations.md D22).
+    pub observer_step: Discretization,
+    pub law_step: Discretization,
     pub lift: LiftTreatment,
     pub smc: SmcGains,
     pub limits: Option<Limits>,
@@ -86,6 +91,8 @@ impl Default for ControllerConfig {
             gains_h: [0.2, 0.3, 0.5, 7.0],
             p: -0.1,
             smdo: SmdoGains::paper(),
+            observer_step: Discretization::Implicit,
+            law_step: Discretization::Implicit,
             lift: LiftTreatment::FilteredCommand { tau: 1.0 },
             smc: SmcGains::default(),
             limits: None,
@@ -189,6 +196,8 @@ pub struct HosmController {
     law_v: HongLaw,
     law_h: HongLaw,
     smdo_gains: SmdoGains,
+    observer_step: Discretization,
+    law_step: Discretization,
     observer: Option<[Smdo; 2]>,
     use_observer: bool,
 }
@@ -229,6 +238,8 @@ pub fn build(cfg: &ControllerConfig, design: &Vehicle, de0: f64) -> Result<Box<d
                 law_v,
                 law_h,
                 smdo_gains: cfg.smdo,
+                observer_step: cfg.observer_step,
+                law_step: cfg.law_step,
                 observer: None,
                 use_observer: cfg.kind == ControllerKind::HosmSmdo,
             })
@@ -268,18 +279,29 @@ impl Controller for HosmController {
         let a_ref = [-m.ref_v[3] + lv * e.v[2], -m.ref_h[4] + lh * e.h[3]];
         let a = [io.f[0] + a_ref[0], io.f[1] + a_ref[1]];
         let s = [zv[2], zh[3]];
-        let gains = self.smdo_gains;
-        if self.use_observer && self.observer.is_none() {
-            self.observer = Some([Smdo::new(gains, s[0]), Smdo::new(gains, s[1])]);
+        let (gains, m) = (self.smdo_gains, self.observer_step);
+        match self.observer.as_mut() {
+            Some(obs) => {
+                for i in 0..2 {
+                    obs[i].sample(s[i], dt);
+                }
+            }
+            None if self.use_observer => {
+                self.observer = Some([Smdo::new(gains, s[0]).stepped(m), Smdo::new(gains, s[1]).stepped(m)]);
+            }
+            None => {}
         }
         let d_hat = self.observer.map_or([0.0; 2], |o| [o[0].estimate(), o[1].estimate()]);
-        let w = [self.law_v.control(&zv), self.law_h.control(&zh)];
+        let w = match self.law_step {
+            Discretization::Explicit => [self.law_v.control(&zv), self.law_h.control(&zh)],
+            Discretization::Implicit => [self.law_v.control_implicit(&zv, dt), self.law_h.control_implicit(&zh, dt)],
+        };
         // u~ = -A - d_hat + w  <=>  B u = nu - f with nu = -A_ref - d_hat + w.
         let nu = [w[0] - d_hat[0] - a_ref[0], w[1] - d_hat[1] - a_ref[1]];
         let (u, bu, saturated) = self.base.inputs(&io, nu, dt)?;
         if let Some(obs) = self.observer.as_mut() {
             for i in 0..2 {
-                obs[i].step(s[i], a[i], bu[i], dt);
+                obs[i].hold(s[i], a[i], bu[i], dt);
             }
         }
         Ok(ControlOutput { u, chain_v: zv, chain_h: zh, d_hat, surface: s, saturated })

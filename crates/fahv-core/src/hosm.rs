@@ -88,37 +88,110 @@ impl HongLaw {
     #[inline]
     pub fn virtual_controls(&self, z: &[f64]) -> [f64; 4] {
         let mut w = [0.0; 4];
-        let (mut prev, mut ln_prev) = (0.0f64, f64::NEG_INFINITY); // w_k and ln|w_k|
+        let mut prev = (0.0f64, f64::NEG_INFINITY); // w_k and ln|w_k|
         for k in 0..self.r {
-            let (b, e) = (self.beta[k], self.outer[k]);
-            let ln_z = z[k].abs().ln();
-            let zb = (b * ln_z).exp().copysign(z[k]);
-            let wb = if prev == 0.0 { 0.0 } else { (b * ln_prev).exp().copysign(prev) };
-            let d = zb - wb;
-            let (out, ln_out) = if !d.is_finite() && z[k].is_finite() && prev.is_finite() {
-                let o = nested_spow(z[k], prev, b, e);
-                (o, o.abs().ln())
-            } else {
-                // At the first level (w_0 = 0) d = |z|^b sign z, whose log is b ln|z| itself.
-                let ln_d = if prev == 0.0 { b * ln_z } else { d.abs().ln() };
-                if e == 1.0 {
-                    (d, ln_d)
-                } else if e == 0.5 {
-                    (d.abs().sqrt().copysign(d), 0.5 * ln_d)
-                } else {
-                    ((e * ln_d).exp().copysign(d), e * ln_d)
-                }
-            };
-            prev = -self.gains[k] * out;
-            ln_prev = self.ln_gains[k] + ln_out;
-            w[k] = prev;
+            prev = self.level(k, z[k], prev);
+            w[k] = prev.0;
         }
         w
+    }
+
+    /// Level k: (w_(k+1), ln|w_(k+1)|) from z_(k+1) and (w_k, ln|w_k|).
+    #[inline(always)]
+    fn level(&self, k: usize, z: f64, (prev, ln_prev): (f64, f64)) -> (f64, f64) {
+        let (b, e) = (self.beta[k], self.outer[k]);
+        let ln_z = z.abs().ln();
+        let zb = (b * ln_z).exp().copysign(z);
+        let wb = if prev == 0.0 { 0.0 } else { (b * ln_prev).exp().copysign(prev) };
+        let d = zb - wb;
+        let (out, ln_out) = if !d.is_finite() && z.is_finite() && prev.is_finite() {
+            let o = nested_spow(z, prev, b, e);
+            (o, o.abs().ln())
+        } else {
+            // At the first level (w_0 = 0) d = |z|^b sign z, whose log is b ln|z| itself.
+            let ln_d = if prev == 0.0 { b * ln_z } else { d.abs().ln() };
+            if e == 1.0 {
+                (d, ln_d)
+            } else if e == 0.5 {
+                (d.abs().sqrt().copysign(d), 0.5 * ln_d)
+            } else {
+                ((e * ln_d).exp().copysign(d), e * ln_d)
+            }
+        };
+        (-self.gains[k] * out, self.ln_gains[k] + ln_out)
     }
 
     #[inline]
     pub fn control(&self, z: &[f64]) -> f64 {
         self.virtual_controls(z)[self.r - 1]
+    }
+
+    /// The control with the top level taken implicitly: w = w_r(z_1..z_(r-1), z_r + dt w),
+    /// the top state where the sample of length `dt` leads it (z_r' = w once the drift and
+    /// the disturbance estimate are cancelled). The explicit law's gain on z_r is unbounded
+    /// where its inner difference vanishes (outer exponent < 1), which is where the
+    /// compensated loop slides; at a fixed step that makes w alternate in sign every sample.
+    /// The implicit equation has one root, between 0 and the explicit value (its left side
+    /// is increasing in w), found by safeguarded Newton; as dt -> 0 it tends to the law.
+    pub fn control_implicit(&self, z: &[f64], dt: f64) -> f64 {
+        let top = self.r - 1;
+        let mut prev = (0.0f64, f64::NEG_INFINITY);
+        for k in 0..top {
+            prev = self.level(k, z[k], prev);
+        }
+        let explicit = self.level(top, z[top], prev).0;
+        let (b, e, g) = (self.beta[top], self.outer[top], self.gains[top]);
+        let c = if prev.0 == 0.0 { 0.0 } else { (b * prev.1).exp().copysign(prev.0) };
+        // In u = w / -g (the outer power's value) the equation reads
+        //   phi(u) = [u]^(1/e) + c - [z_r - dt g u]^b = 0,  phi increasing, C^1 for e <= 1, b >= 1.
+        let u_e = -explicit / g;
+        if u_e == 0.0 || !(u_e.is_finite() && c.is_finite() && dt > 0.0) {
+            return explicit;
+        }
+        let zr = z[top];
+        let phi = |u: f64| {
+            let (xb, dxb) = pow_slope(zr - dt * g * u, b);
+            let (ue, due) = pow_slope(u, 1.0 / e);
+            (ue + c - xb, due + dt * g * dxb)
+        };
+        let (mut lo, mut hi) = if u_e > 0.0 { (0.0, u_e) } else { (u_e, 0.0) };
+        let mut u = u_e;
+        for _ in 0..60 {
+            let (f, df) = phi(u);
+            if f == 0.0 {
+                break;
+            }
+            if f > 0.0 {
+                hi = u;
+            } else {
+                lo = u;
+            }
+            let mut next = u - f / df;
+            if !(next > lo && next < hi) {
+                next = 0.5 * (lo + hi);
+            }
+            let done = (next - u).abs() <= 4.0 * f64::EPSILON * u.abs().max(next.abs());
+            u = next;
+            if done || lo == hi {
+                break;
+            }
+        }
+        -g * u
+    }
+}
+
+/// ([x]^p, d[x]^p/dx) = (|x|^p sign x, p |x|^(p-1)) for p >= 1; squares without exp/log.
+#[inline(always)]
+fn pow_slope(x: f64, p: f64) -> (f64, f64) {
+    if p == 1.0 {
+        (x, 1.0)
+    } else if p == 2.0 {
+        (x * x.abs(), 2.0 * x.abs())
+    } else if x == 0.0 {
+        (0.0, 0.0)
+    } else {
+        let v = (p * x.abs().ln()).exp();
+        (v.copysign(x), p * v / x.abs())
     }
 }
 
@@ -214,5 +287,77 @@ mod tests {
         let (t0, t1) = (settle(z0, 1.0), settle(z1, eps));
         let ratio = t1 / t0;
         assert!((ratio - eps.powf(0.1)).abs() < 0.02 * eps.powf(0.1), "T ratio {ratio}, expected {}", eps.powf(0.1));
+    }
+
+    /// The implicit control solves its equation w = w_r(z_1.., z_r + dt w), lies between 0
+    /// and the explicit value, is odd, and tends to the explicit law as dt -> 0.
+    #[test]
+    fn implicit_top_level_solves_its_equation() {
+        let laws = [HongLaw::new(&[0.5, 0.5, 5.0], -0.1).unwrap(), HongLaw::new(&[0.2, 0.3, 0.5, 7.0], -0.1).unwrap()];
+        let zs: [[f64; 4]; 5] = [
+            [0.1, -0.05, 0.2, 0.3],
+            [1.0, 2.0, -3.0, 0.5],
+            [0.0317, -0.0016, -0.00214, -0.0028],
+            [0.0, 0.0, 1e-9, -1e-9],
+            [-20.0, 3.0, 1.0, -0.5],
+        ];
+        for law in &laws {
+            let top = law.r - 1;
+            for z in zs {
+                for dt in [1e-3, 1e-2, 0.1] {
+                    let w = law.control_implicit(&z, dt);
+                    let we = law.control(&z);
+                    // Residual in the top level's own variable: [-w/g]^(1/e) = [z_r + dt w]^b - c,
+                    // relative to the terms of the difference (which cancel where the law slides).
+                    let (b, e, g) = (law.beta[top], law.outer[top], law.gains[top]);
+                    let c = if top == 0 { 0.0 } else { spow(law.virtual_controls(&z)[top - 1], b) };
+                    let xb = spow(z[top] + dt * w, b);
+                    let res = spow(-w / g, 1.0 / e) - (xb - c);
+                    assert!(res.abs() <= 1e-14 * (xb.abs() + c.abs()).max(1e-300), "r={} {z:?} dt={dt}: residual {res:e}", law.r);
+                    assert!(w * we >= 0.0 && w.abs() <= we.abs() * (1.0 + 1e-15), "{z:?}: {w} outside (0, {we})");
+                    let neg: Vec<f64> = z.iter().map(|x| -x).collect();
+                    assert!((law.control_implicit(&neg, dt) + w).abs() <= 1e-15 * w.abs());
+                }
+                let we = law.control(&z);
+                let w = law.control_implicit(&z, 1e-10);
+                assert!((w - we).abs() <= 1e-6 * we.abs().max(1e-12), "dt -> 0: {w} vs {we}");
+            }
+        }
+        assert_eq!(laws[1].control_implicit(&[0.0; 4], 1e-3), 0.0);
+    }
+
+    /// On the chain z^(r) = w sampled at a fixed step, the explicit law ends in a period-2
+    /// oscillation of w about the origin (its gain on z_r is unbounded there): w changes
+    /// sign every sample. With the top level implicit, the residual oscillation left by the
+    /// (explicit) lower levels is millions of times smaller.
+    #[test]
+    fn implicit_top_level_shrinks_sampling_chattering() {
+        let law = HongLaw::new(&[0.2, 0.3, 0.5, 7.0], -0.1).unwrap();
+        let dt = 1e-2;
+        let run = |implicit: bool| {
+            let mut z = [0.3, -0.2, 0.1, 0.05];
+            let (mut flips, mut amplitude) = (0, 0.0f64);
+            let mut last = 0.0f64;
+            for k in 0..20_000 {
+                let w = if implicit { law.control_implicit(&z, dt) } else { law.control(&z) };
+                if k >= 19_000 {
+                    flips += (w * last < 0.0) as usize;
+                    amplitude = amplitude.max(w.abs());
+                }
+                last = w;
+                // Exact zero-order-hold solution of the chain over one step.
+                let h = [dt, dt * dt / 2.0, dt * dt * dt / 6.0, dt.powi(4) / 24.0];
+                z = [
+                    z[0] + h[0] * z[1] + h[1] * z[2] + h[2] * z[3] + h[3] * w,
+                    z[1] + h[0] * z[2] + h[1] * z[3] + h[2] * w,
+                    z[2] + h[0] * z[3] + h[1] * w,
+                    z[3] + h[0] * w,
+                ];
+            }
+            (flips, amplitude)
+        };
+        let ((fe, ae), (_, ai)) = (run(false), run(true));
+        assert!(fe >= 990, "explicit: {fe} sign changes of w in the last 1000 samples");
+        assert!(ai < 1e-4 * ae, "residual |w|: implicit {ai:e}, explicit {ae:e}");
     }
 }

@@ -3,6 +3,7 @@
 //! disturbance observer. No Python here: `cargo test -p fahv-core` runs on its own.
 
 pub mod control;
+pub mod discretization;
 pub mod error;
 pub mod hosm;
 pub mod reference;

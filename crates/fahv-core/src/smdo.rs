@@ -2,6 +2,7 @@
 //! controller.md §3.2): a Levant differentiator of the top chain state S with the known part
 //! of its rate fed forward, so that zeta_1 estimates the unknown part Delta.
 
+use crate::discretization::Discretization;
 use crate::hosm::spow;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -28,8 +29,13 @@ impl SmdoGains {
 pub struct Smdo {
     pub gains: SmdoGains,
     pub z: [f64; 3],
+    /// Explicit: Euler from the interval's start. Implicit: implicit Euler with the
+    /// set-valued sign, taken when the interval's end sample arrives.
+    pub method: Discretization,
     /// lambda_0 L^(1/3), lambda_1 L^(1/2), lambda_2 L, computed once.
     k: [f64; 3],
+    /// (A, u~) held over the current interval, awaiting its end sample (implicit method).
+    held: Option<(f64, f64)>,
 }
 
 impl Smdo {
@@ -41,7 +47,13 @@ impl Smdo {
     /// An observer in state `z`.
     pub fn at(gains: SmdoGains, z: [f64; 3]) -> Self {
         let (l, [g0, g1, g2]) = (gains.lipschitz, gains.lambda);
-        Smdo { gains, z, k: [g0 * l.cbrt(), g1 * l.sqrt(), g2 * l] }
+        let k = [g0 * l.cbrt(), g1 * l.sqrt(), g2 * l];
+        Smdo { gains, z, method: Discretization::Explicit, k, held: None }
+    }
+
+    /// The same observer advanced by `method`.
+    pub fn stepped(self, method: Discretization) -> Self {
+        Smdo { method, ..self }
     }
 
     /// Disturbance estimate used by the control (zeta_1).
@@ -62,7 +74,7 @@ impl Smdo {
         [v0 + a + u, v1, -k2 * sgn]
     }
 
-    /// Explicit Euler step (the observer runs as a sampled law).
+    /// Explicit Euler over one interval of length `dt` from S, A and u~ at its start.
     #[inline]
     pub fn step(&mut self, s: f64, a: f64, u: f64, dt: f64) {
         let r = self.rate(s, a, u);
@@ -70,6 +82,82 @@ impl Smdo {
             self.z[i] += dt * r[i];
         }
     }
+
+    /// A new sample S arrived, `dt` after the previous one. The implicit method closes the
+    /// interval that just ended with it, so that the estimate used next includes it.
+    #[inline]
+    pub fn sample(&mut self, s: f64, dt: f64) {
+        if let Some((a, u)) = self.held.take() {
+            self.step_implicit(s, a, u, dt);
+        }
+    }
+
+    /// The drift A and input u~ that hold from sample S until the next one. The explicit
+    /// method steps now; the implicit one waits for the interval's end sample: its error
+    /// must compare the prediction with the S that these inputs produced, not with the S
+    /// that preceded them (that would put u~_k - u~_(k-1) into the estimate, a loop with a
+    /// pole near -1.6 through the control).
+    #[inline]
+    pub fn hold(&mut self, s: f64, a: f64, u: f64, dt: f64) {
+        match self.method {
+            Discretization::Explicit => self.step(s, a, u, dt),
+            Discretization::Implicit => self.held = Some((a, u)),
+        }
+    }
+
+    /// Implicit Euler over one interval: `s` is the sample at its end, `a`, `u` the values
+    /// held over it. In the recursive form zeta_1 - v_0 and zeta_2 - v_1 depend on the error
+    /// sigma = zeta_0 - S alone, so the observer is exactly
+    ///   zeta_0' = -c0 [sigma]^(2/3) + zeta_1 + A + u,  zeta_1' = -c1 [sigma]^(1/3) + zeta_2,
+    ///   zeta_2' = -c2 sgn(sigma),   c0 = k0, c1 = k1 sqrt(k0), c2 = k2.
+    /// With every right-hand side taken at the new sigma, eliminating zeta_1+, zeta_2+ gives
+    ///   sigma + dt c0 [sigma]^(2/3) + dt^2 c1 [sigma]^(1/3) + dt^3 c2 Sgn(sigma) = r,
+    ///   r = zeta_0 - S + dt (zeta_1 + A + u) + dt^2 zeta_2,
+    /// whose left side is strictly increasing: sigma = 0 when |r| <= dt^3 c2 (the sign then
+    /// takes the value r / (dt^3 c2) in [-1, 1]); otherwise y = |sigma|^(1/3) is the positive
+    /// root of y^3 + dt c0 y^2 + dt^2 c1 y = |r| - dt^3 c2.
+    pub fn step_implicit(&mut self, s: f64, a: f64, u: f64, dt: f64) {
+        let [k0, k1, k2] = self.k;
+        let (c0, c1, c2) = (k0, k1 * k0.sqrt(), k2);
+        let [z0, z1, z2] = self.z;
+        let r = z0 - s + dt * (z1 + a + u) + dt * dt * z2;
+        let dead = dt * dt * dt * c2;
+        let (y, sgn) = if r.abs() <= dead {
+            (0.0, if dead > 0.0 { r / dead } else { 0.0 })
+        } else {
+            (positive_cubic_root(dt * c0, dt * dt * c1, r.abs() - dead), r.signum())
+        };
+        // [sigma]^(1/3) = y sgn, [sigma]^(2/3) = y^2 sgn, sigma = y^3 sgn.
+        let z2n = z2 - dt * c2 * sgn;
+        let z1n = z1 + dt * (-c1 * y * sgn + z2n);
+        self.z = [s + y * y * y * sgn, z1n, z2n];
+    }
+}
+
+/// The positive root of y^3 + a y^2 + b y = c for a, b >= 0, c > 0, by Newton's method from
+/// above: each term alone bounds y, and the cubic is convex on y > 0, so the iterates
+/// decrease monotonically to the root; it stops when they stop decreasing.
+fn positive_cubic_root(a: f64, b: f64, c: f64) -> f64 {
+    let mut y = c.cbrt();
+    if a > 0.0 {
+        y = y.min((c / a).sqrt());
+    }
+    if b > 0.0 {
+        y = y.min(c / b);
+    }
+    for _ in 0..100 {
+        let f = ((y + a) * y + b) * y - c;
+        let df = (3.0 * y + 2.0 * a) * y + b;
+        if !(f > 0.0 && df > 0.0) {
+            break;
+        }
+        let next = y - f / df;
+        if !(next < y) {
+            break;
+        }
+        y = next.max(0.0);
+    }
+    y
 }
 
 #[cfg(test)]
@@ -104,5 +192,88 @@ mod tests {
             }
         }
         assert!(worst < 1e-3, "estimate error {worst}");
+    }
+
+    /// The recursive form (eqs 26-28, what `rate` evaluates) and the non-recursive form
+    /// that `step_implicit` discretizes are the same vector field.
+    #[test]
+    fn recursive_and_non_recursive_forms_agree() {
+        let o = Smdo::at(SmdoGains::paper(), [0.5, 0.1, -0.2]);
+        let [k0, k1, k2] = o.k;
+        for (s, a, u) in [(0.3, 0.05, -0.1), (0.5, 0.0, 0.0), (0.9, -2.0, 1.0), (0.5 - 1e-9, 0.0, 0.0)] {
+            let sig: f64 = 0.5 - s;
+            let r = o.rate(s, a, u);
+            let want = [
+                -k0 * spow(sig, 2.0 / 3.0) + 0.1 + a + u,
+                -k1 * k0.sqrt() * spow(sig, 1.0 / 3.0) - 0.2,
+                -k2 * sig.signum() * (sig != 0.0) as i32 as f64,
+            ];
+            for i in 0..3 {
+                assert!((r[i] - want[i]).abs() <= 1e-12 * want[i].abs().max(1.0), "{i}: {} vs {}", r[i], want[i]);
+            }
+        }
+    }
+
+    /// The implicit step satisfies implicit Euler: the new state minus the old is dt times
+    /// the non-recursive field at the new error, with the sign's value in [-1, 1] (= +-1
+    /// off zero).
+    #[test]
+    fn implicit_step_solves_implicit_euler() {
+        let dt = 1e-3;
+        for (z, s, a, u) in [
+            ([0.5, 0.1, -0.2], 0.3, 0.05, -0.1),
+            ([1e-3, 2e-3, -1e-3], 1e-3, -2735.7, 2735.7),
+            ([0.0, 0.0, 0.0], 1e-12, 0.0, 0.0), // inside the dead zone: sigma = 0
+            ([-4.0, 3.0, 1.0], 2.0, 1e3, -7.0),
+        ] {
+            let mut o = Smdo::at(SmdoGains::paper(), z).stepped(Discretization::Implicit);
+            let [k0, k1, k2] = o.k;
+            let (c0, c1, c2) = (k0, k1 * k0.sqrt(), k2);
+            o.step_implicit(s, a, u, dt);
+            let n = o.z;
+            let sig = n[0] - s;
+            let sgn = (z[2] - n[2]) / (dt * c2);
+            assert!(sgn.abs() <= 1.0 + 1e-12 && (sig == 0.0 || (sgn - sig.signum()).abs() < 1e-12), "{z:?}: sgn {sgn}, sigma {sig}");
+            let r0 = dt * (-c0 * spow(sig, 2.0 / 3.0) + n[1] + a + u);
+            let r1 = dt * (-c1 * spow(sig, 1.0 / 3.0) + n[2]);
+            let scale = dt * (a.abs() + u.abs() + n[1].abs() + 1.0);
+            assert!(((n[0] - z[0]) - r0).abs() <= 1e-12 * scale, "{z:?}: zeta_0 {} vs {}", n[0] - z[0], r0);
+            assert!(((n[1] - z[1]) - r1).abs() <= 1e-12 * scale, "{z:?}: zeta_1 {} vs {}", n[1] - z[1], r1);
+        }
+    }
+
+    /// Both discretizations estimate a smooth disturbance; the explicit one chatters at the
+    /// sample rate (its top state, the estimate of Delta', switches by dt lambda_2 L every
+    /// sample), the implicit one does not: the total variation of zeta_2 is many times that
+    /// of Delta' for the explicit step and matches it for the implicit one.
+    #[test]
+    fn implicit_step_estimates_without_chattering() {
+        let dt = 1e-3;
+        let delta = |t: f64| 0.2 + 0.5 * (0.5 * t).sin();
+        let run = |m: Discretization| {
+            let (mut s, mut o) = (0.0, Smdo::new(SmdoGains::paper(), 0.0).stepped(m));
+            let (mut worst, mut tv, mut prev) = (0.0f64, 0.0, f64::NAN);
+            for k in 0..40_000 {
+                let t = k as f64 * dt;
+                let (a, u) = (0.3 * (0.2 * t).cos(), -0.1);
+                o.sample(s, dt);
+                if t > 20.0 {
+                    // The estimate after sample k is that of Delta over the interval that ended.
+                    worst = worst.max((o.estimate() - delta(t - dt)).abs());
+                    tv += (o.z[2] - prev).abs();
+                }
+                prev = o.z[2];
+                o.hold(s, a, u, dt);
+                s += dt * (a + u + delta(t));
+            }
+            (worst, tv)
+        };
+        let d_delta = |t: f64| 0.25 * (0.5 * t).cos();
+        let tv_true: f64 = (20_001..40_000).map(|k| (d_delta(k as f64 * dt) - d_delta((k - 1) as f64 * dt)).abs()).sum();
+        let (err_e, tv_e) = run(Discretization::Explicit);
+        let (err_i, tv_i) = run(Discretization::Implicit);
+        assert!(err_e < 1e-3 && err_i < 1e-3, "errors {err_e}, {err_i}");
+        assert!(tv_e > 10.0 * tv_true, "explicit TV of zeta_2 {tv_e} vs {tv_true}");
+        assert!((tv_i / tv_true - 1.0).abs() < 0.05, "implicit TV of zeta_2 {tv_i} vs {tv_true}");
     }
 }

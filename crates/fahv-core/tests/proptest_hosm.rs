@@ -1,6 +1,7 @@
 //! Property tests of the homogeneous-power functions: `spow`, Hong's law and the SMDO rate,
 //! with zero, subnormal, huge and non-finite inputs.
 
+use fahv_core::discretization::Discretization;
 use fahv_core::hosm::{spow, HongLaw};
 use fahv_core::smdo::{Smdo, SmdoGains};
 use proptest::prelude::*;
@@ -154,5 +155,48 @@ proptest! {
     ) {
         let o = Smdo::at(SmdoGains { lipschitz: l, lambda: [lam[0], lam[1], lam[2]] }, [z[0], z[1], z[2]]);
         let _ = o.rate(s, a, u);
+    }
+
+    #[test]
+    fn implicit_hong_law_is_odd_and_between_zero_and_the_explicit_law(
+        law in law(), z in prop::collection::vec(-1e6f64..1e6, 4), dt in prop_oneof![Just(1e-3), 1e-6f64..1.0],
+    ) {
+        let w = law.control_implicit(&z, dt);
+        let we = law.control(&z);
+        prop_assert!(w.is_finite(), "{law:?} {z:?} dt={dt}: {w}");
+        prop_assert!(w * we >= 0.0 && w.abs() <= we.abs() * (1.0 + 1e-12), "{z:?} dt={dt}: {w} vs explicit {we}");
+        let neg: Vec<f64> = z.iter().map(|x| -x).collect();
+        prop_assert!(law.control_implicit(&neg, dt) == -w);
+    }
+
+    #[test]
+    fn implicit_hong_law_never_panics(law in law(), z in prop::collection::vec(anything(), 4), dt in anything()) {
+        let _ = law.control_implicit(&z, dt);
+    }
+
+    #[test]
+    fn implicit_smdo_step_is_finite_and_odd(
+        z in prop::collection::vec(-1e6f64..1e6, 3), s in -1e6f64..1e6, a in -1e6f64..1e6, u in -1e6f64..1e6,
+        dt in prop_oneof![Just(1e-3), 1e-6f64..0.1], l in 1e-3f64..1e3,
+    ) {
+        let g = SmdoGains { lipschitz: l, lambda: [1.5, 1.3, 1.1] };
+        let mut o = Smdo::at(g, [z[0], z[1], z[2]]).stepped(Discretization::Implicit);
+        let mut on = Smdo::at(g, [-z[0], -z[1], -z[2]]).stepped(Discretization::Implicit);
+        o.step_implicit(s, a, u, dt);
+        on.step_implicit(-s, -a, -u, dt);
+        prop_assert!(o.z.iter().all(|v| v.is_finite()), "{o:?}");
+        for i in 0..3 {
+            prop_assert!(on.z[i] == -o.z[i], "{i}: {:?} vs {:?}", o.z, on.z);
+        }
+        // The sign's value lies in [-1, 1]: zeta_2 moves by at most dt lambda_2 L.
+        prop_assert!((o.z[2] - z[2]).abs() <= dt * 1.1 * l * (1.0 + 1e-12) + 1e-12 * z[2].abs());
+    }
+
+    #[test]
+    fn implicit_smdo_step_never_panics(
+        z in prop::collection::vec(anything(), 3), s in anything(), a in anything(), u in anything(), dt in anything(),
+    ) {
+        let mut o = Smdo::at(SmdoGains::paper(), [z[0], z[1], z[2]]).stepped(Discretization::Implicit);
+        o.step_implicit(s, a, u, dt);
     }
 }

@@ -14,6 +14,7 @@ use fahv_core::control::{ControllerConfig, ControllerKind, Limits, LiftTreatment
 use fahv_core::iolin::{decoupling_matrix, io_linearization, ElevatorLift};
 use fahv_core::reference::{Prefilter, PrefilterOrder};
 use fahv_core::sim::{Metrics, Outcome, Scenario, SimConfig};
+use fahv_core::discretization::Discretization;
 use fahv_core::smdo::{Smdo, SmdoGains};
 use fahv_core::{hosm::HongLaw, plant, Error, Uncertainty, Vehicle, NU, NX};
 
@@ -355,6 +356,13 @@ fn scenario_from(d: &Bound<'_, PyDict>) -> PyResult<Scenario> {
         "filtered" => LiftTreatment::FilteredCommand { tau: item(&c, "lift_tau", "controller")? },
         other => return Err(invalid("controller.lift", format!("expected \"removed\" or \"filtered\", got {other:?}"))),
     };
+    let step = |key: &str| -> PyResult<Discretization> {
+        let name: String = item(&c, key, "controller")?;
+        Discretization::from_name(&name).ok_or_else(|| {
+            invalid(&format!("controller.{key}"), format!("expected one of {:?}, got {name:?}", Discretization::NAMES))
+        })
+    };
+    let (observer_step, law_step) = (step("observer_step")?, step("law_step")?);
     let limits = match c.get_item("limits")? {
         Some(l) if !l.is_none() => {
             let l = l.cast_into::<PyDict>().map_err(|_| invalid("controller.limits", "must be a dict or None"))?;
@@ -375,6 +383,8 @@ fn scenario_from(d: &Bound<'_, PyDict>) -> PyResult<Scenario> {
         gains_h: item(&c, "gains_h", "controller")?,
         p: item(&c, "p", "controller")?,
         smdo: SmdoGains { lipschitz: item(&c, "smdo_L", "controller")?, lambda: item(&c, "smdo_lambda", "controller")? },
+        observer_step,
+        law_step,
         lift,
         smc: SmcGains { lambda: item(&c, "smc_lambda", "controller")?, k: item(&c, "smc_k", "controller")?, boundary: item(&c, "smc_boundary", "controller")? },
         limits,
