@@ -51,7 +51,14 @@ pub struct HongLaw {
     outer: [f64; 4],
     /// ln of the gains.
     ln_gains: [f64; 4],
+    /// Binomial series of (1 - t)^beta_(r-1): coefficient k of t^k (implicit top level).
+    top_series: [f64; SERIES],
 }
+
+/// Terms of the binomial series used while |t| <= SERIES_T: the truncation error is below
+/// |C(beta, 12)| 1e-24, far under rounding, for the top exponents beta < 2 of the law.
+const SERIES: usize = 12;
+const SERIES_T: f64 = 1e-2;
 
 impl HongLaw {
     /// The canonical equal-degree choice beta_k = (2 + p)/q_{k+1} - 1 (controller.md §2.3).
@@ -76,7 +83,11 @@ impl HongLaw {
             outer[k] = (q(k + 1) + p) / (q(k + 1) * beta[k]);
         }
         let ln_gains = l.map(f64::ln);
-        Ok(HongLaw { r, gains: l, p, beta, outer, ln_gains })
+        let mut top_series = [1.0; SERIES];
+        for k in 1..SERIES {
+            top_series[k] = -top_series[k - 1] * (beta[r - 1] - (k - 1) as f64) / k as f64;
+        }
+        Ok(HongLaw { r, gains: l, p, beta, outer, ln_gains, top_series })
     }
 
     /// Virtual controls w_1..w_r (w_r is the control) for chain state `z`.
@@ -90,15 +101,16 @@ impl HongLaw {
         let mut w = [0.0; 4];
         let mut prev = (0.0f64, f64::NEG_INFINITY); // w_k and ln|w_k|
         for k in 0..self.r {
-            prev = self.level(k, z[k], prev);
-            w[k] = prev.0;
+            let (wk, ln_wk, _) = self.level(k, z[k], prev);
+            prev = (wk, ln_wk);
+            w[k] = wk;
         }
         w
     }
 
-    /// Level k: (w_(k+1), ln|w_(k+1)|) from z_(k+1) and (w_k, ln|w_k|).
+    /// Level k: (w_(k+1), ln|w_(k+1)|, [z_(k+1)]^beta_k) from z_(k+1) and (w_k, ln|w_k|).
     #[inline(always)]
-    fn level(&self, k: usize, z: f64, (prev, ln_prev): (f64, f64)) -> (f64, f64) {
+    fn level(&self, k: usize, z: f64, (prev, ln_prev): (f64, f64)) -> (f64, f64, f64) {
         let (b, e) = (self.beta[k], self.outer[k]);
         let ln_z = z.abs().ln();
         let zb = (b * ln_z).exp().copysign(z);
@@ -118,7 +130,7 @@ impl HongLaw {
                 ((e * ln_d).exp().copysign(d), e * ln_d)
             }
         };
-        (-self.gains[k] * out, self.ln_gains[k] + ln_out)
+        (-self.gains[k] * out, self.ln_gains[k] + ln_out, zb)
     }
 
     #[inline]
@@ -132,33 +144,49 @@ impl HongLaw {
     /// where its inner difference vanishes (outer exponent < 1), which is where the
     /// compensated loop slides; at a fixed step that makes w alternate in sign every sample.
     /// The implicit equation has one root, between 0 and the explicit value (its left side
-    /// is increasing in w), found by safeguarded Newton; as dt -> 0 it tends to the law.
+    /// is increasing in w), found by safeguarded Newton from the explicit value; as dt -> 0
+    /// it tends to the law.
     pub fn control_implicit(&self, z: &[f64], dt: f64) -> f64 {
         let top = self.r - 1;
         let mut prev = (0.0f64, f64::NEG_INFINITY);
         for k in 0..top {
-            prev = self.level(k, z[k], prev);
+            let (wk, ln_wk, _) = self.level(k, z[k], prev);
+            prev = (wk, ln_wk);
         }
-        let explicit = self.level(top, z[top], prev).0;
+        let (explicit, _, zb) = self.level(top, z[top], prev);
         let (b, e, g) = (self.beta[top], self.outer[top], self.gains[top]);
         let c = if prev.0 == 0.0 { 0.0 } else { (b * prev.1).exp().copysign(prev.0) };
         // In u = w / -g (the outer power's value) the equation reads
         //   phi(u) = [u]^(1/e) + c - [z_r - dt g u]^b = 0,  phi increasing, C^1 for e <= 1, b >= 1.
         let u_e = -explicit / g;
-        if u_e == 0.0 || !(u_e.is_finite() && c.is_finite() && dt > 0.0) {
+        if u_e == 0.0 || !(u_e.is_finite() && c.is_finite() && zb.is_finite() && dt > 0.0) {
             return explicit;
         }
         let zr = z[top];
+        // [z_r - dt g u]^b = [z_r]^b (1 - t)^b with t = dt g u / z_r; t is small where the law
+        // slides, and there the binomial series replaces exp and log.
+        let series = |t: f64| self.top_series.iter().rev().fold(0.0, |acc, a| acc * t + a);
+        let top_power = |u: f64| {
+            let t = dt * g * u / zr;
+            if zr != 0.0 && t.abs() <= SERIES_T {
+                let s = series(t);
+                (zb * s, b * (zb / zr) * s / (1.0 - t))
+            } else {
+                pow_slope(zr - dt * g * u, b)
+            }
+        };
+        // phi with its slope and its rounding floor (its terms cancel where the law slides:
+        // below that floor the sign of phi is noise, so the iteration stops there).
         let phi = |u: f64| {
-            let (xb, dxb) = pow_slope(zr - dt * g * u, b);
+            let (xb, dxb) = top_power(u);
             let (ue, due) = pow_slope(u, 1.0 / e);
-            (ue + c - xb, due + dt * g * dxb)
+            (ue + c - xb, due + dt * g * dxb, 4.0 * f64::EPSILON * (ue.abs() + c.abs() + xb.abs()))
         };
         let (mut lo, mut hi) = if u_e > 0.0 { (0.0, u_e) } else { (u_e, 0.0) };
         let mut u = u_e;
         for _ in 0..60 {
-            let (f, df) = phi(u);
-            if f == 0.0 {
+            let (f, df, floor) = phi(u);
+            if f.abs() <= floor {
                 break;
             }
             if f > 0.0 {
