@@ -51,14 +51,41 @@ pub struct HongLaw {
     outer: [f64; 4],
     /// ln of the gains.
     ln_gains: [f64; 4],
-    /// Binomial series of (1 - t)^beta_(r-1): coefficient k of t^k (implicit top level).
-    top_series: [f64; SERIES],
+    /// (1 - t)^beta of the top level, for its implicit evaluation.
+    top_beta: Binomial,
 }
 
-/// Terms of the binomial series used while |t| <= SERIES_T: the truncation error is below
-/// |C(beta, 12)| 1e-24, far under rounding, for the top exponents beta < 2 of the law.
-const SERIES: usize = 12;
-const SERIES_T: f64 = 1e-2;
+/// Terms of the binomial series, used while the argument is at most SERIES_T in size.
+const SERIES: usize = 16;
+const SERIES_T: f64 = 0.05;
+
+/// (1 - t)^p - 1 by its binomial series, for |t| <= SERIES_T; `valid` is false when the
+/// truncation error could exceed 1e-18 there (large p), and exp/log must serve.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Binomial {
+    coef: [f64; SERIES],
+    valid: bool,
+}
+
+impl Binomial {
+    fn new(p: f64) -> Self {
+        let mut coef = [0.0; SERIES];
+        let mut a = 1.0;
+        for (k, c) in coef.iter_mut().enumerate().skip(1) {
+            a *= -(p - (k - 1) as f64) / k as f64;
+            *c = a;
+        }
+        // First omitted term bounds the tail (the terms decrease for k > p + 1 at |t| <= 1e-2).
+        let next = (a * (p - (SERIES - 1) as f64) / SERIES as f64).abs() * SERIES_T.powi(SERIES as i32);
+        Binomial { coef, valid: p.is_finite() && p < (SERIES - 2) as f64 && next < 1e-18 }
+    }
+
+    /// (1 - t)^p - 1.
+    #[inline(always)]
+    fn minus_one(&self, t: f64) -> f64 {
+        t * self.coef[1..].iter().rev().fold(0.0, |acc, c| acc * t + c)
+    }
+}
 
 impl HongLaw {
     /// The canonical equal-degree choice beta_k = (2 + p)/q_{k+1} - 1 (controller.md §2.3).
@@ -83,11 +110,8 @@ impl HongLaw {
             outer[k] = (q(k + 1) + p) / (q(k + 1) * beta[k]);
         }
         let ln_gains = l.map(f64::ln);
-        let mut top_series = [1.0; SERIES];
-        for k in 1..SERIES {
-            top_series[k] = -top_series[k - 1] * (beta[r - 1] - (k - 1) as f64) / k as f64;
-        }
-        Ok(HongLaw { r, gains: l, p, beta, outer, ln_gains, top_series })
+        let top_beta = Binomial::new(beta[r - 1]);
+        Ok(HongLaw { r, gains: l, p, beta, outer, ln_gains, top_beta })
     }
 
     /// Virtual controls w_1..w_r (w_r is the control) for chain state `z`.
@@ -101,16 +125,17 @@ impl HongLaw {
         let mut w = [0.0; 4];
         let mut prev = (0.0f64, f64::NEG_INFINITY); // w_k and ln|w_k|
         for k in 0..self.r {
-            let (wk, ln_wk, _) = self.level(k, z[k], prev);
+            let (wk, ln_wk, _, _) = self.level(k, z[k], prev);
             prev = (wk, ln_wk);
             w[k] = wk;
         }
         w
     }
 
-    /// Level k: (w_(k+1), ln|w_(k+1)|, [z_(k+1)]^beta_k) from z_(k+1) and (w_k, ln|w_k|).
+    /// Level k: (w_(k+1), ln|w_(k+1)|, [z_(k+1)]^beta_k, [w_k]^beta_k) from z_(k+1) and
+    /// (w_k, ln|w_k|).
     #[inline(always)]
-    fn level(&self, k: usize, z: f64, (prev, ln_prev): (f64, f64)) -> (f64, f64, f64) {
+    fn level(&self, k: usize, z: f64, (prev, ln_prev): (f64, f64)) -> (f64, f64, f64, f64) {
         let (b, e) = (self.beta[k], self.outer[k]);
         let ln_z = z.abs().ln();
         let zb = (b * ln_z).exp().copysign(z);
@@ -130,7 +155,7 @@ impl HongLaw {
                 ((e * ln_d).exp().copysign(d), e * ln_d)
             }
         };
-        (-self.gains[k] * out, self.ln_gains[k] + ln_out, zb)
+        (-self.gains[k] * out, self.ln_gains[k] + ln_out, zb, wb)
     }
 
     #[inline]
@@ -150,40 +175,44 @@ impl HongLaw {
         let top = self.r - 1;
         let mut prev = (0.0f64, f64::NEG_INFINITY);
         for k in 0..top {
-            let (wk, ln_wk, _) = self.level(k, z[k], prev);
+            let (wk, ln_wk, _, _) = self.level(k, z[k], prev);
             prev = (wk, ln_wk);
         }
-        let (explicit, _, zb) = self.level(top, z[top], prev);
+        let (explicit, _, zb, c) = self.level(top, z[top], prev);
         let (b, e, g) = (self.beta[top], self.outer[top], self.gains[top]);
-        let c = if prev.0 == 0.0 { 0.0 } else { (b * prev.1).exp().copysign(prev.0) };
         // In u = w / -g (the outer power's value) the equation reads
         //   phi(u) = [u]^(1/e) + c - [z_r - dt g u]^b = 0,  phi increasing, C^1 for e <= 1, b >= 1.
         let u_e = -explicit / g;
         if u_e == 0.0 || !(u_e.is_finite() && c.is_finite() && zb.is_finite() && dt > 0.0) {
             return explicit;
         }
-        let zr = z[top];
-        // [z_r - dt g u]^b = [z_r]^b (1 - t)^b with t = dt g u / z_r; t is small where the law
-        // slides, and there the binomial series replaces exp and log.
-        let series = |t: f64| self.top_series.iter().rev().fold(0.0, |acc, a| acc * t + a);
-        let top_power = |u: f64| {
-            let t = dt * g * u / zr;
-            if zr != 0.0 && t.abs() <= SERIES_T {
-                let s = series(t);
-                (zb * s, b * (zb / zr) * s / (1.0 - t))
+        let (zr, d_e) = (z[top], zb - c);
+        let k_t = dt * g / zr; // t = k_t u
+        // For a small step (t small) [z_r - dt g u]^b = [z_r]^b (1 + S(t)), S the series of
+        // (1 - t)^b - 1, and with d_e = [z_r]^b - c the equation becomes
+        //   [u]^(1/e) - d_e - [z_r]^b S(t) = 0:
+        // no exp or log for the top power, and no cancellation between c and [z_r]^b beyond
+        // the one already in d_e. Otherwise the direct form serves, with its rounding floor.
+        let series_ok = self.top_beta.valid && zr != 0.0 && d_e.is_finite();
+        let phi = |u: f64| {
+            let (ue, due) = pow_slope(u, 1.0 / e);
+            let t = k_t * u;
+            if series_ok && t.abs() <= SERIES_T {
+                let s1 = self.top_beta.minus_one(t);
+                let f = (ue - d_e) - zb * s1;
+                // d/du [z_r - dt g u]^b = -[z_r]^b b k_t (1 - t)^(b - 1).
+                let df = due + zb * b * k_t * (1.0 + s1) / (1.0 - t);
+                (f, df, 4.0 * f64::EPSILON * (ue.abs() + d_e.abs() + (zb * s1).abs()))
             } else {
-                pow_slope(zr - dt * g * u, b)
+                let (xb, dxb) = pow_slope(zr - dt * g * u, b);
+                (ue + c - xb, due + dt * g * dxb, 4.0 * f64::EPSILON * (ue.abs() + c.abs() + xb.abs()))
             }
         };
-        // phi with its slope and its rounding floor (its terms cancel where the law slides:
-        // below that floor the sign of phi is noise, so the iteration stops there).
-        let phi = |u: f64| {
-            let (xb, dxb) = top_power(u);
-            let (ue, due) = pow_slope(u, 1.0 / e);
-            (ue + c - xb, due + dt * g * dxb, 4.0 * f64::EPSILON * (ue.abs() + c.abs() + xb.abs()))
-        };
         let (mut lo, mut hi) = if u_e > 0.0 { (0.0, u_e) } else { (u_e, 0.0) };
-        let mut u = u_e;
+        // Start from the root of the equation linearized at the explicit value (the linearly
+        // implicit Euler step): it lies in (0, u_e), within O(s^2) of the root.
+        let lin = 1.0 + e * (u_e / d_e) * zb * b * k_t;
+        let mut u = if lin.is_finite() && lin >= 1.0 { u_e / lin } else { u_e };
         for _ in 0..60 {
             let (f, df, floor) = phi(u);
             if f.abs() <= floor {
@@ -194,13 +223,16 @@ impl HongLaw {
             } else {
                 lo = u;
             }
-            let mut next = u - f / df;
-            if !(next > lo && next < hi) {
-                next = 0.5 * (lo + hi);
+            let step = f / df;
+            // Newton converges quadratically: after a step below 1e-9 |u| the next error is
+            // about (1/e - 1) step^2 / |u| < 1e-18 |u|, so the iterate is final.
+            if step.abs() <= 1e-9 * u.abs() {
+                u -= step;
+                break;
             }
-            let done = (next - u).abs() <= 4.0 * f64::EPSILON * u.abs().max(next.abs());
-            u = next;
-            if done || lo == hi {
+            let next = u - step;
+            u = if next > lo && next < hi { next } else { 0.5 * (lo + hi) };
+            if lo == hi {
                 break;
             }
         }
