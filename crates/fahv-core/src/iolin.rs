@@ -241,8 +241,8 @@ pub fn decoupling_matrix(v: &Vehicle, x: &[f64; ND], lift: ElevatorLift) -> [[f6
     let f = forces(v, Dual::cst(x[0]), Dual::cst(x[4]), alpha, phi, lift.surfaces(z), [z; 3], &Uncertainty::default());
     let (t, t_a, t_phi) = (f.thrust.v, f.thrust.d[0], f.thrust.d[1]);
     let (d_a, l_a) = (f.drag.d[0], f.lift.d[0]);
-    let (sa, ca) = x[2].sin_cos();
-    let (sg, cg) = x[1].sin_cos();
+    let (sa, ca) = crate::num::sin_cos(x[2]);
+    let (sg, cg) = crate::num::sin_cos(x[1]);
     let m = v.m;
     let g_phi = v.omega_n * v.omega_n;
     let g_q = f.qbar.v * v.s * v.cbar * (v.cm_de + v.k_ec * v.cm_dc) / v.iyy;

@@ -3,6 +3,28 @@
 
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
+/// (sin x, cos x). The flight-path angle and the angle of attack stay small, and there a
+/// short Taylor series (within an ulp of libm: the first omitted terms are below 3e-21
+/// relative for |x| <= 1/8) replaces the libm call, whose range reduction and dispatch cost
+/// several times the arithmetic; larger angles take libm. Every number type uses this one
+/// function for its value, so values, Jacobians and Lie derivatives stay consistent.
+#[inline(always)]
+pub fn sin_cos(x: f64) -> (f64, f64) {
+    if x.abs() <= 0.125 {
+        let x2 = x * x;
+        // sin x = x + x^3 (-1/3! + x^2 (1/5! + ...)), cos x = 1 - x^2/2 + x^4 (1/4! - ...).
+        const S: [f64; 5] = [-1.0 / 6.0, 1.0 / 120.0, -1.0 / 5040.0, 1.0 / 362_880.0, -1.0 / 39_916_800.0];
+        const C: [f64; 5] = [1.0 / 24.0, -1.0 / 720.0, 1.0 / 40_320.0, -1.0 / 3_628_800.0, 1.0 / 479_001_600.0];
+        let ps = S[0] + x2 * (S[1] + x2 * (S[2] + x2 * (S[3] + x2 * S[4])));
+        let pc = C[0] + x2 * (C[1] + x2 * (C[2] + x2 * (C[3] + x2 * C[4])));
+        // x + (-0) would turn sin(-0) into +0.
+        let sin = if x == 0.0 { x } else { x + x * x2 * ps };
+        (sin, (1.0 - 0.5 * x2) + x2 * x2 * pc)
+    } else {
+        x.sin_cos()
+    }
+}
+
 /// The arithmetic the vehicle equations need.
 pub trait Scalar:
     Copy
@@ -35,7 +57,7 @@ impl Scalar for f64 {
     }
     #[inline(always)]
     fn sin_cos(self) -> (Self, Self) {
-        f64::sin_cos(self)
+        sin_cos(self)
     }
 }
 
@@ -141,7 +163,7 @@ impl<const N: usize> Scalar for Dual<N> {
         self.map(e, e)
     }
     fn sin_cos(self) -> (Self, Self) {
-        let (s, c) = self.v.sin_cos();
+        let (s, c) = sin_cos(self.v);
         (self.map(s, c), self.map(c, -s))
     }
 }
@@ -263,7 +285,7 @@ impl<const N: usize> Scalar for Jet<N> {
         // s' = a' c, c' = -a' s
         let mut s = [0.0; N];
         let mut c = [0.0; N];
-        (s[0], c[0]) = self.c[0].sin_cos();
+        (s[0], c[0]) = sin_cos(self.c[0]);
         for k in 1..N {
             let (mut ss, mut cc) = (0.0, 0.0);
             for j in 1..=k {
@@ -321,7 +343,7 @@ pub mod series {
     #[inline(always)]
     pub fn sin_cos<const N: usize>(a: &[f64; N], s: &[f64; N], c: &[f64; N], k: usize) -> (f64, f64) {
         if k == 0 {
-            return a[0].sin_cos();
+            return super::sin_cos(a[0]);
         }
         let (mut ss, mut cc) = (0.0, 0.0);
         for j in 1..=k {
@@ -382,5 +404,26 @@ mod tests {
         assert!((f.v - fx).abs() < 1e-15);
         assert!((f.d[0] - fx).abs() < 1e-15);
         assert!((f.d[1] - fy).abs() < 1e-15);
+    }
+
+    /// The small-angle series agrees with libm to an ulp inside its range and hands over
+    /// to it outside.
+    #[test]
+    fn small_angle_sin_cos_matches_libm() {
+        let mut worst = [0.0f64; 2];
+        for i in -20_000..=20_000 {
+            let x = i as f64 * (0.13 / 20_000.0);
+            let (s, c) = sin_cos(x);
+            let (s0, c0) = x.sin_cos();
+            let ulp = |v: f64| f64::EPSILON * v.abs().max(f64::MIN_POSITIVE);
+            worst[0] = worst[0].max((s - s0).abs() / ulp(s0));
+            worst[1] = worst[1].max((c - c0).abs() / ulp(c0));
+            if x.abs() > 0.125 {
+                assert_eq!((s, c), (s0, c0));
+            }
+        }
+        assert!(worst[0] <= 1.0 && worst[1] <= 1.0, "largest differences from libm in ulps: {worst:?}");
+        assert_eq!(sin_cos(0.0), (0.0, 1.0));
+        assert_eq!(sin_cos(-0.0).0.to_bits(), (-0.0f64).to_bits());
     }
 }
