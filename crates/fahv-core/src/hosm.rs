@@ -194,19 +194,25 @@ impl HongLaw {
         // no exp or log for the top power, and no cancellation between c and [z_r]^b beyond
         // the one already in d_e. Otherwise the direct form serves, with its rounding floor.
         let series_ok = self.top_beta.valid && zr != 0.0 && d_e.is_finite();
+        let inv_e = 1.0 / e;
+        // phi, its first two derivatives, and its rounding floor.
         let phi = |u: f64| {
-            let (ue, due) = pow_slope(u, 1.0 / e);
+            let (ue, due) = pow_slope(u, inv_e);
+            let d2u = if u == 0.0 { 0.0 } else { due * (inv_e - 1.0) / u }; // d/du of due
             let t = k_t * u;
-            if series_ok && t.abs() <= SERIES_T {
+            let (f, floor, xb_slope, one_minus_t) = if series_ok && t.abs() <= SERIES_T {
                 let s1 = self.top_beta.minus_one(t);
-                let f = (ue - d_e) - zb * s1;
                 // d/du [z_r - dt g u]^b = -[z_r]^b b k_t (1 - t)^(b - 1).
-                let df = due + zb * b * k_t * (1.0 + s1) / (1.0 - t);
-                (f, df, 4.0 * f64::EPSILON * (ue.abs() + d_e.abs() + (zb * s1).abs()))
+                let slope = zb * b * k_t * (1.0 + s1) / (1.0 - t);
+                ((ue - d_e) - zb * s1, 4.0 * f64::EPSILON * (ue.abs() + d_e.abs() + (zb * s1).abs()), slope, 1.0 - t)
             } else {
-                let (xb, dxb) = pow_slope(zr - dt * g * u, b);
-                (ue + c - xb, due + dt * g * dxb, 4.0 * f64::EPSILON * (ue.abs() + c.abs() + xb.abs()))
-            }
+                let x = zr - dt * g * u;
+                let (xb, dxb) = pow_slope(x, b);
+                (ue + c - xb, 4.0 * f64::EPSILON * (ue.abs() + c.abs() + xb.abs()), dt * g * dxb, x / zr)
+            };
+            // d/du of the top power's slope: -(b - 1) k_t / (1 - t) times it.
+            let d2x = -xb_slope * (b - 1.0) * k_t / one_minus_t;
+            (f, due + xb_slope, d2u + d2x, floor)
         };
         let (mut lo, mut hi) = if u_e > 0.0 { (0.0, u_e) } else { (u_e, 0.0) };
         // Start from the root of the equation linearized at the explicit value (the linearly
@@ -214,7 +220,7 @@ impl HongLaw {
         let lin = 1.0 + e * (u_e / d_e) * zb * b * k_t;
         let mut u = if lin.is_finite() && lin >= 1.0 { u_e / lin } else { u_e };
         for _ in 0..60 {
-            let (f, df, floor) = phi(u);
+            let (f, df, d2f, floor) = phi(u);
             if f.abs() <= floor {
                 break;
             }
@@ -223,10 +229,12 @@ impl HongLaw {
             } else {
                 lo = u;
             }
-            let step = f / df;
-            // Newton converges quadratically: after a step below 1e-9 |u| the next error is
-            // about (1/e - 1) step^2 / |u| < 1e-18 |u|, so the iterate is final.
-            if step.abs() <= 1e-9 * u.abs() {
+            // Halley's step (Newton's if the curvature term is not usable).
+            let halley = 2.0 * f * df / (2.0 * df * df - f * d2f);
+            let step = if halley.is_finite() && halley * f * df > 0.0 { halley } else { f / df };
+            // Cubic convergence: after a step below 1e-6 |u| the next error is about
+            // step^3 / u^2 < 1e-18 |u|, so the iterate is final.
+            if step.abs() <= 1e-6 * u.abs() {
                 u -= step;
                 break;
             }

@@ -21,8 +21,49 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
         let sin = if x == 0.0 { x } else { x + x * x2 * ps };
         (sin, (1.0 - 0.5 * x2) + x2 * x2 * pc)
     } else {
-        x.sin_cos()
+        large_sin_cos(x)
     }
+}
+
+/// The libm call, kept out of line and marked cold: a call clobbers every float register,
+/// and inlined into the plant's hot code it made the compiler spill the whole model there.
+#[cold]
+#[inline(never)]
+fn large_sin_cos(x: f64) -> (f64, f64) {
+    x.sin_cos()
+}
+
+/// exp(x). The density's exponent (h - h0) / H stays within +-1/2 over the envelope, and
+/// there its Taylor series to x^17 (first omitted term below 7e-22) replaces the libm call:
+/// a call clobbers every float register, which made the compiler spill the whole plant
+/// around it. Larger arguments take libm.
+#[inline(always)]
+pub fn exp(x: f64) -> f64 {
+    if x.abs() <= 0.5 {
+        // 1 + x (1 + x (1/2 + x (1/6 + ...))): Horner on 1/k!, k = 1..17.
+        const F: [f64; 17] = {
+            let mut f = [1.0; 17];
+            let mut k = 1;
+            while k < 17 {
+                f[k] = f[k - 1] / (k + 1) as f64;
+                k += 1;
+            }
+            f
+        };
+        let mut p = F[16];
+        for c in F[..16].iter().rev() {
+            p = c + x * p;
+        }
+        1.0 + x * p
+    } else {
+        large_exp(x)
+    }
+}
+
+#[cold]
+#[inline(never)]
+fn large_exp(x: f64) -> f64 {
+    x.exp()
 }
 
 /// The arithmetic the vehicle equations need.
@@ -53,7 +94,7 @@ impl Scalar for f64 {
     }
     #[inline(always)]
     fn exp(self) -> Self {
-        f64::exp(self)
+        exp(self)
     }
     #[inline(always)]
     fn sin_cos(self) -> (Self, Self) {
@@ -159,7 +200,7 @@ impl<const N: usize> Scalar for Dual<N> {
         self.v
     }
     fn exp(self) -> Self {
-        let e = self.v.exp();
+        let e = exp(self.v);
         self.map(e, e)
     }
     fn sin_cos(self) -> (Self, Self) {
@@ -271,7 +312,7 @@ impl<const N: usize> Scalar for Jet<N> {
     fn exp(self) -> Self {
         // e' = a' e  =>  k e_k = sum_{j=1..k} j a_j e_{k-j}
         let mut e = [0.0; N];
-        e[0] = self.c[0].exp();
+        e[0] = exp(self.c[0]);
         for k in 1..N {
             let mut s = 0.0;
             for j in 1..=k {
@@ -330,7 +371,7 @@ pub mod series {
     #[inline(always)]
     pub fn exp<const N: usize>(a: &[f64; N], e: &[f64; N], k: usize) -> f64 {
         if k == 0 {
-            return a[0].exp();
+            return super::exp(a[0]);
         }
         let mut s = 0.0;
         for j in 1..=k {
@@ -425,5 +466,21 @@ mod tests {
         assert!(worst[0] <= 1.0 && worst[1] <= 1.0, "largest differences from libm in ulps: {worst:?}");
         assert_eq!(sin_cos(0.0), (0.0, 1.0));
         assert_eq!(sin_cos(-0.0).0.to_bits(), (-0.0f64).to_bits());
+    }
+
+    /// The density's exp agrees with libm to an ulp on its range and hands over outside it.
+    #[test]
+    fn short_range_exp_matches_libm() {
+        let mut worst = 0.0f64;
+        for i in -50_000..=50_000 {
+            let x = i as f64 * (0.52 / 50_000.0);
+            let (e, e0) = (exp(x), x.exp());
+            worst = worst.max((e - e0).abs() / (f64::EPSILON * e0));
+            if x.abs() > 0.5 {
+                assert_eq!(e, e0);
+            }
+        }
+        assert!(worst <= 1.0, "largest difference from libm: {worst} ulp");
+        assert_eq!(exp(0.0), 1.0);
     }
 }

@@ -319,7 +319,7 @@ impl Vehicle {
     /// Air density of the exponential atmosphere.
     #[inline]
     pub fn density(&self, h: f64) -> f64 {
-        self.rho0 * (-(h - self.h0) / self.hs).exp()
+        self.rho0 * crate::num::exp(-(h - self.h0) / self.hs)
     }
 }
 
