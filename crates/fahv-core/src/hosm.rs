@@ -80,10 +80,15 @@ impl Binomial {
         Binomial { coef, valid: p.is_finite() && p < (SERIES - 2) as f64 && next < 1e-18 }
     }
 
-    /// (1 - t)^p - 1.
+    /// (1 - t)^p - 1 = t sum_(k>=1) coef_k t^(k-1), by Estrin's scheme (four dependent
+    /// levels instead of fifteen: the series sits on the Newton iteration's critical path).
     #[inline(always)]
     fn minus_one(&self, t: f64) -> f64 {
-        t * self.coef[1..].iter().rev().fold(0.0, |acc, c| acc * t + c)
+        let c = &self.coef;
+        let (t2, p) = (t * t, |k: usize| c[k] + t * if k + 1 < SERIES { c[k + 1] } else { 0.0 });
+        let t4 = t2 * t2;
+        let q = |k: usize| p(k) + t2 * p(k + 2); // coefficients k..k+3
+        t * ((q(1) + t4 * q(5)) + (t4 * t4) * (q(9) + t4 * q(13)))
     }
 }
 
@@ -427,5 +432,21 @@ mod tests {
         let ((fe, ae), (_, ai)) = (run(false), run(true));
         assert!(fe >= 990, "explicit: {fe} sign changes of w in the last 1000 samples");
         assert!(ai < 1e-4 * ae, "residual |w|: implicit {ai:e}, explicit {ae:e}");
+    }
+
+    /// The binomial series of the implicit top level against powf on its range.
+    #[test]
+    fn binomial_series_matches_powf() {
+        for p in [12.0 / 7.0, 11.0 / 8.0, 11.0 / 7.0, 2.0, 1.05, 5.3] {
+            let b = Binomial::new(p);
+            assert!(b.valid, "p = {p}");
+            for i in -100..=100 {
+                let t = i as f64 * (SERIES_T / 100.0);
+                let want = (1.0 - t).powf(p) - 1.0;
+                let got = b.minus_one(t);
+                assert!((got - want).abs() <= 4.0 * f64::EPSILON * (1.0 + want.abs()), "p={p} t={t}: {got} vs {want}");
+            }
+        }
+        assert!(!Binomial::new(40.0).valid);
     }
 }

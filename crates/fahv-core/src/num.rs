@@ -40,21 +40,26 @@ fn large_sin_cos(x: f64) -> (f64, f64) {
 #[inline(always)]
 pub fn exp(x: f64) -> f64 {
     if x.abs() <= 0.5 {
-        // 1 + x (1 + x (1/2 + x (1/6 + ...))): Horner on 1/k!, k = 1..17.
-        const F: [f64; 17] = {
-            let mut f = [1.0; 17];
-            let mut k = 1;
-            while k < 17 {
-                f[k] = f[k - 1] / (k + 1) as f64;
+        // sum_k x^k / k!, k = 0..17, by Estrin's scheme: the pairs, then x^2, x^4, x^8 and
+        // x^16 combine them in five dependent levels instead of Horner's seventeen (the
+        // exponent is on the critical path of every plant evaluation).
+        const F: [f64; 18] = {
+            let mut f = [1.0; 18];
+            let mut k = 2;
+            while k < 18 {
+                f[k] = f[k - 1] / k as f64;
                 k += 1;
             }
             f
         };
-        let mut p = F[16];
-        for c in F[..16].iter().rev() {
-            p = c + x * p;
-        }
-        1.0 + x * p
+        // e^x = 1 + (x + x^2 P(x)), P = sum_(k>=2) x^(k-2) / k!: the rounding of P is
+        // scaled down by x^2, so the result stays within an ulp.
+        let (x2, p) = (x * x, |k: usize| F[k] + x * F[k + 1]);
+        let x4 = x2 * x2;
+        let x8 = x4 * x4;
+        let q = |k: usize| p(k) + x2 * p(k + 2); // terms k..k+3
+        let big_p = (q(2) + x4 * q(6)) + x8 * (q(10) + x4 * q(14)); // terms 2..17
+        1.0 + (x + x2 * big_p)
     } else {
         large_exp(x)
     }
