@@ -201,22 +201,24 @@ impl HongLaw {
         let series_ok = self.top_beta.valid && zr != 0.0 && d_e.is_finite();
         let inv_e = 1.0 / e;
         // phi, its first two derivatives, and its rounding floor.
+        // (The reciprocals are taken once and independently: divisions on the iteration's
+        // dependency chain dominate its latency.)
         let phi = |u: f64| {
             let (ue, due) = pow_slope(u, inv_e);
-            let d2u = if u == 0.0 { 0.0 } else { due * (inv_e - 1.0) / u }; // d/du of due
             let t = k_t * u;
-            let (f, floor, xb_slope, one_minus_t) = if series_ok && t.abs() <= SERIES_T {
+            let (inv_u, inv_omt) = (if u == 0.0 { 0.0 } else { 1.0 / u }, 1.0 / (1.0 - t));
+            let d2u = due * (inv_e - 1.0) * inv_u; // d/du of due
+            let (f, floor, xb_slope) = if series_ok && t.abs() <= SERIES_T {
                 let s1 = self.top_beta.minus_one(t);
                 // d/du [z_r - dt g u]^b = -[z_r]^b b k_t (1 - t)^(b - 1).
-                let slope = zb * b * k_t * (1.0 + s1) / (1.0 - t);
-                ((ue - d_e) - zb * s1, 4.0 * f64::EPSILON * (ue.abs() + d_e.abs() + (zb * s1).abs()), slope, 1.0 - t)
+                let slope = zb * b * k_t * (1.0 + s1) * inv_omt;
+                ((ue - d_e) - zb * s1, 4.0 * f64::EPSILON * (ue.abs() + d_e.abs() + (zb * s1).abs()), slope)
             } else {
-                let x = zr - dt * g * u;
-                let (xb, dxb) = pow_slope(x, b);
-                (ue + c - xb, 4.0 * f64::EPSILON * (ue.abs() + c.abs() + xb.abs()), dt * g * dxb, x / zr)
+                let (xb, dxb) = pow_slope(zr - dt * g * u, b);
+                (ue + c - xb, 4.0 * f64::EPSILON * (ue.abs() + c.abs() + xb.abs()), dt * g * dxb)
             };
             // d/du of the top power's slope: -(b - 1) k_t / (1 - t) times it.
-            let d2x = -xb_slope * (b - 1.0) * k_t / one_minus_t;
+            let d2x = -xb_slope * (b - 1.0) * k_t * inv_omt;
             (f, due + xb_slope, d2u + d2x, floor)
         };
         let (mut lo, mut hi) = if u_e > 0.0 { (0.0, u_e) } else { (u_e, 0.0) };
