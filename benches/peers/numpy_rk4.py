@@ -29,27 +29,40 @@ class Hong:
             b = self.beta[k]
             prev = -self.gains[k] * spow(spow(z[k], b) - spow(prev, b), self.outer[k])
         l, b, e = self.gains[-1], self.beta[-1], self.outer[-1]
-        c = spow(prev, b)
-        u = spow(spow(z[-1], b) - c, e)  # the explicit value brackets the root with 0
-        if u == 0.0:
+        zr, c = z[-1], spow(prev, b)
+        zb = spow(zr, b)
+        d = zb - c
+        ue = spow(d, e)  # the explicit value brackets the root with 0
+        if ue == 0.0:
             return 0.0
-        lo, hi = min(0.0, u), max(0.0, u)
+        lo, hi = min(0.0, ue), max(0.0, ue)
+        # Start at the linearly implicit value; Halley steps; stop at the rounding floor of
+        # phi or after a step below 1e-6 |u| (cubic convergence).
+        kt = dt * l / zr
+        u = ue / (1.0 + e * (ue / d) * zb * b * kt)
         for _ in range(60):
-            x = z[-1] - dt * l * u
-            f = spow(u, 1.0 / e) + c - spow(x, b)
-            if f == 0.0:
+            x = zr - dt * l * u
+            pu, px = spow(u, 1.0 / e), spow(x, b)
+            f = pu + c - px
+            if abs(f) <= 4 * 2.220446049250313e-16 * (abs(pu) + abs(c) + abs(px)):
                 break
             if f > 0.0:
                 hi = u
             else:
                 lo = u
-            df = abs(u) ** (1.0 / e - 1.0) / e + dt * l * b * abs(x) ** (b - 1.0)
-            new = u - f / df
-            if not lo < new < hi:
-                new = 0.5 * (lo + hi)
-            done = abs(new - u) <= 4 * 2.220446049250313e-16 * max(abs(u), abs(new))
-            u = new
-            if done or lo == hi:
+            du = abs(pu) / abs(u) / e
+            dx = dt * l * b * abs(px) / abs(x)
+            d2 = du * (1.0 / e - 1.0) / u - dx * (b - 1.0) * kt * zr / x
+            df = du + dx
+            step = 2.0 * f * df / (2.0 * df * df - f * d2)
+            if not (math.isfinite(step) and step * f * df > 0.0):
+                step = f / df
+            if abs(step) <= 1e-6 * abs(u):
+                u -= step
+                break
+            new = u - step
+            u = new if lo < new < hi else 0.5 * (lo + hi)
+            if lo == hi:
                 break
         return -l * u
 
