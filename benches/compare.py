@@ -355,35 +355,39 @@ def render(r: dict) -> str:
 
 
 NOTES = """See the instruction counts above (and `callgrind_annotate` on the files `benches/instructions.py`
-leaves in `target/callgrind/`). What was optimised, and what limits fahv now:
+leaves in `target/callgrind/`; `perf record -e cpu-clock` works on this VM for time profiles).
+What was optimised, and what limits fahv now:
 
-- `iolin.rs`: the controller's input-output linearization now runs one incremental Taylor
-  pass (pass k computes only coefficient k of every intermediate, the last pass only what
-  the fourth derivative of h needs, B from the order-0 quantities) instead of four generic
-  `Jet<4>` passes plus a dual-number force evaluation: 5,560 -> 1,047 instructions per call,
-  about 820 -> 185 ns (criterion), results bitwise equal to the generic route (kept as
-  `io_linearization_generic` and tested against it). Case 1 went from 13.5k to 8.9k
-  instructions per step (about 0.45 -> 0.30 s CPU).
-- `hosm.rs`/`smdo.rs`: Hong's law now takes its powers as exp(k ln|x|), the logarithm of
-  each level's output serving the next level's |w_k|^beta (2 ln + 3 exp per level instead of
-  3 general `pow`; outer exponents 1 and 1/2 without any), and the observer scales its
-  gains by L^(1/3), L^(1/2) once: controller update 4,903 -> 3,778 instructions, Case 1
-  8.9k -> 7.8k instructions per step (about 0.28 -> 0.22 s CPU). Results agree with the
-  `powf` form to rounding (test vectors of controller.md to 2e-9; Case 1 metrics to the
-  digits the docs print).
-- What is left (callgrind on the `ops` example, one closed-loop step): the plant right-hand
-  side (`Loop::rate`, four evaluations per RK4 step, with their `sincos` and `exp`) about
-  40 %, the controller about 48 % (`io_linearization` 10 %, Hong's law with its `exp`/`log`
-  about 30 %), the step loop with its metrics the rest. Twice the Numba peer's speed would
-  need about half of all of it, which no single change here gives.
-- An inlined small-angle `sin_cos` (Taylor, within 1 ulp of libm) cut the plant from 557 to
-  443 instructions and the step by 6%, but it changes trajectories at the rounding level and
-  broke a test that compares a noise-level metric printed to three digits in
-  `docs/physics-model.md` (`tests/test_derived_cases.py`), so it was reverted.
-- The Numba peer is specialised to parker2007 at compile time: its coefficients (many of
-  them zero for this rigid vehicle: elastic couplings, canard) are LLVM constants, and the
-  observer's `cbrt(L)`, `sqrt(L)` are precomputed. fahv reads every coefficient from a
-  runtime `Vehicle`, so that one build serves every vehicle file and uncertainty draw.
+- `iolin.rs`: one incremental Taylor pass instead of four generic `Jet<4>` passes plus a
+  dual-number force evaluation (5,560 -> about 900 instructions per call), bitwise equal to
+  the generic route (kept as `io_linearization_generic` and tested against it).
+- `hosm.rs`: powers as exp(k ln|x|), each level's logarithm serving the next level.
+- The implicit top level of Hong's law (docs/paper-deviations.md D22) is a scalar root
+  per law and sample. It starts at the linearly implicit value (within O(s^2) of the root),
+  takes Halley steps, and stops at the rounding floor of its equation or after a step below
+  1e-6 |u|: 2 to 3 evaluations. Where the step is small the top power comes from a binomial
+  series in a cancellation-free form of the equation, so those evaluations need no exp/log.
+  A first version (plain Newton from the explicit value, stopping on an exact zero) took 13
+  iterations on average and up to 55, because near the root the sign of its residual is
+  rounding noise.
+- The density exp and the sin/cos of alpha and gamma come from short series on their
+  envelope ranges (within an ulp of libm, tested), libm outside. Their polynomials use
+  Estrin's scheme: the density is on the critical path of every plant evaluation, and the
+  seventeen dependent multiply-adds of Horner's scheme cost more time than the libm call,
+  although fewer instructions. Case 1 went from 0.30 to 0.25 s CPU with Estrin for it and
+  for the binomial series.
+- The peers run the same closed loop and the same iterations (start, Halley, stopping
+  rules), written plainly (general `**`, no series). With the peers' first, naive implicit
+  solve (the 13-iteration Newton above) the Numba peer took 0.53 s and fahv looked 2.1x
+  faster; that comparison measured iteration counts, not implementations, and is not the
+  one reported.
+- What is left (perf, Case 1): the plant right-hand side (`Loop::rate`, four evaluations
+  per step) about 26 %, Hong's two laws with their libm `exp`/`log` about 40 %,
+  `io_linearization` 11 %, the step loop and metrics 8 %. The Numba peer has its vehicle
+  coefficients as compile-time constants (many are zero for this rigid vehicle) and is
+  compiled for the host CPU; fahv reads every coefficient from a runtime `Vehicle` so that
+  one build serves every vehicle file and uncertainty draw. Building fahv for x86-64-v3
+  cut its instruction count by 10 % but not its time.
 - Monte-Carlo scaling on this 2-core machine depends on what the other users run at the same
   time: the same measurement gave 1.96x and 1.03x in two runs an hour apart.
 """
