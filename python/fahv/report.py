@@ -227,8 +227,8 @@ def claims(rep: "Reproduction") -> list[dict]:
     gh, gs = growth("tv_delta_e", "hosm_smdo"), growth("tv_delta_e", "smc_sign")
     add("1, 3", "the continuous HOSM inputs settle with no chattering; the traditional SMC chatters",
         f"total variation of delta_e at dt/2 over dt: hosm_smdo {_fmt(gh)}, smc_sign {_fmt(gs)}",
-        "hosm_smdo <= 1.2 (does not grow as the step shrinks) and smc_sign >= 1.8 (about one switch per step)",
-        None if not (np.isfinite(gh) and np.isfinite(gs)) else (gh <= 1.2 and gs >= 1.8))
+        "hosm_smdo within 20 % of 1 (independent of the step) and smc_sign >= 1.8 (about one switch per step)",
+        None if not (np.isfinite(gh) and np.isfinite(gs)) else (abs(gh - 1.0) < 0.2 and gs >= 1.8))
     ok = [r for r in camp.summary if r.get("success")]
     wv = max((r.get("final_abs_err_V", np.nan) for r in ok), default=np.nan)
     wh = max((r.get("final_abs_err_h", np.nan) for r in ok), default=np.nan)
