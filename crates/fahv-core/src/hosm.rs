@@ -140,13 +140,25 @@ impl HongLaw {
     /// Level k: (w_(k+1), ln|w_(k+1)|, [z_(k+1)]^beta_k, [w_k]^beta_k) from z_(k+1) and
     /// (w_k, ln|w_k|).
     #[inline(always)]
-    fn level(&self, k: usize, z: f64, (prev, ln_prev): (f64, f64)) -> (f64, f64, f64, f64) {
+    fn level(&self, k: usize, z: f64, prev: (f64, f64)) -> (f64, f64, f64, f64) {
+        self.level_with(k, z, prev, true)
+    }
+
+    /// `level`; without `need_w` the level's output w itself is not formed (its sign and
+    /// logarithm are all the next level needs), which saves an exp on the lower levels of
+    /// the implicit law. Where the rescaled evaluation of `nested_spow` is needed (it needs
+    /// the previous w itself), that variant returns NaN and the caller takes `level`.
+    #[inline(always)]
+    fn level_with(&self, k: usize, z: f64, (prev, ln_prev): (f64, f64), need_w: bool) -> (f64, f64, f64, f64) {
         let (b, e) = (self.beta[k], self.outer[k]);
         let ln_z = z.abs().ln();
         let zb = (b * ln_z).exp().copysign(z);
         let wb = if prev == 0.0 { 0.0 } else { (b * ln_prev).exp().copysign(prev) };
         let d = zb - wb;
         let (out, ln_out) = if !d.is_finite() && z.is_finite() && prev.is_finite() {
+            if !need_w {
+                return (f64::NAN, f64::NAN, f64::NAN, f64::NAN);
+            }
             let o = nested_spow(z, prev, b, e);
             (o, o.abs().ln())
         } else {
@@ -156,8 +168,11 @@ impl HongLaw {
                 (d, ln_d)
             } else if e == 0.5 {
                 (d.abs().sqrt().copysign(d), 0.5 * ln_d)
-            } else {
+            } else if need_w {
                 ((e * ln_d).exp().copysign(d), e * ln_d)
+            } else {
+                // Only the sign of w and its log are used; keep an exact zero a zero.
+                (if d == 0.0 { d } else { d.signum() }, e * ln_d)
             }
         };
         (-self.gains[k] * out, self.ln_gains[k] + ln_out, zb, wb)
@@ -180,8 +195,16 @@ impl HongLaw {
         let top = self.r - 1;
         let mut prev = (0.0f64, f64::NEG_INFINITY);
         for k in 0..top {
-            let (wk, ln_wk, _, _) = self.level(k, z[k], prev);
+            let (wk, ln_wk, _, _) = self.level_with(k, z[k], prev, false);
             prev = (wk, ln_wk);
+        }
+        if prev.0.is_nan() && z[..top].iter().all(|v| !v.is_nan()) {
+            // A level needed the rescaled evaluation: redo the chain with the outputs formed.
+            prev = (0.0, f64::NEG_INFINITY);
+            for k in 0..top {
+                let (wk, ln_wk, _, _) = self.level(k, z[k], prev);
+                prev = (wk, ln_wk);
+            }
         }
         let (explicit, _, zb, c) = self.level(top, z[top], prev);
         let (b, e, g) = (self.beta[top], self.outer[top], self.gains[top]);
@@ -450,5 +473,16 @@ mod tests {
             }
         }
         assert!(!Binomial::new(40.0).valid);
+    }
+
+    /// Chain states whose powers overflow take the rescaled route in the implicit law too.
+    #[test]
+    fn implicit_law_handles_overflowing_levels() {
+        let law = HongLaw::new(&[0.2, 0.3, 0.5, 7.0], -0.1).unwrap();
+        for z in [[1e300, -1e299, 1e298, 1.0], [-1e280, 1e300, 0.0, -3.0], [1e308, 1e308, -1e308, 1e308]] {
+            let (w, we) = (law.control_implicit(&z, 1e-3), law.control(&z));
+            assert!(w.is_finite() && we.is_finite(), "{z:?}: {w} {we}");
+            assert!(w * we >= 0.0 && w.abs() <= we.abs() * (1.0 + 1e-12), "{z:?}: {w} vs explicit {we}");
+        }
     }
 }
