@@ -9,7 +9,7 @@ import math
 
 import numpy as np
 
-from peer_common import Setup, hong_exponents, lie_module
+from peer_common import Setup, hong_exponents, hong_implicit, lie_module, smdo_implicit
 
 
 def build(s: Setup):
@@ -87,85 +87,6 @@ def build(s: Setup):
         out[22] = h - a[17]
 
     @njit
-    def spow(x, k):
-        if x == 0.0:
-            return 0.0
-        return math.copysign(abs(x) ** k, x)
-
-    @njit
-    def hong(z, gains, beta, outer):
-        """Hong's law, top level implicit (solved for u = -w / l by bracketed Newton)."""
-        prev = 0.0
-        r = gains.size
-        for k in range(r - 1):
-            b = beta[k]
-            prev = -gains[k] * spow(spow(z[k], b) - spow(prev, b), outer[k])
-        l, b, e = gains[r - 1], beta[r - 1], outer[r - 1]
-        zr, c = z[r - 1], spow(prev, b)
-        zb = spow(zr, b)
-        d = zb - c
-        ue = spow(d, e)
-        if ue == 0.0:
-            return 0.0
-        lo, hi = min(0.0, ue), max(0.0, ue)
-        # Linearly implicit start, Halley steps, stop at phi's rounding floor or after a
-        # step below 1e-6 |u| (the same iteration as fahv's).
-        kt = dt * l / zr
-        u = ue / (1.0 + e * (ue / d) * zb * b * kt)
-        for _ in range(60):
-            x = zr - dt * l * u
-            pu, px = spow(u, 1.0 / e), spow(x, b)
-            f = pu + c - px
-            if abs(f) <= 4 * 2.220446049250313e-16 * (abs(pu) + abs(c) + abs(px)):
-                break
-            if f > 0.0:
-                hi = u
-            else:
-                lo = u
-            du = abs(pu) / abs(u) / e
-            dx = dt * l * b * abs(px) / abs(x)
-            d2 = du * (1.0 / e - 1.0) / u - dx * (b - 1.0) * kt * zr / x
-            df = du + dx
-            step = 2.0 * f * df / (2.0 * df * df - f * d2)
-            if not (math.isfinite(step) and step * f * df > 0.0):
-                step = f / df
-            if abs(step) <= 1e-6 * abs(u):
-                u -= step
-                break
-            new = u - step
-            u = new if (lo < new < hi) else 0.5 * (lo + hi)
-            if lo == hi:
-                break
-        return -l * u
-
-    @njit
-    def cubic_root(a_, b_, c_):
-        y = min(c_ ** (1.0 / 3.0), math.sqrt(c_ / a_), c_ / b_)
-        for _ in range(100):
-            f = ((y + a_) * y + b_) * y - c_
-            df = (3.0 * y + 2.0 * a_) * y + b_
-            if not (f > 0.0 and df > 0.0):
-                break
-            new = y - f / df
-            if not new < y:
-                break
-            y = max(new, 0.0)
-        return y
-
-    @njit
-    def smdo_sample(zeta_, s_, a_, u_):
-        """Implicit Euler over the interval that ended with sample s_ (a_, u_ held)."""
-        r = zeta_[0] - s_ + dt * (zeta_[1] + a_ + u_) + dt * dt * zeta_[2]
-        dead = dt * dt * dt * c2
-        if abs(r) <= dead:
-            y, sgn = 0.0, r / dead
-        else:
-            y, sgn = cubic_root(dt * c0, dt * dt * c1, abs(r) - dead), math.copysign(1.0, r)
-        zeta_[2] -= dt * c2 * sgn
-        zeta_[1] += dt * (-c1 * y * sgn + zeta_[2])
-        zeta_[0] = s_ + y * y * y * sgn
-
-    @njit
     def run(steps, record_every):
         n_rec = steps // record_every + 1 + (1 if steps % record_every else 0)
         states = np.empty((13, n_rec))
@@ -198,10 +119,10 @@ def build(s: Setup):
             if k == 0:
                 obs_v[0], obs_h[0] = zv[2], zh[3]
             else:
-                smdo_sample(obs_v, zv[2], held[0], held[1])
-                smdo_sample(obs_h, zh[3], held[2], held[3])
-            nu0 = hong(zv, gains_v, beta_v, outer_v) - obs_v[1] - ar_v
-            nu1 = hong(zh, gains_h, beta_h, outer_h) - obs_h[1] - ar_h
+                obs_v[0], obs_v[1], obs_v[2] = smdo_implicit(obs_v[0], obs_v[1], obs_v[2], zv[2], held[0], held[1], dt, c0, c1, c2)
+                obs_h[0], obs_h[1], obs_h[2] = smdo_implicit(obs_h[0], obs_h[1], obs_h[2], zh[3], held[2], held[3], dt, c0, c1, c2)
+            nu0 = hong_implicit(zv, gains_v, beta_v, outer_v, dt) - obs_v[1] - ar_v
+            nu1 = hong_implicit(zh, gains_h, beta_h, outer_h, dt) - obs_h[1] - ar_h
             det = b11 * b22 - b12 * b21
             r0, r1 = nu0 - fV, nu1 - fh
             u0 = (b22 * r0 - b12 * r1) / det

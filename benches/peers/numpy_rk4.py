@@ -8,11 +8,7 @@ import math
 
 import numpy as np
 
-from peer_common import Setup, hong_exponents, lie_module
-
-
-def spow(x, k):
-    return 0.0 if x == 0.0 else math.copysign(abs(x) ** k, x)
+from peer_common import Setup, hong_exponents, hong_implicit, lie_module, smdo_implicit
 
 
 class Hong:
@@ -21,65 +17,7 @@ class Hong:
         self.beta, self.outer = hong_exponents(len(gains), p)
 
     def control(self, z, dt):
-        """Top level implicit: w = -l [[z_r + dt w]^b - [w_(r-1)]^b]^e, solved for
-        u = -w / l from phi(u) = [u]^(1/e) + [w_(r-1)]^b - [z_r - dt l u]^b = 0."""
-        prev = 0.0
-        r = len(self.gains)
-        for k in range(r - 1):
-            b = self.beta[k]
-            prev = -self.gains[k] * spow(spow(z[k], b) - spow(prev, b), self.outer[k])
-        l, b, e = self.gains[-1], self.beta[-1], self.outer[-1]
-        zr, c = z[-1], spow(prev, b)
-        zb = spow(zr, b)
-        d = zb - c
-        ue = spow(d, e)  # the explicit value brackets the root with 0
-        if ue == 0.0:
-            return 0.0
-        lo, hi = min(0.0, ue), max(0.0, ue)
-        # Start at the linearly implicit value; Halley steps; stop at the rounding floor of
-        # phi or after a step below 1e-6 |u| (cubic convergence).
-        kt = dt * l / zr
-        u = ue / (1.0 + e * (ue / d) * zb * b * kt)
-        for _ in range(60):
-            x = zr - dt * l * u
-            pu, px = spow(u, 1.0 / e), spow(x, b)
-            f = pu + c - px
-            if abs(f) <= 4 * 2.220446049250313e-16 * (abs(pu) + abs(c) + abs(px)):
-                break
-            if f > 0.0:
-                hi = u
-            else:
-                lo = u
-            du = abs(pu) / abs(u) / e
-            dx = dt * l * b * abs(px) / abs(x)
-            d2 = du * (1.0 / e - 1.0) / u - dx * (b - 1.0) * kt * zr / x
-            df = du + dx
-            step = 2.0 * f * df / (2.0 * df * df - f * d2)
-            if not (math.isfinite(step) and step * f * df > 0.0):
-                step = f / df
-            if abs(step) <= 1e-6 * abs(u):
-                u -= step
-                break
-            new = u - step
-            u = new if lo < new < hi else 0.5 * (lo + hi)
-            if lo == hi:
-                break
-        return -l * u
-
-
-def cubic_root(a, b, c):
-    """Positive root of y^3 + a y^2 + b y = c (a, b >= 0, c > 0): Newton from above."""
-    y = min(c ** (1.0 / 3.0), math.sqrt(c / a) if a > 0 else math.inf, c / b if b > 0 else math.inf)
-    for _ in range(100):
-        f = ((y + a) * y + b) * y - c
-        df = (3.0 * y + 2.0 * a) * y + b
-        if not (f > 0.0 and df > 0.0):
-            break
-        new = y - f / df
-        if not new < y:
-            break
-        y = max(new, 0.0)
-    return y
+        return hong_implicit(z, self.gains, self.beta, self.outer, dt)
 
 
 class Smdo:
@@ -90,23 +28,13 @@ class Smdo:
         self.c0 = lam[0] * L ** (1.0 / 3.0)
         self.c1 = lam[1] * math.sqrt(L) * math.sqrt(self.c0)
         self.c2 = lam[2] * L
-        self.z = [s0, 0.0, 0.0]
+        self.z = (s0, 0.0, 0.0)
         self.held = None
 
     def sample(self, s, dt):
-        if self.held is None:
-            return
-        a, u = self.held
-        self.held = None
-        z0, z1, z2 = self.z
-        r = z0 - s + dt * (z1 + a + u) + dt * dt * z2
-        dead = dt**3 * self.c2
-        if abs(r) <= dead:
-            y, sgn = 0.0, r / dead
-        else:
-            y, sgn = cubic_root(dt * self.c0, dt * dt * self.c1, abs(r) - dead), math.copysign(1.0, r)
-        z2 = z2 - dt * self.c2 * sgn
-        self.z = [s + y**3 * sgn, z1 + dt * (-self.c1 * y * sgn + z2), z2]
+        if self.held is not None:
+            self.z = smdo_implicit(*self.z, s, *self.held, dt, self.c0, self.c1, self.c2)
+            self.held = None
 
     def hold(self, a, u):
         self.held = (a, u)

@@ -12,6 +12,7 @@ the commanded deflection, and RK4 with zero-order-hold control at dt.
 from __future__ import annotations
 
 import importlib
+import math
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -119,6 +120,100 @@ def hong_exponents(r: int, p: float):
     beta = [q(2) if k == 0 else (2.0 + p) / q(k + 1) - 1.0 for k in range(r)]
     outer = [(q(k + 1) + p) / (q(k + 1) * beta[k]) for k in range(r)]
     return beta, outer
+
+
+# The sampled laws below are shared by the NumPy peer (plain Python) and the Numba peer
+# (register_jitable compiles them into its loop); without numba they are plain functions.
+try:
+    from numba.extending import register_jitable
+except ImportError:  # pragma: no cover - the NumPy and SciPy peers run without numba
+    def register_jitable(fn):
+        return fn
+
+
+@register_jitable
+def spow(x, k):
+    if x == 0.0:
+        return 0.0
+    return math.copysign(abs(x) ** k, x)
+
+
+@register_jitable
+def hong_implicit(z, gains, beta, outer, dt):
+    """Hong's law with its top level implicit: w = -l [[z_r + dt w]^b - [w_(r-1)]^b]^e,
+    solved for u = -w / l with the same iteration as fahv's (linearly implicit start,
+    Halley steps, stop at the rounding floor or after a step below 1e-6 |u|)."""
+    prev = 0.0
+    r = len(gains)
+    for k in range(r - 1):
+        b = beta[k]
+        prev = -gains[k] * spow(spow(z[k], b) - spow(prev, b), outer[k])
+    l, b, e = gains[r - 1], beta[r - 1], outer[r - 1]
+    zr, c = z[r - 1], spow(prev, b)
+    zb = spow(zr, b)
+    d = zb - c
+    ue = spow(d, e)  # the explicit value brackets the root with 0
+    if ue == 0.0:
+        return 0.0
+    lo, hi = min(0.0, ue), max(0.0, ue)
+    kt = dt * l / zr
+    u = ue / (1.0 + e * (ue / d) * zb * b * kt)
+    for _ in range(60):
+        x = zr - dt * l * u
+        pu, px = spow(u, 1.0 / e), spow(x, b)
+        f = pu + c - px
+        if abs(f) <= 4 * 2.220446049250313e-16 * (abs(pu) + abs(c) + abs(px)):
+            break
+        if f > 0.0:
+            hi = u
+        else:
+            lo = u
+        du = abs(pu) / abs(u) / e
+        dx = dt * l * b * abs(px) / abs(x)
+        d2 = du * (1.0 / e - 1.0) / u - dx * (b - 1.0) * kt * zr / x
+        df = du + dx
+        step = 2.0 * f * df / (2.0 * df * df - f * d2)
+        if not (math.isfinite(step) and step * f * df > 0.0):
+            step = f / df
+        if abs(step) <= 1e-6 * abs(u):
+            u -= step
+            break
+        new = u - step
+        u = new if (lo < new < hi) else 0.5 * (lo + hi)
+        if lo == hi:
+            break
+    return -l * u
+
+
+@register_jitable
+def cubic_root(a, b, c):
+    """Positive root of y^3 + a y^2 + b y = c (a, b > 0, c > 0): Newton from above."""
+    y = min(c ** (1.0 / 3.0), math.sqrt(c / a), c / b)
+    for _ in range(100):
+        f = ((y + a) * y + b) * y - c
+        df = (3.0 * y + 2.0 * a) * y + b
+        if not (f > 0.0 and df > 0.0):
+            break
+        new = y - f / df
+        if not new < y:
+            break
+        y = max(new, 0.0)
+    return y
+
+
+@register_jitable
+def smdo_implicit(z0, z1, z2, s, a, u, dt, c0, c1, c2):
+    """Observer state after the interval that ended with sample s (a, u held over it),
+    by implicit Euler with the set-valued sign; c0, c1, c2 are the non-recursive gains
+    lambda_0 L^(1/3), lambda_1 L^(1/2) c0^(1/2), lambda_2 L."""
+    r = z0 - s + dt * (z1 + a + u) + dt * dt * z2
+    dead = dt * dt * dt * c2
+    if abs(r) <= dead:
+        y, sgn = 0.0, r / dead
+    else:
+        y, sgn = cubic_root(dt * c0, dt * dt * c1, abs(r) - dead), math.copysign(1.0, r)
+    z2 = z2 - dt * c2 * sgn
+    return s + y * y * y * sgn, z1 + dt * (-c1 * y * sgn + z2), z2
 
 
 def compare_trajectories(peer_states, peer_inputs, ref_states, ref_inputs):
