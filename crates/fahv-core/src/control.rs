@@ -3,7 +3,7 @@
 //! baselines with sign and saturation reaching laws. All share one design-model evaluation.
 
 use crate::error::{Error, Result};
-use crate::hosm::HongLaw;
+use crate::hosm::{implicit_controls, HongLaw};
 use crate::iolin::{design_state, io_linearization, ElevatorLift, IoLinearization};
 use crate::plant::{ix, NX};
 use crate::discretization::Discretization;
@@ -294,7 +294,7 @@ impl Controller for HosmController {
         let d_hat = self.observer.map_or([0.0; 2], |o| [o[0].estimate(), o[1].estimate()]);
         let w = match self.law_step {
             Discretization::Explicit => [self.law_v.control(&zv), self.law_h.control(&zh)],
-            Discretization::Implicit => [self.law_v.control_implicit(&zv, dt), self.law_h.control_implicit(&zh, dt)],
+            Discretization::Implicit => implicit_controls([&self.law_v, &self.law_h], [&zv, &zh], dt),
         };
         // u~ = -A - d_hat + w  <=>  B u = nu - f with nu = -A_ref - d_hat + w.
         let nu = [w[0] - d_hat[0] - a_ref[0], w[1] - d_hat[1] - a_ref[1]];

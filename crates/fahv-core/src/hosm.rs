@@ -51,8 +51,9 @@ pub struct HongLaw {
     outer: [f64; 4],
     /// ln of the gains.
     ln_gains: [f64; 4],
-    /// (1 - t)^beta of the top level, for its implicit evaluation.
+    /// (1 - t)^beta and (1 - t)^(1/outer) of the top level, for its implicit evaluation.
     top_beta: Binomial,
+    top_inv_outer: Binomial,
 }
 
 /// Terms of the binomial series, used while the argument is at most SERIES_T in size.
@@ -116,7 +117,8 @@ impl HongLaw {
         }
         let ln_gains = l.map(f64::ln);
         let top_beta = Binomial::new(beta[r - 1]);
-        Ok(HongLaw { r, gains: l, p, beta, outer, ln_gains, top_beta })
+        let top_inv_outer = Binomial::new(1.0 / outer[r - 1]);
+        Ok(HongLaw { r, gains: l, p, beta, outer, ln_gains, top_beta, top_inv_outer })
     }
 
     /// Virtual controls w_1..w_r (w_r is the control) for chain state `z`.
@@ -149,10 +151,16 @@ impl HongLaw {
     /// the implicit law. Where the rescaled evaluation of `nested_spow` is needed (it needs
     /// the previous w itself), that variant returns NaN and the caller takes `level`.
     #[inline(always)]
-    fn level_with(&self, k: usize, z: f64, (prev, ln_prev): (f64, f64), need_w: bool) -> (f64, f64, f64, f64) {
-        let (b, e) = (self.beta[k], self.outer[k]);
+    fn level_with(&self, k: usize, z: f64, prev: (f64, f64), need_w: bool) -> (f64, f64, f64, f64) {
         let ln_z = z.abs().ln();
-        let zb = (b * ln_z).exp().copysign(z);
+        let zb = (self.beta[k] * ln_z).exp().copysign(z);
+        self.level_from(k, z, (ln_z, zb), prev, need_w)
+    }
+
+    /// `level_with` given ln|z| and [z]^beta_k, which do not depend on the lower levels.
+    #[inline(always)]
+    fn level_from(&self, k: usize, z: f64, (ln_z, zb): (f64, f64), (prev, ln_prev): (f64, f64), need_w: bool) -> (f64, f64, f64, f64) {
+        let (b, e) = (self.beta[k], self.outer[k]);
         let wb = if prev == 0.0 { 0.0 } else { (b * ln_prev).exp().copysign(prev) };
         let d = zb - wb;
         let (out, ln_out) = if !d.is_finite() && z.is_finite() && prev.is_finite() {
@@ -189,92 +197,199 @@ impl HongLaw {
     /// where its inner difference vanishes (outer exponent < 1), which is where the
     /// compensated loop slides; at a fixed step that makes w alternate in sign every sample.
     /// The implicit equation has one root, between 0 and the explicit value (its left side
-    /// is increasing in w), found by safeguarded Newton from the explicit value; as dt -> 0
-    /// it tends to the law.
+    /// is increasing in w), found by safeguarded Halley steps; as dt -> 0 it tends to the law.
     pub fn control_implicit(&self, z: &[f64], dt: f64) -> f64 {
-        let top = self.r - 1;
-        let mut prev = (0.0f64, f64::NEG_INFINITY);
-        for k in 0..top {
-            let (wk, ln_wk, _, _) = self.level_with(k, z[k], prev, false);
-            prev = (wk, ln_wk);
+        implicit_controls([self], [z], dt)[0]
+    }
+}
+
+/// [`HongLaw::control_implicit`] of several laws at once, each with the bits it has alone.
+///
+/// The law is a chain of exp and ln calls, each waiting for the one before, and a law's
+/// chain is longer than the processor's reordering window: evaluated one after the other,
+/// two laws do not overlap at all. Here the powers of the chain states, which do not depend
+/// on the lower levels, are taken first for every law, and then the laws advance level by
+/// level and Halley step by Halley step together, so that the independent chains overlap.
+pub fn implicit_controls<const N: usize>(laws: [&HongLaw; N], z: [&[f64]; N], dt: f64) -> [f64; N] {
+    // ln|z_k| and [z_k]^beta_k of every level.
+    let mut pw = [[(0.0f64, 0.0f64); 4]; N];
+    for j in 0..N {
+        for k in 0..laws[j].r {
+            pw[j][k].0 = z[j][k].abs().ln();
         }
-        if prev.0.is_nan() && z[..top].iter().all(|v| !v.is_nan()) {
-            // A level needed the rescaled evaluation: redo the chain with the outputs formed.
-            prev = (0.0, f64::NEG_INFINITY);
-            for k in 0..top {
-                let (wk, ln_wk, _, _) = self.level(k, z[k], prev);
-                prev = (wk, ln_wk);
+    }
+    for j in 0..N {
+        for k in 0..laws[j].r {
+            pw[j][k].1 = (laws[j].beta[k] * pw[j][k].0).exp().copysign(z[j][k]);
+        }
+    }
+    // The lower levels, as sign and log of their outputs (w_k, ln|w_k|).
+    let mut prev = [(0.0f64, f64::NEG_INFINITY); N];
+    let levels = laws.iter().map(|l| l.r).max().unwrap_or(1);
+    for k in 0..levels - 1 {
+        for j in 0..N {
+            if k + 1 < laws[j].r {
+                let (wk, ln_wk, _, _) = laws[j].level_from(k, z[j][k], pw[j][k], prev[j], false);
+                prev[j] = (wk, ln_wk);
             }
         }
-        let (explicit, _, zb, c) = self.level(top, z[top], prev);
-        let (b, e, g) = (self.beta[top], self.outer[top], self.gains[top]);
-        // In u = w / -g (the outer power's value) the equation reads
-        //   phi(u) = [u]^(1/e) + c - [z_r - dt g u]^b = 0,  phi increasing, C^1 for e <= 1, b >= 1.
-        let u_e = -explicit / g;
-        if u_e == 0.0 || !(u_e.is_finite() && c.is_finite() && zb.is_finite() && dt > 0.0) {
-            return explicit;
+    }
+    let mut top: [TopSolve; N] = std::array::from_fn(|j| {
+        let (law, z, top) = (laws[j], z[j], laws[j].r - 1);
+        if prev[j].0.is_nan() && z[..top].iter().all(|v| !v.is_nan()) {
+            // A level needed the rescaled evaluation: redo the chain with the outputs formed.
+            prev[j] = (0.0, f64::NEG_INFINITY);
+            for k in 0..top {
+                let (wk, ln_wk, _, _) = law.level(k, z[k], prev[j]);
+                prev[j] = (wk, ln_wk);
+            }
         }
-        let (zr, d_e) = (z[top], zb - c);
-        let k_t = dt * g / zr; // t = k_t u
+        let (explicit, _, zb, c) = law.level_from(top, z[top], pw[j][top], prev[j], true);
+        TopSolve::new(law, z[top], explicit, zb, c, dt)
+    });
+    for _ in 0..60 {
+        let mut all_done = true;
+        for t in top.iter_mut() {
+            if !t.done {
+                t.done = t.step();
+                all_done &= t.done;
+            }
+        }
+        if all_done {
+            break;
+        }
+    }
+    std::array::from_fn(|j| top[j].value())
+}
+
+/// The top level's implicit equation of one law and the state of its safeguarded Halley
+/// iteration. In u = w / -g (the outer power's value) the equation reads
+///   phi(u) = [u]^(1/e) + c - [z_r - dt g u]^b = 0,  phi increasing, C^1 for e <= 1, b >= 1,
+/// with c = [w_(r-1)]^b; its root lies between 0 and the explicit value u_e.
+struct TopSolve<'a> {
+    law: &'a HongLaw,
+    /// The explicit control, returned as it is when there is nothing to solve (`trivial`).
+    explicit: f64,
+    trivial: bool,
+    zr: f64,
+    zb: f64,
+    c: f64,
+    d_e: f64,
+    /// t = k_t u is the relative change of z_r over the step.
+    k_t: f64,
+    dt: f64,
+    series_ok: bool,
+    /// An iterate b with [b]^(1/e) known (`base_pow`): nearby iterates take their power from
+    /// it by the binomial series instead of exp and ln (the Halley steps after the first
+    /// are small, and each exp and ln pair sits on the iteration's dependency chain).
+    base: f64,
+    inv_base: f64,
+    base_pow: f64,
+    u: f64,
+    lo: f64,
+    hi: f64,
+    done: bool,
+}
+
+impl<'a> TopSolve<'a> {
+    #[inline(always)]
+    fn new(law: &'a HongLaw, zr: f64, explicit: f64, zb: f64, c: f64, dt: f64) -> Self {
+        let top = law.r - 1;
+        let (b, e, g) = (law.beta[top], law.outer[top], law.gains[top]);
+        let u_e = -explicit / g;
+        let d_e = zb - c;
+        let k_t = dt * g / zr;
         // For a small step (t small) [z_r - dt g u]^b = [z_r]^b (1 + S(t)), S the series of
         // (1 - t)^b - 1, and with d_e = [z_r]^b - c the equation becomes
         //   [u]^(1/e) - d_e - [z_r]^b S(t) = 0:
         // no exp or log for the top power, and no cancellation between c and [z_r]^b beyond
         // the one already in d_e. Otherwise the direct form serves, with its rounding floor.
-        let series_ok = self.top_beta.valid && zr != 0.0 && d_e.is_finite();
-        let inv_e = 1.0 / e;
-        // phi, its first two derivatives, and its rounding floor.
-        // (The reciprocals are taken once and independently: divisions on the iteration's
-        // dependency chain dominate its latency.)
-        let phi = |u: f64| {
-            let (ue, due) = pow_slope(u, inv_e);
-            let t = k_t * u;
-            let (inv_u, inv_omt) = (if u == 0.0 { 0.0 } else { 1.0 / u }, 1.0 / (1.0 - t));
-            let d2u = due * (inv_e - 1.0) * inv_u; // d/du of due
-            let (f, floor, xb_slope) = if series_ok && t.abs() <= SERIES_T {
-                let s1 = self.top_beta.minus_one(t);
-                // d/du [z_r - dt g u]^b = -[z_r]^b b k_t (1 - t)^(b - 1).
-                let slope = zb * b * k_t * (1.0 + s1) * inv_omt;
-                ((ue - d_e) - zb * s1, 4.0 * f64::EPSILON * (ue.abs() + d_e.abs() + (zb * s1).abs()), slope)
-            } else {
-                let (xb, dxb) = pow_slope(zr - dt * g * u, b);
-                (ue + c - xb, 4.0 * f64::EPSILON * (ue.abs() + c.abs() + xb.abs()), dt * g * dxb)
-            };
-            // d/du of the top power's slope: -(b - 1) k_t / (1 - t) times it.
-            let d2x = -xb_slope * (b - 1.0) * k_t * inv_omt;
-            (f, due + xb_slope, d2u + d2x, floor)
-        };
-        let (mut lo, mut hi) = if u_e > 0.0 { (0.0, u_e) } else { (u_e, 0.0) };
+        let series_ok = law.top_beta.valid && zr != 0.0 && d_e.is_finite();
+        let (lo, hi) = if u_e > 0.0 { (0.0, u_e) } else { (u_e, 0.0) };
         // Start from the root of the equation linearized at the explicit value (the linearly
         // implicit Euler step): it lies in (0, u_e), within O(s^2) of the root.
         let lin = 1.0 + e * (u_e / d_e) * zb * b * k_t;
-        let mut u = if lin.is_finite() && lin >= 1.0 { u_e / lin } else { u_e };
-        for _ in 0..60 {
-            let (f, df, d2f, floor) = phi(u);
-            if f.abs() <= floor {
-                break;
+        let u = if lin.is_finite() && lin >= 1.0 { u_e / lin } else { u_e };
+        let trivial = u_e == 0.0 || !(u_e.is_finite() && c.is_finite() && zb.is_finite() && dt > 0.0);
+        // The explicit value is the first base: [u_e]^(1/e) = d_e.
+        let (base, base_pow) = if !trivial && d_e.is_finite() { (u_e, d_e) } else { (0.0, 0.0) };
+        let inv_base = if base == 0.0 { 0.0 } else { 1.0 / base };
+        TopSolve { law, explicit, trivial, zr, zb, c, d_e, k_t, dt, series_ok, base, inv_base, base_pow, u, lo, hi, done: trivial }
+    }
+
+    /// phi, its first two derivatives, and its rounding floor at u.
+    /// (The reciprocals are taken once and independently: divisions on the iteration's
+    /// dependency chain dominate its latency.)
+    #[inline(always)]
+    fn phi(&mut self, u: f64) -> (f64, f64, f64, f64) {
+        let law = self.law;
+        let top = law.r - 1;
+        let (b, e, g) = (law.beta[top], law.outer[top], law.gains[top]);
+        let (zb, k_t) = (self.zb, self.k_t);
+        let inv_e = 1.0 / e;
+        let t = k_t * u;
+        let (inv_u, inv_omt) = (if u == 0.0 { 0.0 } else { 1.0 / u }, 1.0 / (1.0 - t));
+        let tau = 1.0 - u * self.inv_base; // [u]^(1/e) = [base]^(1/e) (1 - tau)^(1/e)
+        let (ue, due) = if inv_e == 1.0 || inv_e == 2.0 {
+            pow_slope(u, inv_e)
+        } else if self.base != 0.0 && tau.abs() <= SERIES_T && law.top_inv_outer.valid {
+            let v = self.base_pow * (1.0 + law.top_inv_outer.minus_one(tau));
+            (v, inv_e * v * inv_u)
+        } else {
+            let (v, dv) = pow_slope(u, inv_e);
+            if u != 0.0 && v.is_finite() {
+                (self.base, self.inv_base, self.base_pow) = (u, inv_u, v);
             }
-            if f > 0.0 {
-                hi = u;
-            } else {
-                lo = u;
-            }
-            // Halley's step (Newton's if the curvature term is not usable).
-            let halley = 2.0 * f * df / (2.0 * df * df - f * d2f);
-            let step = if halley.is_finite() && halley * f * df > 0.0 { halley } else { f / df };
-            // Cubic convergence: after a step below 1e-6 |u| the next error is about
-            // step^3 / u^2 < 1e-18 |u|, so the iterate is final.
-            if step.abs() <= 1e-6 * u.abs() {
-                u -= step;
-                break;
-            }
-            let next = u - step;
-            u = if next > lo && next < hi { next } else { 0.5 * (lo + hi) };
-            if lo == hi {
-                break;
-            }
+            (v, dv)
+        };
+        let d2u = due * (inv_e - 1.0) * inv_u; // d/du of due
+        let (f, floor, xb_slope) = if self.series_ok && t.abs() <= SERIES_T {
+            let s1 = law.top_beta.minus_one(t);
+            // d/du [z_r - dt g u]^b = -[z_r]^b b k_t (1 - t)^(b - 1).
+            let slope = zb * b * k_t * (1.0 + s1) * inv_omt;
+            ((ue - self.d_e) - zb * s1, 4.0 * f64::EPSILON * (ue.abs() + self.d_e.abs() + (zb * s1).abs()), slope)
+        } else {
+            let (xb, dxb) = pow_slope(self.zr - self.dt * g * u, b);
+            (ue + self.c - xb, 4.0 * f64::EPSILON * (ue.abs() + self.c.abs() + xb.abs()), self.dt * g * dxb)
+        };
+        // d/du of the top power's slope: -(b - 1) k_t / (1 - t) times it.
+        let d2x = -xb_slope * (b - 1.0) * k_t * inv_omt;
+        (f, due + xb_slope, d2u + d2x, floor)
+    }
+
+    /// One safeguarded Halley step; true when the iterate is final.
+    #[inline(always)]
+    fn step(&mut self) -> bool {
+        let u = self.u;
+        let (f, df, d2f, floor) = self.phi(u);
+        if f.abs() <= floor {
+            return true;
         }
-        -g * u
+        if f > 0.0 {
+            self.hi = u;
+        } else {
+            self.lo = u;
+        }
+        // Halley's step (Newton's if the curvature term is not usable).
+        let halley = 2.0 * f * df / (2.0 * df * df - f * d2f);
+        let step = if halley.is_finite() && halley * f * df > 0.0 { halley } else { f / df };
+        // Cubic convergence: after a step below 1e-6 |u| the next error is about
+        // step^3 / u^2 < 1e-18 |u|, so the iterate is final.
+        if step.abs() <= 1e-6 * u.abs() {
+            self.u = u - step;
+            return true;
+        }
+        let next = u - step;
+        self.u = if next > self.lo && next < self.hi { next } else { 0.5 * (self.lo + self.hi) };
+        self.lo == self.hi
+    }
+
+    fn value(&self) -> f64 {
+        if self.trivial {
+            self.explicit
+        } else {
+            -self.law.gains[self.law.r - 1] * self.u
+        }
     }
 }
 
