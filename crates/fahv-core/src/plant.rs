@@ -84,10 +84,53 @@ pub fn thrust_poly<T: Scalar>(v: &Vehicle, alpha: T, phi: T) -> T {
     ((c(0) * alpha + c(1)) * alpha + c(2)) * alpha + c(3)
 }
 
+/// Which optional groups of terms a vehicle's force model has: the ones it lacks are
+/// exactly zero and are skipped (the rigid parker2007 fit has no elastic coupling, no
+/// modal forcing and no canard: about a third of the plant's arithmetic). Skipping a
+/// zero term gives the same value as adding it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Coupling {
+    /// The elastic states enter the coefficients (CL_eta, CD_eta, CM_eta, CT_eta).
+    pub elastic: bool,
+    /// The generalized forces are not identically zero (any N coefficient).
+    pub modal: bool,
+    /// The canard is ganged to the elevator (k_ec != 0).
+    pub canard: bool,
+}
+
+impl Coupling {
+    pub fn of(v: &Vehicle) -> Coupling {
+        let nonzero = |c: &[f64]| c.iter().any(|x| *x != 0.0);
+        Coupling {
+            elastic: [&v.cl_eta, &v.cd_eta, &v.cm_eta, &v.ct_eta].iter().any(|c| nonzero(&c[..])),
+            modal: [&v.n_alpha2, &v.n_alpha, &v.n_de, &v.n_dc, &v.n_0].iter().chain(&v.n_eta.each_ref()).any(|c| nonzero(&c[..])),
+            canard: v.k_ec != 0.0,
+        }
+    }
+}
+
 /// Curve-fit forces at speed `vel`, altitude `h`, angle of attack `alpha`, fuel ratio `phi`.
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 pub fn forces<T: Scalar>(
     v: &Vehicle,
+    vel: T,
+    h: T,
+    alpha: T,
+    phi: T,
+    surf: Surfaces<T>,
+    eta: [T; 3],
+    unc: &Uncertainty,
+) -> Forces<T> {
+    forces_with(v, Coupling::of(v), vel, h, alpha, phi, surf, eta, unc)
+}
+
+/// [`forces`] with the vehicle's [`Coupling`] known (the simulator finds it once per run).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub fn forces_with<T: Scalar>(
+    v: &Vehicle,
+    c: Coupling,
     vel: T,
     h: T,
     alpha: T,
@@ -99,26 +142,47 @@ pub fn forces<T: Scalar>(
     let rho = ((h + (-v.h0)) * (-1.0 / v.hs)).exp() * v.rho0;
     let qbar = rho * vel * vel * 0.5;
     let a2 = alpha * alpha;
-    let mut cl = alpha * v.cl_alpha + v.cl_0 + dot3(&eta, &v.cl_eta);
-    let mut cd = a2 * v.cd_alpha2 + alpha * v.cd_alpha + v.cd_0 + dot3(&eta, &v.cd_eta);
-    if let Some(de) = surf.lift_drag {
-        let dc = de * v.k_ec;
-        cl = cl + de * v.cl_de + dc * v.cl_dc;
-        cd = cd + de * (de * v.cd_de2 + v.cd_de) + dc * (dc * v.cd_dc2 + v.cd_dc);
+    // The terms are added in one fixed order whichever are present.
+    let mut cl = alpha * v.cl_alpha + v.cl_0;
+    let mut cd = a2 * v.cd_alpha2 + alpha * v.cd_alpha + v.cd_0;
+    if c.elastic {
+        cl = cl + dot3(&eta, &v.cl_eta);
+        cd = cd + dot3(&eta, &v.cd_eta);
     }
     let de = surf.moment;
     let dc = de * v.k_ec;
-    let cm = a2 * v.cm_alpha2 + alpha * v.cm_alpha + v.cm_0 + de * v.cm_de + dc * v.cm_dc
-        + dot3(&eta, &v.cm_eta);
-    let tp = thrust_poly(v, alpha, phi) + dot3(&eta, &v.ct_eta);
+    if let Some(de) = surf.lift_drag {
+        let dc = de * v.k_ec;
+        cl = cl + de * v.cl_de;
+        cd = cd + de * (de * v.cd_de2 + v.cd_de);
+        if c.canard {
+            cl = cl + dc * v.cl_dc;
+            cd = cd + dc * (dc * v.cd_dc2 + v.cd_dc);
+        }
+    }
+    let mut cm = a2 * v.cm_alpha2 + alpha * v.cm_alpha + v.cm_0 + de * v.cm_de;
+    let mut tp = thrust_poly(v, alpha, phi);
+    if c.canard {
+        cm = cm + dc * v.cm_dc;
+    }
+    if c.elastic {
+        cm = cm + dot3(&eta, &v.cm_eta);
+        tp = tp + dot3(&eta, &v.ct_eta);
+    }
     let thrust = if v.thrust_scales_with_qbar { qbar * tp } else { tp } * unc.ct;
     let qs = qbar * v.s;
     let mut n = [T::cst(0.0); 3];
-    for i in 0..3 {
-        n[i] = qbar
-            * (a2 * v.n_alpha2[i] + alpha * v.n_alpha[i] + de * v.n_de[i] + dc * v.n_dc[i]
-                + dot3(&eta, &v.n_eta[i])
-                + v.n_0[i]);
+    if c.modal {
+        for i in 0..3 {
+            let mut ni = a2 * v.n_alpha2[i] + alpha * v.n_alpha[i] + de * v.n_de[i];
+            if c.canard {
+                ni = ni + dc * v.n_dc[i];
+            }
+            if c.elastic {
+                ni = ni + dot3(&eta, &v.n_eta[i]);
+            }
+            n[i] = qbar * (ni + v.n_0[i]);
+        }
     }
     Forces {
         lift: qs * cl * unc.cl,
@@ -149,15 +213,26 @@ pub fn actuator_accel<T: Scalar>(v: &Vehicle, phi: T, phi_dot: T, phi_c: T) -> T
 /// Forces of the full (truth) plant at state `x` and inputs `u` = (phi_c, delta_e).
 #[inline(always)]
 pub fn truth_forces<T: Scalar>(v: &Vehicle, x: &[T; NX], u: &[T; NU], unc: &Uncertainty) -> Forces<T> {
+    truth_forces_with(v, Coupling::of(v), x, u, unc)
+}
+
+#[inline(always)]
+fn truth_forces_with<T: Scalar>(v: &Vehicle, c: Coupling, x: &[T; NX], u: &[T; NU], unc: &Uncertainty) -> Forces<T> {
     let eta = [x[ix::ETA[0]], x[ix::ETA[1]], x[ix::ETA[2]]];
     let surf = Surfaces { lift_drag: Some(u[1]), moment: u[1] };
-    forces(v, x[ix::V], x[ix::H], x[ix::ALPHA], x[ix::PHI], surf, eta, unc)
+    forces_with(v, c, x[ix::V], x[ix::H], x[ix::ALPHA], x[ix::PHI], surf, eta, unc)
 }
 
 /// Time derivative of the full 13-state plant.
 #[inline(always)]
 pub fn derivatives<T: Scalar>(v: &Vehicle, x: &[T; NX], u: &[T; NU], unc: &Uncertainty) -> [T; NX] {
-    let f = truth_forces(v, x, u, unc);
+    derivatives_with(v, Coupling::of(v), x, u, unc)
+}
+
+/// [`derivatives`] with the vehicle's [`Coupling`] known.
+#[inline(always)]
+pub fn derivatives_with<T: Scalar>(v: &Vehicle, c: Coupling, x: &[T; NX], u: &[T; NU], unc: &Uncertainty) -> [T; NX] {
+    let f = truth_forces_with(v, c, x, u, unc);
     let r = rigid_rates(v, x[ix::V], x[ix::GAMMA], x[ix::ALPHA], x[ix::Q], &f);
     let mut dx = [T::cst(0.0); NX];
     dx[..5].copy_from_slice(&r);
@@ -215,6 +290,37 @@ mod tests {
         for (i, e) in expect.iter().enumerate() {
             let err = (dx[i] - e).abs() / e.abs().max(1e-12);
             assert!(err < 1e-12, "state {} ({}): {} vs {}", i, STATE_NAMES[i], dx[i], e);
+        }
+    }
+
+    /// Skipping the groups a vehicle lacks gives the bits of adding their zero terms, on the
+    /// rigid parker2007 fit (nothing coupled) and with the groups switched on one at a time.
+    #[test]
+    fn skipped_terms_change_nothing() {
+        let v = Vehicle::parker2007();
+        assert_eq!(Coupling::of(&v), Coupling { elastic: false, modal: false, canard: false });
+        let full = Coupling { elastic: true, modal: true, canard: true };
+        let mut seed = 0x2545f4914f6cdd1du64;
+        let mut unif = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        for _ in 0..1000 {
+            let mut x = [0.0; NX];
+            x[..7].copy_from_slice(&[7700.0 + 500.0 * unif(), 0.03 * unif(), 0.03 + 0.05 * unif(), 0.02 * unif(), 85000.0 + 5000.0 * unif(), 0.3 + 0.2 * unif(), 0.1 * unif()]);
+            for i in 7..NX {
+                x[i] = 0.5 * unif();
+            }
+            let u = [0.3 + 0.2 * unif(), 0.2 * unif()];
+            let want = derivatives_with(&v, full, &x, &u, &Uncertainty::default());
+            for c in [Coupling::of(&v), Coupling { elastic: true, ..Coupling::of(&v) }, Coupling { modal: true, ..Coupling::of(&v) }, Coupling { canard: true, ..Coupling::of(&v) }] {
+                let got = derivatives_with(&v, c, &x, &u, &Uncertainty::default());
+                for i in 0..NX {
+                    assert!(got[i] == want[i], "{c:?} state {}: {} vs {}", STATE_NAMES[i], got[i], want[i]);
+                }
+            }
         }
     }
 

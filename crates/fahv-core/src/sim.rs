@@ -4,7 +4,7 @@
 
 use crate::control::{build, ControllerConfig, Measurement};
 use crate::error::{check_finite, invalid, Result};
-use crate::plant::{derivatives, ix, Uncertainty, NU, NX};
+use crate::plant::{derivatives_with, ix, Coupling, Uncertainty, NU, NX};
 use crate::reference::{FilterState, Prefilter};
 use crate::vehicle::Vehicle;
 
@@ -170,6 +170,7 @@ const NA: usize = NX + 4 + 4 + 2;
 
 struct Loop<'a> {
     sc: &'a Scenario,
+    coupling: Coupling,
 }
 
 impl Loop<'_> {
@@ -190,7 +191,7 @@ impl Loop<'_> {
     fn rate(&self, a: &[f64; NA], u: &[f64; NU]) -> [f64; NA] {
         let (x, fv, fh, _) = Self::split(a);
         let sc = self.sc;
-        let dx = derivatives(&sc.truth, x, u, &sc.uncertainty);
+        let dx = derivatives_with(&sc.truth, self.coupling, x, u, &sc.uncertainty);
         let p = &sc.prefilter;
         let (rv, rh) = (p.rate(&fv, sc.command[0]), p.rate(&fh, sc.command[1]));
         let mut out = [0.0; NA];
@@ -276,7 +277,7 @@ pub fn simulate(sc: &Scenario, should_stop: &dyn Fn() -> bool) -> Result<Outcome
     let cfg = &sc.sim;
     let dt = cfg.dt;
     let mut ctrl = build(&sc.controller, &sc.design, sc.u0[1])?;
-    let lp = Loop { sc };
+    let lp = Loop { sc, coupling: Coupling::of(&sc.truth) };
 
     let mut a = [0.0; NA];
     a[..NX].copy_from_slice(&sc.x0);
