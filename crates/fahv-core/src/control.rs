@@ -3,7 +3,7 @@
 //! baselines with sign and saturation reaching laws. All share one design-model evaluation.
 
 use crate::error::{Error, Result};
-use crate::hosm::{implicit_controls, HongLaw};
+use crate::hosm::{implicit_controls, HongLaw, HongState};
 use crate::iolin::{design_state, io_linearization, ElevatorLift, IoLinearization};
 use crate::plant::{ix, NX};
 use crate::discretization::Discretization;
@@ -195,6 +195,8 @@ pub struct HosmController {
     lambda: [f64; 2],
     law_v: HongLaw,
     law_h: HongLaw,
+    /// The implicit laws' memory of their last exact powers.
+    law_state: [HongState; 2],
     smdo_gains: SmdoGains,
     observer_step: Discretization,
     law_step: Discretization,
@@ -237,6 +239,7 @@ pub fn build(cfg: &ControllerConfig, design: &Vehicle, de0: f64) -> Result<Box<d
                 lambda: cfg.lambda,
                 law_v,
                 law_h,
+                law_state: [HongState::default(); 2],
                 smdo_gains: cfg.smdo,
                 observer_step: cfg.observer_step,
                 law_step: cfg.law_step,
@@ -294,7 +297,10 @@ impl Controller for HosmController {
         let d_hat = self.observer.map_or([0.0; 2], |o| [o[0].estimate(), o[1].estimate()]);
         let w = match self.law_step {
             Discretization::Explicit => [self.law_v.control(&zv), self.law_h.control(&zh)],
-            Discretization::Implicit => implicit_controls([&self.law_v, &self.law_h], [&zv, &zh], dt),
+            Discretization::Implicit => {
+                let [sv, sh] = &mut self.law_state;
+                implicit_controls([&self.law_v, &self.law_h], [sv, sh], [&zv, &zh], dt)
+            }
         };
         // u~ = -A - d_hat + w  <=>  B u = nu - f with nu = -A_ref - d_hat + w.
         let nu = [w[0] - d_hat[0] - a_ref[0], w[1] - d_hat[1] - a_ref[1]];

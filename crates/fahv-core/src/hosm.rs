@@ -51,7 +51,13 @@ pub struct HongLaw {
     outer: [f64; 4],
     /// ln of the gains.
     ln_gains: [f64; 4],
-    /// (1 - t)^beta and (1 - t)^(1/outer) of the top level, for its implicit evaluation.
+    /// Binomial series of the implicit law's powers (see [`HongState`]): [z_k]^beta_k,
+    /// [d_(k-1)]^(outer_(k-1) beta_k) with the gain factor gains_(k-1)^beta_k, and the top
+    /// level's [d]^outer, (1 - t)^beta and [u]^(1/outer).
+    z_series: [Binomial; 4],
+    d_series: [Binomial; 4],
+    d_gain: [f64; 4],
+    top_outer: Binomial,
     top_beta: Binomial,
     top_inv_outer: Binomial,
 }
@@ -116,9 +122,13 @@ impl HongLaw {
             outer[k] = (q(k + 1) + p) / (q(k + 1) * beta[k]);
         }
         let ln_gains = l.map(f64::ln);
+        let z_series = beta.map(Binomial::new);
+        let d_series: [Binomial; 4] = std::array::from_fn(|k| Binomial::new(if k == 0 { 1.0 } else { outer[k - 1] * beta[k] }));
+        let d_gain: [f64; 4] = std::array::from_fn(|k| if k == 0 { 0.0 } else { l[k - 1].powf(beta[k]) });
+        let top_outer = Binomial::new(outer[r - 1]);
         let top_beta = Binomial::new(beta[r - 1]);
         let top_inv_outer = Binomial::new(1.0 / outer[r - 1]);
-        Ok(HongLaw { r, gains: l, p, beta, outer, ln_gains, top_beta, top_inv_outer })
+        Ok(HongLaw { r, gains: l, p, beta, outer, ln_gains, z_series, d_series, d_gain, top_outer, top_beta, top_inv_outer })
     }
 
     /// Virtual controls w_1..w_r (w_r is the control) for chain state `z`.
@@ -142,31 +152,13 @@ impl HongLaw {
     /// Level k: (w_(k+1), ln|w_(k+1)|, [z_(k+1)]^beta_k, [w_k]^beta_k) from z_(k+1) and
     /// (w_k, ln|w_k|).
     #[inline(always)]
-    fn level(&self, k: usize, z: f64, prev: (f64, f64)) -> (f64, f64, f64, f64) {
-        self.level_with(k, z, prev, true)
-    }
-
-    /// `level`; without `need_w` the level's output w itself is not formed (its sign and
-    /// logarithm are all the next level needs), which saves an exp on the lower levels of
-    /// the implicit law. Where the rescaled evaluation of `nested_spow` is needed (it needs
-    /// the previous w itself), that variant returns NaN and the caller takes `level`.
-    #[inline(always)]
-    fn level_with(&self, k: usize, z: f64, prev: (f64, f64), need_w: bool) -> (f64, f64, f64, f64) {
-        let ln_z = z.abs().ln();
-        let zb = (self.beta[k] * ln_z).exp().copysign(z);
-        self.level_from(k, z, (ln_z, zb), prev, need_w)
-    }
-
-    /// `level_with` given ln|z| and [z]^beta_k, which do not depend on the lower levels.
-    #[inline(always)]
-    fn level_from(&self, k: usize, z: f64, (ln_z, zb): (f64, f64), (prev, ln_prev): (f64, f64), need_w: bool) -> (f64, f64, f64, f64) {
+    fn level(&self, k: usize, z: f64, (prev, ln_prev): (f64, f64)) -> (f64, f64, f64, f64) {
         let (b, e) = (self.beta[k], self.outer[k]);
+        let ln_z = z.abs().ln();
+        let zb = (b * ln_z).exp().copysign(z);
         let wb = if prev == 0.0 { 0.0 } else { (b * ln_prev).exp().copysign(prev) };
         let d = zb - wb;
         let (out, ln_out) = if !d.is_finite() && z.is_finite() && prev.is_finite() {
-            if !need_w {
-                return (f64::NAN, f64::NAN, f64::NAN, f64::NAN);
-            }
             let o = nested_spow(z, prev, b, e);
             (o, o.abs().ln())
         } else {
@@ -176,11 +168,8 @@ impl HongLaw {
                 (d, ln_d)
             } else if e == 0.5 {
                 (d.abs().sqrt().copysign(d), 0.5 * ln_d)
-            } else if need_w {
-                ((e * ln_d).exp().copysign(d), e * ln_d)
             } else {
-                // Only the sign of w and its log are used; keep an exact zero a zero.
-                (if d == 0.0 { d } else { d.signum() }, e * ln_d)
+                ((e * ln_d).exp().copysign(d), e * ln_d)
             }
         };
         (-self.gains[k] * out, self.ln_gains[k] + ln_out, zb, wb)
@@ -199,53 +188,122 @@ impl HongLaw {
     /// The implicit equation has one root, between 0 and the explicit value (its left side
     /// is increasing in w), found by safeguarded Halley steps; as dt -> 0 it tends to the law.
     pub fn control_implicit(&self, z: &[f64], dt: f64) -> f64 {
-        implicit_controls([self], [z], dt)[0]
+        implicit_controls([self], [&mut HongState::default()], [z], dt)[0]
     }
 }
 
-/// [`HongLaw::control_implicit`] of several laws at once, each with the bits it has alone.
+/// A power [x]^c known exactly at a base point; near it, [x]^c = [base]^c (1 - tau)^c with
+/// tau = 1 - x / base, by the binomial series (within a few ulps: tested).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct PowerNear {
+    base: f64,
+    /// 1 / base, or 0 while there is no base (tau is then 1 and the power is exact).
+    inv_base: f64,
+    pow: f64,
+}
+
+impl PowerNear {
+    /// [x]^c: from the base while |tau| <= SERIES_T, else `exact(x)`, which becomes the base.
+    #[inline(always)]
+    fn get(&mut self, x: f64, series: &Binomial, exact: impl FnOnce(f64) -> f64) -> f64 {
+        let tau = 1.0 - x * self.inv_base;
+        if tau.abs() <= SERIES_T {
+            self.at(tau, series)
+        } else {
+            let p = exact(x);
+            if series.valid && x != 0.0 && x.is_finite() && p != 0.0 && p.is_finite() {
+                *self = PowerNear { base: x, inv_base: 1.0 / x, pow: p };
+            }
+            p
+        }
+    }
+
+    /// The power at tau = 1 - x / base.
+    #[inline(always)]
+    fn at(&self, tau: f64, series: &Binomial) -> f64 {
+        self.pow + self.pow * series.minus_one(tau)
+    }
+}
+
+/// [x]^p by exp and ln; [0]^p = 0.
+#[inline(always)]
+fn spow_exact(x: f64, p: f64) -> f64 {
+    if x == 0.0 {
+        0.0
+    } else {
+        (p * x.abs().ln()).exp().copysign(x)
+    }
+}
+
+/// What the implicit law keeps between samples: for each of its powers, the last point
+/// where it was taken exactly. The chain states, the level differences and the top-level
+/// root move by about 1e-4 of their size per 1-ms sample, so most powers follow from the
+/// last exact one by a short series instead of an exp and an ln (each chain's exp-ln pairs,
+/// waiting one for the other, were most of the controller's time). A power is taken
+/// exactly, and becomes the new base, when its argument has moved more than 5 % from the
+/// base; the results do not drift, since every series starts from an exact power.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct HongState {
+    z: [PowerNear; 4],
+    d: [PowerNear; 4],
+    outer: PowerNear,
+    top: PowerNear,
+}
+
+/// [`HongLaw::control_implicit`] of several laws at once, each law with its own state; each
+/// result has the bits the law gives alone.
 ///
-/// The law is a chain of exp and ln calls, each waiting for the one before, and a law's
-/// chain is longer than the processor's reordering window: evaluated one after the other,
-/// two laws do not overlap at all. Here the powers of the chain states, which do not depend
-/// on the lower levels, are taken first for every law, and then the laws advance level by
-/// level and Halley step by Halley step together, so that the independent chains overlap.
-pub fn implicit_controls<const N: usize>(laws: [&HongLaw; N], z: [&[f64]; N], dt: f64) -> [f64; N] {
-    // ln|z_k| and [z_k]^beta_k of every level.
-    let mut pw = [[(0.0f64, 0.0f64); 4]; N];
+/// The law is a chain of powers, each waiting for the one before. Here the powers of the
+/// chain states, which do not depend on the lower levels, are taken first for every law,
+/// and then the laws advance level by level and Halley step by Halley step together, so
+/// that their independent chains overlap in the processor.
+///
+/// With d_k = [z_k]^beta_k - [w_k]^beta_k the level differences, the next level needs
+/// [w_(k+1)]^beta_(k+1) = -gains_k^beta_(k+1) [d_k]^(outer_k beta_(k+1)), and the control is
+/// the implicit solution of the top level (see [`TopSolve`]).
+pub fn implicit_controls<const N: usize>(laws: [&HongLaw; N], states: [&mut HongState; N], z: [&[f64]; N], dt: f64) -> [f64; N] {
+    let mut states = states;
+    let mut zb = [[0.0f64; 4]; N];
     for j in 0..N {
-        for k in 0..laws[j].r {
-            pw[j][k].0 = z[j][k].abs().ln();
+        let law = laws[j];
+        for k in 0..law.r {
+            zb[j][k] = states[j].z[k].get(z[j][k], &law.z_series[k], |x| spow_exact(x, law.beta[k]));
         }
     }
-    for j in 0..N {
-        for k in 0..laws[j].r {
-            pw[j][k].1 = (laws[j].beta[k] * pw[j][k].0).exp().copysign(z[j][k]);
-        }
-    }
-    // The lower levels, as sign and log of their outputs (w_k, ln|w_k|).
-    let mut prev = [(0.0f64, f64::NEG_INFINITY); N];
+    // wb[j]: [w_k]^beta_k of the level being formed (0 at the first).
+    let mut wb = [0.0f64; N];
     let levels = laws.iter().map(|l| l.r).max().unwrap_or(1);
     for k in 0..levels - 1 {
         for j in 0..N {
-            if k + 1 < laws[j].r {
-                let (wk, ln_wk, _, _) = laws[j].level_from(k, z[j][k], pw[j][k], prev[j], false);
-                prev[j] = (wk, ln_wk);
+            let law = laws[j];
+            if k + 1 < law.r {
+                let (d, c) = (zb[j][k] - wb[j], law.outer[k] * law.beta[k + 1]);
+                wb[j] = -law.d_gain[k + 1] * states[j].d[k + 1].get(d, &law.d_series[k + 1], |x| spow_exact(x, c));
             }
         }
     }
     let mut top: [TopSolve; N] = std::array::from_fn(|j| {
         let (law, z, top) = (laws[j], z[j], laws[j].r - 1);
-        if prev[j].0.is_nan() && z[..top].iter().all(|v| !v.is_nan()) {
-            // A level needed the rescaled evaluation: redo the chain with the outputs formed.
-            prev[j] = (0.0, f64::NEG_INFINITY);
+        let (mut zbt, mut c) = (zb[j][top], wb[j]);
+        let (d, e) = (zbt - c, law.outer[top]);
+        let mut explicit = -law.gains[top]
+            * if e == 1.0 {
+                d
+            } else if e == 0.5 {
+                d.abs().sqrt().copysign(d)
+            } else {
+                states[j].outer.get(d, &law.top_outer, |x| spow_exact(x, e))
+            };
+        if !(explicit.is_finite() && c.is_finite() && zbt.is_finite()) && z[..=top].iter().all(|v| !v.is_nan()) {
+            // Powers overflowed (huge chain states): the exact chain with its rescaled levels.
+            let mut prev = (0.0f64, f64::NEG_INFINITY);
             for k in 0..top {
-                let (wk, ln_wk, _, _) = law.level(k, z[k], prev[j]);
-                prev[j] = (wk, ln_wk);
+                let (wk, ln_wk, _, _) = law.level(k, z[k], prev);
+                prev = (wk, ln_wk);
             }
+            (explicit, _, zbt, c) = law.level(top, z[top], prev);
         }
-        let (explicit, _, zb, c) = law.level_from(top, z[top], pw[j][top], prev[j], true);
-        TopSolve::new(law, z[top], explicit, zb, c, dt)
+        TopSolve::new(law, states[j].top, z[top], explicit, zbt, c, dt)
     });
     for _ in 0..60 {
         let mut all_done = true;
@@ -258,6 +316,9 @@ pub fn implicit_controls<const N: usize>(laws: [&HongLaw; N], z: [&[f64]; N], dt
         if all_done {
             break;
         }
+    }
+    for j in 0..N {
+        states[j].top = top[j].cache;
     }
     std::array::from_fn(|j| top[j].value())
 }
@@ -279,12 +340,10 @@ struct TopSolve<'a> {
     k_t: f64,
     dt: f64,
     series_ok: bool,
-    /// An iterate b with [b]^(1/e) known (`base_pow`): nearby iterates take their power from
-    /// it by the binomial series instead of exp and ln (the Halley steps after the first
-    /// are small, and each exp and ln pair sits on the iteration's dependency chain).
-    base: f64,
-    inv_base: f64,
-    base_pow: f64,
+    /// [u]^(1/e) near u_e, where it is d_e (the Halley iterates start close to it when the
+    /// step is mild), and near the last exact power of earlier iterations and samples.
+    near_explicit: PowerNear,
+    cache: PowerNear,
     u: f64,
     lo: f64,
     hi: f64,
@@ -293,7 +352,7 @@ struct TopSolve<'a> {
 
 impl<'a> TopSolve<'a> {
     #[inline(always)]
-    fn new(law: &'a HongLaw, zr: f64, explicit: f64, zb: f64, c: f64, dt: f64) -> Self {
+    fn new(law: &'a HongLaw, cache: PowerNear, zr: f64, explicit: f64, zb: f64, c: f64, dt: f64) -> Self {
         let top = law.r - 1;
         let (b, e, g) = (law.beta[top], law.outer[top], law.gains[top]);
         let u_e = -explicit / g;
@@ -311,10 +370,12 @@ impl<'a> TopSolve<'a> {
         let lin = 1.0 + e * (u_e / d_e) * zb * b * k_t;
         let u = if lin.is_finite() && lin >= 1.0 { u_e / lin } else { u_e };
         let trivial = u_e == 0.0 || !(u_e.is_finite() && c.is_finite() && zb.is_finite() && dt > 0.0);
-        // The explicit value is the first base: [u_e]^(1/e) = d_e.
-        let (base, base_pow) = if !trivial && d_e.is_finite() { (u_e, d_e) } else { (0.0, 0.0) };
-        let inv_base = if base == 0.0 { 0.0 } else { 1.0 / base };
-        TopSolve { law, explicit, trivial, zr, zb, c, d_e, k_t, dt, series_ok, base, inv_base, base_pow, u, lo, hi, done: trivial }
+        let near_explicit = if !trivial && d_e.is_finite() && law.top_inv_outer.valid {
+            PowerNear { base: u_e, inv_base: 1.0 / u_e, pow: d_e }
+        } else {
+            PowerNear::default()
+        };
+        TopSolve { law, explicit, trivial, zr, zb, c, d_e, k_t, dt, series_ok, near_explicit, cache, u, lo, hi, done: trivial }
     }
 
     /// phi, its first two derivatives, and its rounding floor at u.
@@ -329,18 +390,17 @@ impl<'a> TopSolve<'a> {
         let inv_e = 1.0 / e;
         let t = k_t * u;
         let (inv_u, inv_omt) = (if u == 0.0 { 0.0 } else { 1.0 / u }, 1.0 / (1.0 - t));
-        let tau = 1.0 - u * self.inv_base; // [u]^(1/e) = [base]^(1/e) (1 - tau)^(1/e)
         let (ue, due) = if inv_e == 1.0 || inv_e == 2.0 {
             pow_slope(u, inv_e)
-        } else if self.base != 0.0 && tau.abs() <= SERIES_T && law.top_inv_outer.valid {
-            let v = self.base_pow * (1.0 + law.top_inv_outer.minus_one(tau));
-            (v, inv_e * v * inv_u)
         } else {
-            let (v, dv) = pow_slope(u, inv_e);
-            if u != 0.0 && v.is_finite() {
-                (self.base, self.inv_base, self.base_pow) = (u, inv_u, v);
-            }
-            (v, dv)
+            let series = &law.top_inv_outer;
+            let tau = 1.0 - u * self.near_explicit.inv_base;
+            let v = if tau.abs() <= SERIES_T {
+                self.near_explicit.at(tau, series)
+            } else {
+                self.cache.get(u, series, |x| spow_exact(x, inv_e))
+            };
+            (v, inv_e * v * inv_u)
         };
         let d2u = due * (inv_e - 1.0) * inv_u; // d/du of due
         let (f, floor, xb_slope) = if self.series_ok && t.abs() <= SERIES_T {
