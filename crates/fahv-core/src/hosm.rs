@@ -248,6 +248,8 @@ pub struct HongState {
     d: [PowerNear; 4],
     outer: PowerNear,
     top: PowerNear,
+    /// The top level's roots u at the last two samples (0 where there is none).
+    roots: [f64; 2],
 }
 
 /// [`HongLaw::control_implicit`] of several laws at once, each law with its own state; each
@@ -303,7 +305,7 @@ pub fn implicit_controls<const N: usize>(laws: [&HongLaw; N], states: [&mut Hong
             }
             (explicit, _, zbt, c) = law.level(top, z[top], prev);
         }
-        TopSolve::new(law, states[j].top, z[top], explicit, zbt, c, dt)
+        TopSolve::new(law, states[j].top, states[j].roots, z[top], explicit, zbt, c, dt)
     });
     for _ in 0..60 {
         let mut all_done = true;
@@ -318,7 +320,9 @@ pub fn implicit_controls<const N: usize>(laws: [&HongLaw; N], states: [&mut Hong
         }
     }
     for j in 0..N {
-        states[j].top = top[j].cache;
+        let t = &top[j];
+        states[j].top = t.cache;
+        states[j].roots = if t.trivial { [0.0; 2] } else { [t.u, states[j].roots[0]] };
     }
     std::array::from_fn(|j| top[j].value())
 }
@@ -352,7 +356,7 @@ struct TopSolve<'a> {
 
 impl<'a> TopSolve<'a> {
     #[inline(always)]
-    fn new(law: &'a HongLaw, cache: PowerNear, zr: f64, explicit: f64, zb: f64, c: f64, dt: f64) -> Self {
+    fn new(law: &'a HongLaw, cache: PowerNear, roots: [f64; 2], zr: f64, explicit: f64, zb: f64, c: f64, dt: f64) -> Self {
         let top = law.r - 1;
         let (b, e, g) = (law.beta[top], law.outer[top], law.gains[top]);
         let u_e = -explicit / g;
@@ -368,7 +372,13 @@ impl<'a> TopSolve<'a> {
         // Start from the root of the equation linearized at the explicit value (the linearly
         // implicit Euler step): it lies in (0, u_e), within O(s^2) of the root.
         let lin = 1.0 + e * (u_e / d_e) * zb * b * k_t;
-        let u = if lin.is_finite() && lin >= 1.0 { u_e / lin } else { u_e };
+        let mut u = if lin.is_finite() && lin >= 1.0 { u_e / lin } else { u_e };
+        // Where the root moves smoothly from sample to sample, its linear extrapolation from
+        // the last two is within about 1e-8 of it, and one Halley step is final.
+        let predicted = 2.0 * roots[0] - roots[1];
+        if roots[1] != 0.0 && predicted > lo && predicted < hi {
+            u = predicted;
+        }
         let trivial = u_e == 0.0 || !(u_e.is_finite() && c.is_finite() && zb.is_finite() && dt > 0.0);
         let near_explicit = if !trivial && d_e.is_finite() && law.top_inv_outer.valid {
             PowerNear { base: u_e, inv_base: 1.0 / u_e, pow: d_e }
