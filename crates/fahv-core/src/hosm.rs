@@ -62,12 +62,14 @@ pub struct HongLaw {
     top_inv_outer: Binomial,
 }
 
-/// Terms of the binomial series, used while the argument is at most SERIES_T in size.
-const SERIES: usize = 16;
+/// Coefficients of the binomial series (terms t^1..t^12; the constant is not stored), used
+/// while the argument is at most SERIES_T in size: for the exponents of Hong's law
+/// (0.6 to 1.8) the first omitted term is below 1e-19 there.
+const SERIES: usize = 13;
 const SERIES_T: f64 = 0.05;
 
 /// (1 - t)^p - 1 by its binomial series, for |t| <= SERIES_T; `valid` is false when the
-/// truncation error could exceed 1e-18 there (large p), and exp/log must serve.
+/// truncation error could exceed 1e-19 there (large p), and exp/log must serve.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Binomial {
     coef: [f64; SERIES],
@@ -82,20 +84,20 @@ impl Binomial {
             a *= -(p - (k - 1) as f64) / k as f64;
             *c = a;
         }
-        // First omitted term bounds the tail (the terms decrease for k > p + 1 at |t| <= 1e-2).
+        // The first omitted term bounds the tail: past k = p the terms shrink by |t| or more.
         let next = (a * (p - (SERIES - 1) as f64) / SERIES as f64).abs() * SERIES_T.powi(SERIES as i32);
-        Binomial { coef, valid: p.is_finite() && p < (SERIES - 2) as f64 && next < 1e-18 }
+        Binomial { coef, valid: p.is_finite() && p < (SERIES - 2) as f64 && next < 1e-19 }
     }
 
     /// (1 - t)^p - 1 = t sum_(k>=1) coef_k t^(k-1), by Estrin's scheme (four dependent
-    /// levels instead of fifteen: the series sits on the Newton iteration's critical path).
+    /// levels instead of twelve: the series sits on the law's critical path).
     #[inline(always)]
     fn minus_one(&self, t: f64) -> f64 {
         let c = &self.coef;
         let (t2, p) = (t * t, |k: usize| c[k] + t * if k + 1 < SERIES { c[k + 1] } else { 0.0 });
         let t4 = t2 * t2;
         let q = |k: usize| p(k) + t2 * p(k + 2); // coefficients k..k+3
-        t * ((q(1) + t4 * q(5)) + (t4 * t4) * (q(9) + t4 * q(13)))
+        t * ((q(1) + t4 * q(5)) + (t4 * t4) * q(9))
     }
 }
 
