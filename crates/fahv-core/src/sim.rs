@@ -187,31 +187,43 @@ impl Loop<'_> {
         Measurement { x: *x, ref_v: p.output(&fv, self.sc.command[0]), ref_h: p.output(&fh, self.sc.command[1]), int_e }
     }
 
+    /// The augmented state's rate at `a`, written into `out`.
     #[inline]
-    fn rate(&self, a: &[f64; NA], u: &[f64; NU]) -> [f64; NA] {
+    fn rate(&self, a: &[f64; NA], u: &[f64; NU], out: &mut [f64; NA]) {
         let (x, fv, fh, _) = Self::split(a);
         let sc = self.sc;
         let dx = derivatives_with(&sc.truth, self.coupling, x, u, &sc.uncertainty);
         let p = &sc.prefilter;
         let (rv, rh) = (p.rate(&fv, sc.command[0]), p.rate(&fh, sc.command[1]));
-        let mut out = [0.0; NA];
         out[..NX].copy_from_slice(&dx);
         out[NX..NX + 4].copy_from_slice(&rv);
         out[NX + 4..NX + 8].copy_from_slice(&rh);
         // Error integrals: the reference is the last filter stage's output.
         out[NX + 8] = x[ix::V] - p.value(&fv);
         out[NX + 9] = x[ix::H] - p.value(&fh);
-        out
     }
 
+    /// One RK4 step from `a`, written into `next` (the buffers live in the caller's frame:
+    /// arrays returned by value were copied at every stage).
     #[inline]
-    fn rk4(&self, a: &[f64; NA], u: &[f64; NU], dt: f64) -> [f64; NA] {
-        let add = |k: &[f64; NA], s: f64| -> [f64; NA] { std::array::from_fn(|i| a[i] + s * k[i]) };
-        let k1 = self.rate(a, u);
-        let k2 = self.rate(&add(&k1, 0.5 * dt), u);
-        let k3 = self.rate(&add(&k2, 0.5 * dt), u);
-        let k4 = self.rate(&add(&k3, dt), u);
-        std::array::from_fn(|i| a[i] + dt / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]))
+    fn rk4(&self, a: &[f64; NA], u: &[f64; NU], dt: f64, k: &mut [[f64; NA]; 4], next: &mut [f64; NA]) {
+        let [k1, k2, k3, k4] = k;
+        self.rate(a, u, k1);
+        for (y, (a, k)) in next.iter_mut().zip(a.iter().zip(k1.iter())) {
+            *y = a + 0.5 * dt * k;
+        }
+        self.rate(next, u, k2);
+        for (y, (a, k)) in next.iter_mut().zip(a.iter().zip(k2.iter())) {
+            *y = a + 0.5 * dt * k;
+        }
+        self.rate(next, u, k3);
+        for (y, (a, k)) in next.iter_mut().zip(a.iter().zip(k3.iter())) {
+            *y = a + dt * k;
+        }
+        self.rate(next, u, k4);
+        for i in 0..NA {
+            next[i] = a[i] + dt / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+        }
     }
 
     /// Why the state is outside the model's domain, if it is.
@@ -316,6 +328,7 @@ pub fn simulate(sc: &Scenario, should_stop: &dyn Fn() -> bool) -> Result<Outcome
         let message = format!("started outside the model's domain at t = 0 s: {why}");
         return Ok(Outcome { record: rec, metrics: mt, success: false, message, t_end: 0.0, steps: 0, interrupted: false });
     }
+    let (mut k_buf, mut next) = ([[0.0; NA]; 4], [0.0; NA]);
     let mut k = 0usize;
     loop {
         let t = k as f64 * dt;
@@ -386,7 +399,7 @@ pub fn simulate(sc: &Scenario, should_stop: &dyn Fn() -> bool) -> Result<Outcome
             message = format!("interrupted at t = {t} s");
             break;
         }
-        let next = lp.rk4(&a, &out.u, dt);
+        lp.rk4(&a, &out.u, dt, &mut k_buf, &mut next);
         let xn: &[f64; NX] = next[..NX].try_into().unwrap();
         if let Some(why) = lp.domain_violation(xn) {
             success = false;
