@@ -78,3 +78,42 @@ def test_plant_and_trim_are_deterministic():
     assert t1.state.tobytes() == t2.state.tobytes() and t1.inputs.tobytes() == t2.inputs.tobytes()
     p = fahv.Plant("parker2007")
     assert p.derivatives(t1.state, t1.inputs).tobytes() == p.derivatives(t1.state, t1.inputs).tobytes()
+
+
+_RUN_IN_CHILD = """
+import sys, numpy as np, fahv
+from fahv import _core
+from test_reliability_determinism import natives, ARRAYS
+outs = _core.simulate_many(natives() + [fahv.scenarios.case1().copy(duration=60.0, record_every=1).to_native()], 1)
+np.savez(sys.argv[1], path=_core.CPU_PATH, **{f"{i}_{k}": np.asarray(o[k]) for i, o in enumerate(outs) for k in ARRAYS},
+         **{f"{i}_m": np.array([o["metrics"][k] for k in sorted(o["metrics"])]) for i, o in enumerate(outs)})
+"""
+
+
+def test_baseline_and_vector_loops_give_the_same_bits(tmp_path):
+    """The x86-64-v3 step loop and the baseline one (FAHV_CPU=baseline) agree bit for bit,
+    so results do not depend on the machine's instruction set. Where the processor lacks
+    AVX2 both runs take the baseline loop and the test only checks repeatability."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    here = Path(__file__).resolve().parent
+    files = {}
+    for path in ("default", "baseline"):
+        env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(here), os.environ.get("PYTHONPATH", "")]))
+        if path == "baseline":
+            env["FAHV_CPU"] = "baseline"
+        else:
+            env.pop("FAHV_CPU", None)
+        out = tmp_path / f"{path}.npz"
+        subprocess.run([sys.executable, "-c", _RUN_IN_CHILD, str(out)], check=True, env=env, cwd=here)
+        files[path] = np.load(out)
+    a, b = files["default"], files["baseline"]
+    assert str(b["path"]) == "baseline"
+    assert str(a["path"]) == _core.CPU_PATH
+    assert sorted(a.files) == sorted(b.files)
+    for k in a.files:
+        if k != "path":
+            assert a[k].tobytes() == b[k].tobytes(), f"{k} differs between the {a['path']} and baseline loops"

@@ -5,6 +5,8 @@ import numpy as np
 import numpy.typing as npt
 
 __version__: str
+# The simulator's step loop in this process: "x86-64-v3" or "baseline" (FAHV_CPU=baseline forces it).
+CPU_PATH: str
 STATE_NAMES: list[str]
 INPUT_NAMES: list[str]
 CONTROLLERS: list[str]

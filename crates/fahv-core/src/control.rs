@@ -137,6 +137,7 @@ struct Errors {
     h: [f64; 4],
 }
 
+#[inline(always)]
 fn errors(m: &Measurement, io: &IoLinearization) -> Errors {
     let x = &m.x;
     Errors {
@@ -155,6 +156,7 @@ struct DesignLoop {
 }
 
 impl DesignLoop {
+    #[inline(always)]
     fn evaluate(&self, m: &Measurement) -> IoLinearization {
         let lift = match self.lift {
             LiftTreatment::Removed => ElevatorLift::Removed,
@@ -164,6 +166,7 @@ impl DesignLoop {
     }
 
     /// Solve B u = nu - f, apply limits, update the frozen deflection. Returns (u, B u).
+    #[inline(always)]
     fn inputs(&mut self, io: &IoLinearization, nu: [f64; 2], dt: f64) -> Result<([f64; 2], [f64; 2], bool)> {
         let [[a, b], [c, d]] = io.b;
         let det = a * d - b * c;
@@ -213,8 +216,31 @@ pub struct SmcController {
     saturate: bool,
 }
 
+/// One of the laws, dispatched by a match rather than a virtual call, so that the
+/// simulator's step loop compiles the law into itself (see `sim::simulate`).
+pub enum Law {
+    Hosm(HosmController),
+    Smc(SmcController),
+}
+
+impl Law {
+    #[inline(always)]
+    pub fn update(&mut self, m: &Measurement, dt: f64) -> Result<ControlOutput> {
+        match self {
+            Law::Hosm(c) => c.update(m, dt),
+            Law::Smc(c) => c.update(m, dt),
+        }
+    }
+}
+
+impl Controller for Law {
+    fn update(&mut self, m: &Measurement, dt: f64) -> Result<ControlOutput> {
+        Law::update(self, m, dt)
+    }
+}
+
 /// Build the configured law; `de0` seeds the frozen elevator deflection (the initial trim).
-pub fn build(cfg: &ControllerConfig, design: &Vehicle, de0: f64) -> Result<Box<dyn Controller>> {
+pub fn build(cfg: &ControllerConfig, design: &Vehicle, de0: f64) -> Result<Law> {
     let invalid = |f: &str, m: String| Error::Invalid { field: f.to_string(), message: m };
     for (k, l) in cfg.lambda.iter().enumerate() {
         if !(l.is_finite() && *l > 0.0) {
@@ -234,7 +260,7 @@ pub fn build(cfg: &ControllerConfig, design: &Vehicle, de0: f64) -> Result<Box<d
             if !(cfg.smdo.lipschitz > 0.0 && cfg.smdo.lambda.iter().all(|l| *l > 0.0)) {
                 return Err(invalid("controller.smdo", "L and lambda must be > 0".into()));
             }
-            Box::new(HosmController {
+            Law::Hosm(HosmController {
                 base,
                 lambda: cfg.lambda,
                 law_v,
@@ -252,7 +278,7 @@ pub fn build(cfg: &ControllerConfig, design: &Vehicle, de0: f64) -> Result<Box<d
             if g.lambda.iter().chain(&g.k).chain(&g.boundary).any(|x| !(x.is_finite() && *x > 0.0)) {
                 return Err(invalid("controller.smc", format!("lambda, k and boundary must be > 0, got {g:?}")));
             }
-            Box::new(SmcController {
+            Law::Smc(SmcController {
                 base,
                 lambda: g.lambda,
                 paper_lambda: cfg.lambda,
@@ -264,6 +290,7 @@ pub fn build(cfg: &ControllerConfig, design: &Vehicle, de0: f64) -> Result<Box<d
 }
 
 /// Paper chains z_1 = (s1, s1', s1''), z_2 = (s2, .., s2''') from the errors (eqs 5-6, 12).
+#[inline(always)]
 fn paper_chains(e: &Errors, int_e: [f64; 2], lambda: [f64; 2]) -> ([f64; 3], [f64; 4]) {
     let (lv, lh) = (lambda[0], lambda[1]);
     (
@@ -273,6 +300,7 @@ fn paper_chains(e: &Errors, int_e: [f64; 2], lambda: [f64; 2]) -> ([f64; 3], [f6
 }
 
 impl Controller for HosmController {
+    #[inline(always)]
     fn update(&mut self, m: &Measurement, dt: f64) -> Result<ControlOutput> {
         let io = self.base.evaluate(m);
         let e = errors(m, &io);
@@ -329,6 +357,7 @@ impl SmcController {
 }
 
 impl Controller for SmcController {
+    #[inline(always)]
     fn update(&mut self, m: &Measurement, dt: f64) -> Result<ControlOutput> {
         let io = self.base.evaluate(m);
         let e = errors(m, &io);

@@ -265,6 +265,7 @@ pub struct HongState {
 /// With d_k = [z_k]^beta_k - [w_k]^beta_k the level differences, the next level needs
 /// [w_(k+1)]^beta_(k+1) = -gains_k^beta_(k+1) [d_k]^(outer_k beta_(k+1)), and the control is
 /// the implicit solution of the top level (see [`TopSolve`]).
+#[inline(always)]
 pub fn implicit_controls<const N: usize>(laws: [&HongLaw; N], states: [&mut HongState; N], z: [&[f64]; N], dt: f64) -> [f64; N] {
     let mut states = states;
     let mut zb = [[0.0f64; 4]; N];

@@ -109,6 +109,7 @@ pub fn io_linearization_generic(v: &Vehicle, x: &[f64; ND], lift: ElevatorLift) 
 /// reuses qbar and the sines and cosines of order 0. The operations run in the same order
 /// as the generic jets' (the tests check the agreement).
 #[allow(unused_assignments)] // the last pass skips what the output does not need
+#[inline(always)]
 pub fn io_linearization(v: &Vehicle, x: &[f64; ND], lift: ElevatorLift) -> IoLinearization {
     use crate::num::series::{div, exp, mul, sin_cos};
     const N: usize = 5;

@@ -36,7 +36,7 @@ impl Prefilter {
     }
 
     /// Time derivative of the filter state under command `r`.
-    #[inline]
+    #[inline(always)]
     pub fn rate(&self, s: &FilterState, r: f64) -> FilterState {
         let (w2, c) = (self.omega * self.omega, 2.0 * self.zeta * self.omega);
         let a1 = w2 * (r - s[0]) - c * s[1];
@@ -47,7 +47,7 @@ impl Prefilter {
     }
 
     /// The reference y itself (the last stage's position), without its derivatives.
-    #[inline]
+    #[inline(always)]
     pub fn value(&self, s: &FilterState) -> f64 {
         match self.order {
             PrefilterOrder::Second => s[0],
@@ -56,7 +56,7 @@ impl Prefilter {
     }
 
     /// Reference and its derivatives (y, y', y'', y''', y'''') under command `r`.
-    #[inline]
+    #[inline(always)]
     pub fn output(&self, s: &FilterState, r: f64) -> [f64; 5] {
         let (w2, c) = (self.omega * self.omega, 2.0 * self.zeta * self.omega);
         // Each stage: y'' = w2 (input - y) - c y'; differentiate the relation repeatedly.

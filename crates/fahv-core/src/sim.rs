@@ -188,7 +188,7 @@ impl Loop<'_> {
     }
 
     /// The augmented state's rate at `a`, written into `out`.
-    #[inline]
+    #[inline(always)]
     fn rate(&self, a: &[f64; NA], u: &[f64; NU], out: &mut [f64; NA]) {
         let (x, fv, fh, _) = Self::split(a);
         let sc = self.sc;
@@ -205,7 +205,7 @@ impl Loop<'_> {
 
     /// One RK4 step from `a`, written into `next` (the buffers live in the caller's frame:
     /// arrays returned by value were copied at every stage).
-    #[inline]
+    #[inline(always)]
     fn rk4(&self, a: &[f64; NA], u: &[f64; NU], dt: f64, k: &mut [[f64; NA]; 4], next: &mut [f64; NA]) {
         let [k1, k2, k3, k4] = k;
         self.rate(a, u, k1);
@@ -284,7 +284,64 @@ fn validate(sc: &Scenario) -> Result<usize> {
 }
 
 /// Run one closed-loop simulation. `should_stop` is polled every few thousand steps (Ctrl-C).
+///
+/// On x86-64 processors with AVX2 and FMA (x86-64-v3) the step loop runs as compiled for
+/// them, else as compiled for the baseline; the two give the same bits (the compiler may
+/// not fuse or reorder floating-point operations, and both call the same libm), which
+/// `FAHV_CPU=baseline` lets a user check: it forces the baseline loop.
 pub fn simulate(sc: &Scenario, should_stop: &dyn Fn() -> bool) -> Result<Outcome> {
+    #[cfg(target_arch = "x86_64")]
+    if cpu::v3() {
+        // SAFETY: the processor has the features `simulate_v3` is compiled for.
+        return unsafe { simulate_v3(sc, should_stop) };
+    }
+    simulate_loop(sc, should_stop)
+}
+
+/// The step loop this process runs: "x86-64-v3" or "baseline".
+pub fn cpu_path() -> &'static str {
+    #[cfg(target_arch = "x86_64")]
+    if cpu::v3() {
+        return "x86-64-v3";
+    }
+    "baseline"
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx,avx2,bmi1,bmi2,fma,lzcnt,movbe,popcnt,f16c")]
+unsafe fn simulate_v3(sc: &Scenario, should_stop: &dyn Fn() -> bool) -> Result<Outcome> {
+    simulate_loop(sc, should_stop)
+}
+
+/// Which code the processor runs.
+#[cfg(target_arch = "x86_64")]
+pub mod cpu {
+    use std::sync::OnceLock;
+
+    /// True when the x86-64-v3 loop runs: the processor has its features and `FAHV_CPU` is
+    /// not `baseline`.
+    pub fn v3() -> bool {
+        static V3: OnceLock<bool> = OnceLock::new();
+        *V3.get_or_init(|| {
+            let has = ["avx", "avx2", "bmi1", "bmi2", "fma", "lzcnt", "movbe", "popcnt", "f16c"];
+            std::env::var("FAHV_CPU").map_or(true, |v| v != "baseline")
+                && has.iter().all(|f| match *f {
+                    "avx" => is_x86_feature_detected!("avx"),
+                    "avx2" => is_x86_feature_detected!("avx2"),
+                    "bmi1" => is_x86_feature_detected!("bmi1"),
+                    "bmi2" => is_x86_feature_detected!("bmi2"),
+                    "fma" => is_x86_feature_detected!("fma"),
+                    "lzcnt" => is_x86_feature_detected!("lzcnt"),
+                    "movbe" => is_x86_feature_detected!("movbe"),
+                    "popcnt" => is_x86_feature_detected!("popcnt"),
+                    _ => is_x86_feature_detected!("f16c"),
+                })
+        })
+    }
+}
+
+#[inline(always)]
+fn simulate_loop(sc: &Scenario, should_stop: &dyn Fn() -> bool) -> Result<Outcome> {
     let steps = validate(sc)?;
     let cfg = &sc.sim;
     let dt = cfg.dt;

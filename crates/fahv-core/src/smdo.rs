@@ -57,13 +57,13 @@ impl Smdo {
     }
 
     /// Disturbance estimate used by the control (zeta_1).
-    #[inline]
+    #[inline(always)]
     pub fn estimate(&self) -> f64 {
         self.z[1]
     }
 
     /// d/dt of the observer state for measured S, known drift A and applied input u~.
-    #[inline]
+    #[inline(always)]
     pub fn rate(&self, s: f64, a: f64, u: f64) -> [f64; 3] {
         let [k0, k1, k2] = self.k;
         let v0 = -k0 * spow(self.z[0] - s, 2.0 / 3.0) + self.z[1];
@@ -75,7 +75,7 @@ impl Smdo {
     }
 
     /// Explicit Euler over one interval of length `dt` from S, A and u~ at its start.
-    #[inline]
+    #[inline(always)]
     pub fn step(&mut self, s: f64, a: f64, u: f64, dt: f64) {
         let r = self.rate(s, a, u);
         for i in 0..3 {
@@ -85,7 +85,7 @@ impl Smdo {
 
     /// A new sample S arrived, `dt` after the previous one. The implicit method closes the
     /// interval that just ended with it, so that the estimate used next includes it.
-    #[inline]
+    #[inline(always)]
     pub fn sample(&mut self, s: f64, dt: f64) {
         if let Some((a, u)) = self.held.take() {
             self.step_implicit(s, a, u, dt);
@@ -97,7 +97,7 @@ impl Smdo {
     /// must compare the prediction with the S that these inputs produced, not with the S
     /// that preceded them (that would put u~_k - u~_(k-1) into the estimate, a loop with a
     /// pole near -1.6 through the control).
-    #[inline]
+    #[inline(always)]
     pub fn hold(&mut self, s: f64, a: f64, u: f64, dt: f64) {
         match self.method {
             Discretization::Explicit => self.step(s, a, u, dt),
@@ -116,6 +116,7 @@ impl Smdo {
     /// whose left side is strictly increasing: sigma = 0 when |r| <= dt^3 c2 (the sign then
     /// takes the value r / (dt^3 c2) in [-1, 1]); otherwise y = |sigma|^(1/3) is the positive
     /// root of y^3 + dt c0 y^2 + dt^2 c1 y = |r| - dt^3 c2.
+    #[inline(always)]
     pub fn step_implicit(&mut self, s: f64, a: f64, u: f64, dt: f64) {
         let [k0, k1, k2] = self.k;
         let (c0, c1, c2) = (k0, k1 * k0.sqrt(), k2);
@@ -137,6 +138,7 @@ impl Smdo {
 /// The positive root of y^3 + a y^2 + b y = c for a, b >= 0, c > 0, by Newton's method from
 /// above: each term alone bounds y, and the cubic is convex on y > 0, so the iterates
 /// decrease monotonically to the root; it stops when they stop decreasing.
+#[inline(always)]
 fn positive_cubic_root(a: f64, b: f64, c: f64) -> f64 {
     let mut y = c.cbrt();
     if a > 0.0 {

@@ -569,6 +569,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("CONTROLLERS", ControllerKind::NAMES.to_vec())?;
     m.add("METRIC_NAMES", Metrics::NAMES.to_vec())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("CPU_PATH", fahv_core::sim::cpu_path())?;
     for f in [
         wrap_pyfunction!(derivatives, m)?,
         wrap_pyfunction!(forces, m)?,
