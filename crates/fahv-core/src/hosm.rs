@@ -177,6 +177,21 @@ impl HongLaw {
         (-self.gains[k] * out, self.ln_gains[k] + ln_out, zb, wb)
     }
 
+    /// The explicit control, [z_r]^beta and [w_r]^beta of the top level by the exact chain
+    /// with its rescaled levels: for chain states whose powers overflow.
+    #[cold]
+    #[inline(never)]
+    fn exact_top_inputs(&self, z: &[f64]) -> (f64, f64, f64) {
+        let top = self.r - 1;
+        let mut prev = (0.0f64, f64::NEG_INFINITY);
+        for k in 0..top {
+            let (wk, ln_wk, _, _) = self.level(k, z[k], prev);
+            prev = (wk, ln_wk);
+        }
+        let (explicit, _, zb, c) = self.level(top, z[top], prev);
+        (explicit, zb, c)
+    }
+
     #[inline]
     pub fn control(&self, z: &[f64]) -> f64 {
         self.virtual_controls(z)[self.r - 1]
@@ -267,7 +282,6 @@ pub struct HongState {
 /// the implicit solution of the top level (see [`TopSolve`]).
 #[inline(always)]
 pub fn implicit_controls<const N: usize>(laws: [&HongLaw; N], states: [&mut HongState; N], z: [&[f64]; N], dt: f64) -> [f64; N] {
-    let mut states = states;
     let mut zb = [[0.0f64; 4]; N];
     for j in 0..N {
         let law = laws[j];
@@ -287,11 +301,13 @@ pub fn implicit_controls<const N: usize>(laws: [&HongLaw; N], states: [&mut Hong
             }
         }
     }
-    let mut top: [TopSolve; N] = std::array::from_fn(|j| {
-        let (law, z, top) = (laws[j], z[j], laws[j].r - 1);
-        let (mut zbt, mut c) = (zb[j][top], wb[j]);
-        let (d, e) = (zbt - c, law.outer[top]);
-        let mut explicit = -law.gains[top]
+    // (Arrays are filled by loops: `array::from_fn` was left out of line, in baseline code.)
+    let mut top: [Option<TopSolve>; N] = [const { None }; N];
+    for j in 0..N {
+        let (law, z, top_k) = (laws[j], z[j], laws[j].r - 1);
+        let (mut zbt, mut c) = (zb[j][top_k], wb[j]);
+        let (d, e) = (zbt - c, law.outer[top_k]);
+        let mut explicit = -law.gains[top_k]
             * if e == 1.0 {
                 d
             } else if e == 0.5 {
@@ -299,20 +315,14 @@ pub fn implicit_controls<const N: usize>(laws: [&HongLaw; N], states: [&mut Hong
             } else {
                 states[j].outer.get(d, &law.top_outer, |x| spow_exact(x, e))
             };
-        if !(explicit.is_finite() && c.is_finite() && zbt.is_finite()) && z[..=top].iter().all(|v| !v.is_nan()) {
-            // Powers overflowed (huge chain states): the exact chain with its rescaled levels.
-            let mut prev = (0.0f64, f64::NEG_INFINITY);
-            for k in 0..top {
-                let (wk, ln_wk, _, _) = law.level(k, z[k], prev);
-                prev = (wk, ln_wk);
-            }
-            (explicit, _, zbt, c) = law.level(top, z[top], prev);
+        if !(explicit.is_finite() && c.is_finite() && zbt.is_finite()) && z[..=top_k].iter().all(|v| !v.is_nan()) {
+            (explicit, zbt, c) = law.exact_top_inputs(z);
         }
-        TopSolve::new(law, states[j].top, states[j].roots, z[top], explicit, zbt, c, dt)
-    });
+        top[j] = Some(TopSolve::new(law, states[j].top, states[j].roots, z[top_k], explicit, zbt, c, dt));
+    }
     for _ in 0..60 {
         let mut all_done = true;
-        for t in top.iter_mut() {
+        for t in top.iter_mut().flatten() {
             if !t.done {
                 t.done = t.step();
                 all_done &= t.done;
@@ -322,12 +332,15 @@ pub fn implicit_controls<const N: usize>(laws: [&HongLaw; N], states: [&mut Hong
             break;
         }
     }
-    for j in 0..N {
-        let t = &top[j];
-        states[j].top = t.cache;
-        states[j].roots = if t.trivial { [0.0; 2] } else { [t.u, states[j].roots[0]] };
+    let mut w = [0.0; N];
+    for (j, t) in top.iter().enumerate() {
+        if let Some(t) = t {
+            states[j].top = t.cache;
+            states[j].roots = if t.trivial { [0.0; 2] } else { [t.u, states[j].roots[0]] };
+            w[j] = t.value();
+        }
     }
-    std::array::from_fn(|j| top[j].value())
+    w
 }
 
 /// The top level's implicit equation of one law and the state of its safeguarded Halley
