@@ -87,6 +87,7 @@ impl Record {
         }
     }
 
+    #[inline(always)]
     fn push(&mut self, t: f64, x: &[f64; NX], m: &Measurement, out: &crate::control::ControlOutput) {
         self.time.push(t);
         let put = |rows: &mut Vec<Vec<f64>>, vals: &[f64]| {
@@ -226,7 +227,22 @@ impl Loop<'_> {
         }
     }
 
+    /// Whether the state is inside the model's domain (finite, V, h and alpha in range).
+    #[inline(always)]
+    fn in_domain(&self, x: &[f64; NX]) -> bool {
+        let e = &self.sc.truth.envelope;
+        let (v, h, a) = (x[ix::V], x[ix::H], x[ix::ALPHA]);
+        x.iter().all(|v| v.is_finite())
+            && v > e.v_min
+            && v < e.v_max
+            && h > e.h_min
+            && h < e.h_max
+            && a > e.alpha_min
+            && a < e.alpha_max
+    }
+
     /// Why the state is outside the model's domain, if it is.
+    #[cold]
     fn domain_violation(&self, x: &[f64; NX]) -> Option<String> {
         let e = &self.sc.truth.envelope;
         if let Some(i) = x.iter().position(|v| !v.is_finite()) {
@@ -458,7 +474,7 @@ fn simulate_loop(sc: &Scenario, should_stop: &dyn Fn() -> bool) -> Result<Outcom
         }
         lp.rk4(&a, &out.u, dt, &mut k_buf, &mut next);
         let xn: &[f64; NX] = next[..NX].try_into().unwrap();
-        if let Some(why) = lp.domain_violation(xn) {
+        if let Some(why) = if lp.in_domain(xn) { None } else { lp.domain_violation(xn) } {
             success = false;
             message = format!("left the model's domain at t = {:.3} s: {why}", t + dt);
             // Keep the last good sample in the record.
