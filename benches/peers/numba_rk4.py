@@ -99,6 +99,7 @@ def build(s: Setup):
         zv, zh = np.empty(3), np.empty(4)
         obs_v, obs_h = np.zeros(3), np.zeros(3)
         held = np.zeros(4)  # (A, u~) of each channel, held over the current interval
+        roots_v, roots_h = np.zeros(2), np.zeros(2)  # last two top-level roots of each law
         de_f = de0
         j = 0
         for k in range(steps + 1):
@@ -121,8 +122,8 @@ def build(s: Setup):
             else:
                 obs_v[0], obs_v[1], obs_v[2] = smdo_implicit(obs_v[0], obs_v[1], obs_v[2], zv[2], held[0], held[1], dt, c0, c1, c2)
                 obs_h[0], obs_h[1], obs_h[2] = smdo_implicit(obs_h[0], obs_h[1], obs_h[2], zh[3], held[2], held[3], dt, c0, c1, c2)
-            nu0 = hong_implicit(zv, gains_v, beta_v, outer_v, dt) - obs_v[1] - ar_v
-            nu1 = hong_implicit(zh, gains_h, beta_h, outer_h, dt) - obs_h[1] - ar_h
+            nu0 = hong_implicit(zv, gains_v, beta_v, outer_v, dt, roots_v) - obs_v[1] - ar_v
+            nu1 = hong_implicit(zh, gains_h, beta_h, outer_h, dt, roots_h) - obs_h[1] - ar_h
             det = b11 * b22 - b12 * b21
             r0, r1 = nu0 - fV, nu1 - fh
             u0 = (b22 * r0 - b12 * r1) / det

@@ -15,9 +15,10 @@ class Hong:
     def __init__(self, gains, p):
         self.gains = list(gains)
         self.beta, self.outer = hong_exponents(len(gains), p)
+        self.roots = [0.0, 0.0]
 
     def control(self, z, dt):
-        return hong_implicit(z, self.gains, self.beta, self.outer, dt)
+        return hong_implicit(z, self.gains, self.beta, self.outer, dt, self.roots)
 
 
 class Smdo:

@@ -139,10 +139,12 @@ def spow(x, k):
 
 
 @register_jitable
-def hong_implicit(z, gains, beta, outer, dt):
+def hong_implicit(z, gains, beta, outer, dt, roots):
     """Hong's law with its top level implicit: w = -l [[z_r + dt w]^b - [w_(r-1)]^b]^e,
-    solved for u = -w / l with the same iteration as fahv's (linearly implicit start,
-    Halley steps, stop at the rounding floor or after a step below 1e-6 |u|)."""
+    solved for u = -w / l with the same iteration as fahv's (linearly implicit start, or
+    the linear extrapolation of the last two roots when it lies in the bracket; Halley
+    steps; stop at the rounding floor or after a step below 1e-6 |u|). `roots` (two
+    floats, 0 where there is none) carries the last two roots from sample to sample."""
     prev = 0.0
     r = len(gains)
     for k in range(r - 1):
@@ -154,10 +156,14 @@ def hong_implicit(z, gains, beta, outer, dt):
     d = zb - c
     ue = spow(d, e)  # the explicit value brackets the root with 0
     if ue == 0.0:
+        roots[0], roots[1] = 0.0, 0.0
         return 0.0
     lo, hi = min(0.0, ue), max(0.0, ue)
     kt = dt * l / zr
     u = ue / (1.0 + e * (ue / d) * zb * b * kt)
+    predicted = 2.0 * roots[0] - roots[1]
+    if roots[1] != 0.0 and lo < predicted < hi:
+        u = predicted
     for _ in range(60):
         x = zr - dt * l * u
         pu, px = spow(u, 1.0 / e), spow(x, b)
@@ -182,6 +188,7 @@ def hong_implicit(z, gains, beta, outer, dt):
         u = new if (lo < new < hi) else 0.5 * (lo + hi)
         if lo == hi:
             break
+    roots[1], roots[0] = roots[0], u
     return -l * u
 
 
