@@ -69,6 +69,7 @@ def machine() -> dict:
         "affinity_cpus": len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else None,
         "platform": platform.platform(),
         "load_average_at_start": os.getloadavg() if hasattr(os, "getloadavg") else None,
+        "fahv_cpu_path": fahv._core.CPU_PATH,
     }
 
 
@@ -278,6 +279,9 @@ def render(r: dict) -> str:
     L.append("## Machine\n")
     L.append(f"- CPU: {m['cpu']}, {m['logical_cpus']} logical CPUs ({m.get('affinity_cpus')} available to this process)")
     L.append(f"- {m['platform']}")
+    if m.get("fahv_cpu_path"):
+        L.append(f"- fahv's step loop: {m['fahv_cpu_path']} (chosen at run time; `FAHV_CPU=baseline` forces the baseline loop, "
+                 "which gives the same bits: tests/test_reliability_determinism.py)")
     L.append(f"- Python {v['python']}, NumPy {v['numpy']}, Numba {v['numba']}, SciPy {v['scipy']}, SymPy {v['sympy']}, fahv {v['fahv']}, {v['rustc']}")
     L.append(f"- Load average (1, 5, 15 min) at start: {fmt_la(la0)}; at end: {fmt_la(la1)}. The machine is shared: "
              "times are process CPU times (min over repeats), which other jobs inflate less than wall times.\n")
@@ -356,38 +360,43 @@ def render(r: dict) -> str:
 
 NOTES = """See the instruction counts above (and `callgrind_annotate` on the files `benches/instructions.py`
 leaves in `target/callgrind/`; `perf record -e cpu-clock` works on this VM for time profiles).
-What was optimised, and what limits fahv now:
+What was optimised, in the order it paid:
 
+- The step loop is compiled twice, for the x86-64 baseline and for x86-64-v3 (AVX2, BMI2),
+  and picked at run time as NumPy and polars do; Case 1 takes 15 % less time in the v3 loop.
+  The compiler may not fuse or reorder floating-point operations, and both loops call the
+  same libm, so the two give the same bits (tested on a 60-s Case 1 and three short runs).
+  For this the laws are dispatched by a `match` instead of a virtual call, and the hot
+  functions are inlined into the loop: an out-of-line `array::from_fn` in the implicit law
+  had stayed baseline code and cost 6 %.
+- `hosm.rs`: Hong's law is a chain of powers, each waiting for the one before (about 30
+  exp and ln calls per sample for the two laws, 40 % of the time). Three changes:
+  (1) the two laws are evaluated together, level by level and Halley step by Halley step,
+  so that their independent chains overlap; (2) every power follows from the last point
+  where it was taken exactly, by a 12-term binomial series, while its argument stays
+  within 5 % of that point (`HongState`; the chain states move by about 1e-4 per sample);
+  about 1.8 exp-ln pairs per sample remain, taken where an argument jumps; the series
+  always starts from an exact power, so its error (a few ulps) does not accumulate;
+  (3) the top level's Halley iteration starts from the linear extrapolation of the last
+  two roots when that lies in the bracket (1.9 evaluations per law and sample instead
+  of 2.1 and 2.7). The peers run the same start (same iteration); their powers are plain
+  `**`.
+- `plant.rs`: the groups of terms a vehicle does not have are skipped (parker2007 has no
+  elastic coupling, modal forcing or canard: its N, eta and canard coefficients are 0),
+  found once per run; skipping a zero term gives the same bits (tested). 8 % of Case 1.
 - `iolin.rs`: one incremental Taylor pass instead of four generic `Jet<4>` passes plus a
-  dual-number force evaluation (5,560 -> about 900 instructions per call), bitwise equal to
-  the generic route (kept as `io_linearization_generic` and tested against it).
-- `hosm.rs`: powers as exp(k ln|x|), each level's logarithm serving the next level.
-- The implicit top level of Hong's law (docs/paper-deviations.md D22) is a scalar root
-  per law and sample. It starts at the linearly implicit value (within O(s^2) of the root),
-  takes Halley steps, and stops at the rounding floor of its equation or after a step below
-  1e-6 |u|: 2 to 3 evaluations. Where the step is small the top power comes from a binomial
-  series in a cancellation-free form of the equation, so those evaluations need no exp/log.
-  A first version (plain Newton from the explicit value, stopping on an exact zero) took 13
-  iterations on average and up to 55, because near the root the sign of its residual is
-  rounding noise.
+  dual-number force evaluation (5,560 -> about 900 instructions per call).
 - The density exp and the sin/cos of alpha and gamma come from short series on their
-  envelope ranges (within an ulp of libm, tested), libm outside. Their polynomials use
-  Estrin's scheme: the density is on the critical path of every plant evaluation, and the
-  seventeen dependent multiply-adds of Horner's scheme cost more time than the libm call,
-  although fewer instructions. Case 1 went from 0.30 to 0.25 s CPU with Estrin for it and
-  for the binomial series.
-- The peers run the same closed loop and the same iterations (start, Halley, stopping
-  rules), written plainly (general `**`, no series). With the peers' first, naive implicit
-  solve (the 13-iteration Newton above) the Numba peer took 0.53 s and fahv looked 2.1x
-  faster; that comparison measured iteration counts, not implementations, and is not the
-  one reported.
-- What is left (perf, Case 1): the plant right-hand side (`Loop::rate`, four evaluations
-  per step) about 26 %, Hong's two laws with their libm `exp`/`log` about 40 %,
-  `io_linearization` 11 %, the step loop and metrics 8 %. The Numba peer has its vehicle
-  coefficients as compile-time constants (many are zero for this rigid vehicle) and is
-  compiled for the host CPU; fahv reads every coefficient from a runtime `Vehicle` so that
-  one build serves every vehicle file and uncertainty draw. Building fahv for x86-64-v3
-  cut its instruction count by 10 % but not its time.
+  envelope ranges (within an ulp of libm, tested), evaluated by Estrin's scheme.
+- Tried and dropped (measured slower or no faster): inline exp/ln without tables (twice
+  libm's latency without FMA), batched two-lane exp/ln (10 % faster than libm, too little),
+  reusing the first RK4 stage's exp and sin_cos in the later stages, six-term series for
+  small arguments (the branch costs more), a 0.02 or 0.1 series radius, quadratic
+  extrapolation of the roots, AVX-512 for the loop, reciprocals of the constants.
+- What is left (perf, Case 1, v3 loop): the two laws about 30 %, the plant's four
+  evaluations about 25 %, the series exp/sin_cos and Taylor products 18 %, libm 8 %
+  (the exact powers), `io_linearization` 5 %, the step loop and metrics 9 %; no single
+  line above 5 %.
 - Monte-Carlo scaling on this 2-core machine depends on what the other users run at the same
   time: the same measurement gave 1.96x and 1.03x in two runs an hour apart.
 """

@@ -12,6 +12,7 @@ benches/results/instructions.json and leaves the callgrind files in target/callg
 from __future__ import annotations
 
 import json
+import os
 import re
 import shutil
 import subprocess
@@ -29,9 +30,12 @@ OPS = {
 }
 
 
-def count(exe: Path, op: str, n: int, out: Path) -> int:
+def count(exe: Path, op: str, n: int, out: Path, cpu: str = "baseline") -> int:
+    """Instructions of `ops op n`; `cpu` is FAHV_CPU for the step loop (the baseline loop by
+    default, so that the counts do not depend on the host's instruction set)."""
+    env = dict(os.environ, FAHV_CPU=cpu)
     p = subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", str(exe), op, str(n)],
-                       capture_output=True, text=True, check=True)
+                       capture_output=True, text=True, check=True, env=env)
     m = re.search(r"Collected\s*:\s*(\d+)", p.stderr)
     if not m:
         raise RuntimeError(p.stderr[-2000:])
@@ -76,9 +80,15 @@ def main() -> None:
         "300-s run (300000 steps)": heap_calls(outdir / "case1.1.out") - heap_calls(outdir / "case1.0.out"),
     }
     print("heap allocations per run:", allocs)
+    # The x86-64-v3 step loop, where valgrind's processor has its features ("auto" is not
+    # "baseline", so fahv picks the loop itself).
+    v3 = (count(exe, "case1", 1, outdir / "case1.v3.out", cpu="auto") - count(exe, "case1", 0, outdir / "case1.v3.0.out", cpu="auto"))
+    per_op["Case 1, 300 s at 1 ms (whole run), x86-64-v3 loop if available"] = v3
+    print(f"Case 1 with the loop fahv picks under valgrind: {v3:,.0f} instructions")
     rustc = subprocess.run(["rustc", "--version"], capture_output=True, text=True).stdout.strip()
     res = {"tool": "valgrind --tool=callgrind (Ir)", "binary": "crates/fahv-core/examples/ops.rs, release profile",
-           "rustc": rustc, "note": "The closed-loop step includes the controller update, four plant evaluations and the metrics.",
+           "rustc": rustc, "note": "Counted with FAHV_CPU=baseline (the loop every x86-64 processor runs) but for the last row. "
+           "The closed-loop step includes the controller update, four plant evaluations and the metrics.",
            "per_op": per_op, "heap_allocations_per_run": allocs}
     path = ROOT / "benches" / "results" / "instructions.json"
     path.write_text(json.dumps(res, indent=2) + "\n")
