@@ -218,6 +218,7 @@ pub struct SmcController {
 
 /// One of the laws, dispatched by a match rather than a virtual call, so that the
 /// simulator's step loop compiles the law into itself (see `sim::simulate`).
+#[allow(clippy::large_enum_variant)] // one per run; a box would add a pointer chase per step
 pub enum Law {
     Hosm(HosmController),
     Smc(SmcController),
