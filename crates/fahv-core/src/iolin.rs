@@ -357,13 +357,7 @@ mod tests {
     #[test]
     fn fast_path_matches_the_generic_jets() {
         let derived = Vehicle::from_toml_str(include_str!("../../../python/fahv/vehicles/fahv-derived.toml"), "fahv-derived.toml").unwrap();
-        let mut seed = 0x2545f4914f6cdd1du64;
-        let mut unif = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut unif = crate::test_rng::uniform_pm1(0x2545f4914f6cdd1d);
         let mut worst = 0.0f64;
         for v in [Vehicle::parker2007(), derived] {
             for _ in 0..200 {

@@ -16,6 +16,9 @@ pub mod plant;
 pub mod trim;
 pub mod vehicle;
 
+#[cfg(test)]
+mod test_rng;
+
 pub use error::{Error, Result};
 pub use plant::{Uncertainty, INPUT_NAMES, NU, NX, STATE_NAMES};
 pub use vehicle::Vehicle;

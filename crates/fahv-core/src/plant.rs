@@ -300,13 +300,7 @@ mod tests {
         let v = Vehicle::parker2007();
         assert_eq!(Coupling::of(&v), Coupling { elastic: false, modal: false, canard: false });
         let full = Coupling { elastic: true, modal: true, canard: true };
-        let mut seed = 0x2545f4914f6cdd1du64;
-        let mut unif = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut unif = crate::test_rng::uniform_pm1(0x2545f4914f6cdd1d);
         for _ in 0..1000 {
             let mut x = [0.0; NX];
             x[..7].copy_from_slice(&[7700.0 + 500.0 * unif(), 0.03 * unif(), 0.03 + 0.05 * unif(), 0.02 * unif(), 85000.0 + 5000.0 * unif(), 0.3 + 0.2 * unif(), 0.1 * unif()]);
