@@ -213,9 +213,9 @@ impl HongLaw {
 /// tau = 1 - x / base, by the binomial series (within a few ulps: tested).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 struct PowerNear {
-    base: f64,
     /// 1 / base, or 0 while there is no base (tau is then 1 and the power is exact).
     inv_base: f64,
+    /// [base]^c.
     pow: f64,
 }
 
@@ -229,7 +229,7 @@ impl PowerNear {
         } else {
             let p = exact(x);
             if series.valid && x != 0.0 && x.is_finite() && p != 0.0 && p.is_finite() {
-                *self = PowerNear { base: x, inv_base: 1.0 / x, pow: p };
+                *self = PowerNear { inv_base: 1.0 / x, pow: p };
             }
             p
         }
@@ -390,14 +390,14 @@ impl<'a> TopSolve<'a> {
         let lin = 1.0 + e * (u_e / d_e) * zb * b * k_t;
         let mut u = if lin.is_finite() && lin >= 1.0 { u_e / lin } else { u_e };
         // Where the root moves smoothly from sample to sample, its linear extrapolation from
-        // the last two is within about 1e-8 of it, and one Halley step is final.
+        // the last two is often within 1e-6 of it, and then one Halley step is final.
         let predicted = 2.0 * roots[0] - roots[1];
         if roots[1] != 0.0 && predicted > lo && predicted < hi {
             u = predicted;
         }
         let trivial = u_e == 0.0 || !(u_e.is_finite() && c.is_finite() && zb.is_finite() && dt > 0.0);
         let near_explicit = if !trivial && d_e.is_finite() && law.top_inv_outer.valid {
-            PowerNear { base: u_e, inv_base: 1.0 / u_e, pow: d_e }
+            PowerNear { inv_base: 1.0 / u_e, pow: d_e }
         } else {
             PowerNear::default()
         };
@@ -674,6 +674,77 @@ mod tests {
             }
         }
         assert!(!Binomial::new(40.0).valid);
+    }
+
+    /// A power from its base by the series agrees with powf to a few ulps over the whole
+    /// radius, for the law's exponents.
+    #[test]
+    fn powers_near_a_base_match_powf() {
+        for c in [0.9, 10.0 / 9.0, 11.0 / 8.0, 12.0 / 7.0, 7.0 / 11.0, 11.0 / 7.0, 1.1] {
+            let series = Binomial::new(c);
+            assert!(series.valid);
+            for base in [3.7e-9, -0.42, 1.0, 2.5e4] {
+                let mut near = PowerNear::default();
+                let exact = |x: f64| spow_exact(x, c);
+                assert_eq!(near.get(base, &series, exact), spow_exact(base, c)); // the first is exact
+                for i in -99..=99 {
+                    let x = base * (1.0 + i as f64 * (SERIES_T / 100.0));
+                    let (got, want) = (near.get(x, &series, exact), x.abs().powf(c).copysign(x));
+                    // The base itself is exp(c ln|x|), whose error grows with |c ln|x||.
+                    let tol = (4.0 + (c * x.abs().ln()).abs()) * f64::EPSILON * want.abs();
+                    assert!((got - want).abs() <= tol, "c={c} x={x}: {got} vs {want}");
+                }
+                // Past the radius the power is exact again and becomes the new base.
+                let far = base * (1.0 + 2.0 * SERIES_T);
+                assert_eq!(near.get(far, &series, exact), spow_exact(far, c));
+                assert_eq!(near.inv_base, 1.0 / far);
+            }
+        }
+    }
+
+    /// Along a slowly moving chain (as in a run), the law with its memory of exact powers and
+    /// roots solves the top level's equation to the same rounding floor as a fresh
+    /// evaluation, and its controls differ from the fresh ones only where that floor leaves
+    /// the root undetermined; nothing accumulates over the 20 000 samples.
+    #[test]
+    fn the_law_with_memory_solves_the_same_equation() {
+        let laws = [HongLaw::new(&[0.5, 0.5, 5.0], -0.1).unwrap(), HongLaw::new(&[0.2, 0.3, 0.5, 7.0], -0.1).unwrap()];
+        let mut states = [HongState::default(); 2];
+        let (mut worst_res, mut worst_fresh, mut worst_rel, mut typical) = (0.0f64, 0.0f64, 0.0f64, Vec::new());
+        for n in 0..20_000 {
+            let t = n as f64 * 1e-3;
+            // Decaying oscillations with sign changes, and noise at the 1e-9 level.
+            let wiggle = 1e-9 * ((n * 7919 % 1000) as f64 / 500.0 - 1.0);
+            let z = |k: usize| 0.3 * (-(0.2 + 0.1 * k as f64) * t).exp() * (1.3 * t + k as f64).cos() + wiggle;
+            let (zv, zh) = ([z(0), z(1), z(2), 0.0], [z(3), z(4), z(5), z(6)]);
+            let [sv, sh] = &mut states;
+            let w = implicit_controls([&laws[0], &laws[1]], [sv, sh], [&zv[..3], &zh[..]], 1e-3);
+            for (i, (law, z)) in laws.iter().zip([&zv[..3], &zh[..]]).enumerate() {
+                let top = law.r - 1;
+                let (b, e, g) = (law.beta[top], law.outer[top], law.gains[top]);
+                let c = if top == 0 { 0.0 } else { spow(law.virtual_controls(z)[top - 1], b) };
+                let residual = |w: f64| {
+                    let xb = spow(z[top] + 1e-3 * w, b);
+                    (spow(-w / g, 1.0 / e) - (xb - c)).abs() / (xb.abs() + c.abs())
+                };
+                let fresh = law.control_implicit(z, 1e-3);
+                worst_res = worst_res.max(residual(w[i]));
+                worst_fresh = worst_fresh.max(residual(fresh));
+                let rel = (w[i] - fresh).abs() / fresh.abs().max(1e-300);
+                worst_rel = worst_rel.max(rel);
+                typical.push(rel);
+            }
+        }
+        let (early, late) = (typical[..4000].iter().fold(0.0f64, |m, x| m.max(*x)), typical[typical.len() - 4000..].iter().fold(0.0f64, |m, x| m.max(*x)));
+        typical.sort_by(f64::total_cmp);
+        let (median, p99) = (typical[typical.len() / 2], typical[typical.len() * 99 / 100]);
+        // The residual is taken against c from the explicit chain, so it also carries that
+        // chain's conditioning (level differences that nearly cancel): fresh evaluations
+        // show the same size.
+        assert!(worst_res <= 2.0 * worst_fresh + 1e-15, "residual {worst_res:e} against {worst_fresh:e} for fresh evaluations");
+        assert!(median <= 4.0 * f64::EPSILON && p99 <= 64.0 * f64::EPSILON, "median {median:e}, 99 % {p99:e}");
+        assert!(late <= 10.0 * early.max(1e-15), "the difference grows: {early:e} in the first 2 s, {late:e} in the last 2 s");
+        eprintln!("law with memory: residual <= {worst_res:e} (fresh: {worst_fresh:e}); vs fresh: median {median:e}, 99 % {p99:e}, largest {worst_rel:e}; first 2 s {early:e}, last 2 s {late:e}");
     }
 
     /// Chain states whose powers overflow take the rescaled route in the implicit law too.
