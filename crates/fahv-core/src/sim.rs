@@ -339,19 +339,17 @@ pub mod cpu {
     pub fn v3() -> bool {
         static V3: OnceLock<bool> = OnceLock::new();
         *V3.get_or_init(|| {
-            let has = ["avx", "avx2", "bmi1", "bmi2", "fma", "lzcnt", "movbe", "popcnt", "f16c"];
+            // The features `simulate_v3` is compiled for.
             std::env::var("FAHV_CPU").map_or(true, |v| v != "baseline")
-                && has.iter().all(|f| match *f {
-                    "avx" => is_x86_feature_detected!("avx"),
-                    "avx2" => is_x86_feature_detected!("avx2"),
-                    "bmi1" => is_x86_feature_detected!("bmi1"),
-                    "bmi2" => is_x86_feature_detected!("bmi2"),
-                    "fma" => is_x86_feature_detected!("fma"),
-                    "lzcnt" => is_x86_feature_detected!("lzcnt"),
-                    "movbe" => is_x86_feature_detected!("movbe"),
-                    "popcnt" => is_x86_feature_detected!("popcnt"),
-                    _ => is_x86_feature_detected!("f16c"),
-                })
+                && is_x86_feature_detected!("avx")
+                && is_x86_feature_detected!("avx2")
+                && is_x86_feature_detected!("bmi1")
+                && is_x86_feature_detected!("bmi2")
+                && is_x86_feature_detected!("fma")
+                && is_x86_feature_detected!("lzcnt")
+                && is_x86_feature_detected!("movbe")
+                && is_x86_feature_detected!("popcnt")
+                && is_x86_feature_detected!("f16c")
         })
     }
 }
