@@ -308,10 +308,8 @@ pub fn implicit_controls<const N: usize>(laws: [&HongLaw; N], states: [&mut Hong
         let (mut zbt, mut c) = (zb[j][top_k], wb[j]);
         let (d, e) = (zbt - c, law.outer[top_k]);
         let mut explicit = -law.gains[top_k]
-            * if e == 1.0 {
-                d
-            } else if e == 0.5 {
-                d.abs().sqrt().copysign(d)
+            * if e == 1.0 || e == 0.5 {
+                spow_outer(d, e)
             } else {
                 states[j].outer.get(d, &law.top_outer, |x| spow_exact(x, e))
             };
@@ -489,8 +487,8 @@ fn pow_slope(x: f64, p: f64) -> (f64, f64) {
     } else if x == 0.0 {
         (0.0, 0.0)
     } else {
-        let v = (p * x.abs().ln()).exp();
-        (v.copysign(x), p * v / x.abs())
+        let v = spow_exact(x, p);
+        (v, p * v.abs() / x.abs())
     }
 }
 

@@ -8,7 +8,7 @@
 //! matrix B has short closed forms because phi_c enters only phi'' and delta_e only Q'.
 
 use crate::num::{Dual, Jet, Scalar};
-use crate::plant::{actuator_accel, forces, ix, rigid_rates, Surfaces, Uncertainty, NX};
+use crate::plant::{actuator_accel, forces, ix, rigid_rates, Coupling, Surfaces, Uncertainty, NX};
 use crate::vehicle::Vehicle;
 
 /// Dimension of the design model's state.
@@ -58,7 +58,7 @@ pub fn design_state(x: &[f64; NX]) -> [f64; ND] {
 #[inline(always)]
 pub fn design_rhs<T: Scalar>(v: &Vehicle, x: &[T; ND], u: [f64; 2], lift: ElevatorLift) -> [T; ND] {
     let z = T::cst(0.0);
-    let f = forces(v, x[0], x[4], x[2], x[5], lift.surfaces(T::cst(u[1])), [z; 3], &Uncertainty::default());
+    let f = forces(v, Coupling::of(v), x[0], x[4], x[2], x[5], lift.surfaces(T::cst(u[1])), [z; 3], &Uncertainty::default());
     let r = rigid_rates(v, x[0], x[1], x[2], x[3], &f);
     [r[0], r[1], r[2], r[3], r[4], x[6], actuator_accel(v, x[5], x[6], T::cst(u[0]))]
 }
@@ -239,7 +239,7 @@ fn decoupling_from(v: &Vehicle, x: &[f64; ND], qbar: f64, sca: [f64; 2], scg: [f
 pub fn decoupling_matrix(v: &Vehicle, x: &[f64; ND], lift: ElevatorLift) -> [[f64; 2]; 2] {
     let (alpha, phi) = (Dual::<2>::var(x[2], 0), Dual::<2>::var(x[5], 1));
     let z = Dual::cst(0.0);
-    let f = forces(v, Dual::cst(x[0]), Dual::cst(x[4]), alpha, phi, lift.surfaces(z), [z; 3], &Uncertainty::default());
+    let f = forces(v, Coupling::of(v), Dual::cst(x[0]), Dual::cst(x[4]), alpha, phi, lift.surfaces(z), [z; 3], &Uncertainty::default());
     let (t, t_a, t_phi) = (f.thrust.v, f.thrust.d[0], f.thrust.d[1]);
     let (d_a, l_a) = (f.drag.d[0], f.lift.d[0]);
     let (sa, ca) = crate::num::sin_cos(x[2]);

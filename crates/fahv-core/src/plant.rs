@@ -109,26 +109,12 @@ impl Coupling {
     }
 }
 
-/// Curve-fit forces at speed `vel`, altitude `h`, angle of attack `alpha`, fuel ratio `phi`.
+/// Curve-fit forces at speed `vel`, altitude `h`, angle of attack `alpha`, fuel ratio `phi`,
+/// for a vehicle with the term groups `c` (`Coupling::of(v)`, which the simulator finds
+/// once per run).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub fn forces<T: Scalar>(
-    v: &Vehicle,
-    vel: T,
-    h: T,
-    alpha: T,
-    phi: T,
-    surf: Surfaces<T>,
-    eta: [T; 3],
-    unc: &Uncertainty,
-) -> Forces<T> {
-    forces_with(v, Coupling::of(v), vel, h, alpha, phi, surf, eta, unc)
-}
-
-/// [`forces`] with the vehicle's [`Coupling`] known (the simulator finds it once per run).
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-pub fn forces_with<T: Scalar>(
     v: &Vehicle,
     c: Coupling,
     vel: T,
@@ -220,7 +206,7 @@ pub fn truth_forces<T: Scalar>(v: &Vehicle, x: &[T; NX], u: &[T; NU], unc: &Unce
 fn truth_forces_with<T: Scalar>(v: &Vehicle, c: Coupling, x: &[T; NX], u: &[T; NU], unc: &Uncertainty) -> Forces<T> {
     let eta = [x[ix::ETA[0]], x[ix::ETA[1]], x[ix::ETA[2]]];
     let surf = Surfaces { lift_drag: Some(u[1]), moment: u[1] };
-    forces_with(v, c, x[ix::V], x[ix::H], x[ix::ALPHA], x[ix::PHI], surf, eta, unc)
+    forces(v, c, x[ix::V], x[ix::H], x[ix::ALPHA], x[ix::PHI], surf, eta, unc)
 }
 
 /// Time derivative of the full 13-state plant.

@@ -34,6 +34,8 @@ pub struct Smdo {
     pub method: Discretization,
     /// lambda_0 L^(1/3), lambda_1 L^(1/2), lambda_2 L, computed once.
     k: [f64; 3],
+    /// lambda_1 L^(1/2) (lambda_0 L^(1/3))^(1/2): the implicit step's non-recursive c1.
+    c1: f64,
     /// (A, u~) held over the current interval, awaiting its end sample (implicit method).
     held: Option<(f64, f64)>,
 }
@@ -48,7 +50,7 @@ impl Smdo {
     pub fn at(gains: SmdoGains, z: [f64; 3]) -> Self {
         let (l, [g0, g1, g2]) = (gains.lipschitz, gains.lambda);
         let k = [g0 * l.cbrt(), g1 * l.sqrt(), g2 * l];
-        Smdo { gains, z, method: Discretization::Explicit, k, held: None }
+        Smdo { gains, z, method: Discretization::Explicit, k, c1: k[1] * k[0].sqrt(), held: None }
     }
 
     /// The same observer advanced by `method`.
@@ -118,8 +120,7 @@ impl Smdo {
     /// root of y^3 + dt c0 y^2 + dt^2 c1 y = |r| - dt^3 c2.
     #[inline(always)]
     pub fn step_implicit(&mut self, s: f64, a: f64, u: f64, dt: f64) {
-        let [k0, k1, k2] = self.k;
-        let (c0, c1, c2) = (k0, k1 * k0.sqrt(), k2);
+        let (c0, c1, c2) = (self.k[0], self.c1, self.k[2]);
         let [z0, z1, z2] = self.z;
         let r = z0 - s + dt * (z1 + a + u) + dt * dt * z2;
         let dead = dt * dt * dt * c2;
