@@ -10,6 +10,7 @@ use std::time::Duration;
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
 use fahv_core::control::{build, Measurement};
 use fahv_core::iolin::{design_state, io_linearization, io_linearization_generic, ElevatorLift};
+use fahv_core::num::Unfused;
 use fahv_core::plant::{derivatives, Uncertainty};
 use fahv_core::sim::{simulate, Scenario};
 use fahv_core::Vehicle;
@@ -51,7 +52,7 @@ fn kernels(c: &mut Criterion) {
     g.bench_function("controller_update", |b| {
         b.iter_batched_ref(
             || build(&sc.controller, &sc.design, sc.u0[1]).unwrap(),
-            |ctrl| ctrl.update(black_box(&m), 1e-3).unwrap(),
+            |ctrl| ctrl.update::<Unfused>(black_box(&m), 1e-3).unwrap(),
             BatchSize::SmallInput,
         )
     });

@@ -637,7 +637,17 @@ def cases_table(res):
     n_in = sum(all(r.metrics[k] <= b for k, b in BOUNDS.items()) for r in corners.values())
     out.append("")
     out.append(f"Corners inside all four bounds: {n_in} of 16.")
+    out.append("")
+    from fahv import _core
+    out.append(f"{STEP_LOOP_NOTE}{_core.CPU_PATH}.")
     return "\n".join(out)
+
+
+# The cases table's last line: the step loop that produced it. The x86-64-v3 and baseline
+# loops differ in the roundings of their fused multiply-adds, which shows in the last digit
+# of the errors at the noise floor (1e-8); tests/test_derived_cases.py compares the table
+# only on the loop that made it.
+STEP_LOOP_NOTE = "Step loop: "
 
 
 def fit_table():

@@ -7,6 +7,7 @@ use std::hint::black_box;
 
 use fahv_core::control::{build, Measurement};
 use fahv_core::iolin::{design_state, io_linearization, ElevatorLift};
+use fahv_core::num::Unfused;
 use fahv_core::plant::{derivatives, Uncertainty};
 use fahv_core::sim::{simulate, Scenario};
 use fahv_core::Vehicle;
@@ -45,7 +46,7 @@ fn main() {
                 int_e: [0.01, 0.1],
             };
             for _ in 0..n {
-                acc += black_box(c.update(black_box(&m), 1e-3).unwrap()).u[0];
+                acc += black_box(c.update::<Unfused>(black_box(&m), 1e-3).unwrap()).u[0];
             }
         }
         "case1" | "case1_short" | "step" => {

@@ -4,7 +4,8 @@
 
 use crate::error::{Error, Result};
 use crate::hosm::{implicit_controls, HongLaw, HongState};
-use crate::iolin::{design_state, io_linearization, ElevatorLift, IoLinearization};
+use crate::iolin::{design_state, io_linearization_with, ElevatorLift, IoLinearization};
+use crate::num::{MulAdd, Unfused};
 use crate::plant::{ix, NX};
 use crate::discretization::Discretization;
 use crate::smdo::{Smdo, SmdoGains};
@@ -157,12 +158,12 @@ struct DesignLoop {
 
 impl DesignLoop {
     #[inline(always)]
-    fn evaluate(&self, m: &Measurement) -> IoLinearization {
+    fn evaluate<M: MulAdd>(&self, m: &Measurement) -> IoLinearization {
         let lift = match self.lift {
             LiftTreatment::Removed => ElevatorLift::Removed,
             LiftTreatment::FilteredCommand { .. } => ElevatorLift::Frozen(self.frozen_de),
         };
-        io_linearization(&self.design, &design_state(&m.x), lift)
+        io_linearization_with::<M>(&self.design, &design_state(&m.x), lift)
     }
 
     /// Solve B u = nu - f, apply limits, update the frozen deflection. Returns (u, B u).
@@ -225,18 +226,19 @@ pub enum Law {
 }
 
 impl Law {
+    /// One sample, with the hot path's kernels evaluated by `M` (`num::MulAdd`).
     #[inline(always)]
-    pub fn update(&mut self, m: &Measurement, dt: f64) -> Result<ControlOutput> {
+    pub fn update<M: MulAdd>(&mut self, m: &Measurement, dt: f64) -> Result<ControlOutput> {
         match self {
-            Law::Hosm(c) => c.update(m, dt),
-            Law::Smc(c) => c.update(m, dt),
+            Law::Hosm(c) => c.update::<M>(m, dt),
+            Law::Smc(c) => c.update::<M>(m, dt),
         }
     }
 }
 
 impl Controller for Law {
     fn update(&mut self, m: &Measurement, dt: f64) -> Result<ControlOutput> {
-        Law::update(self, m, dt)
+        Law::update::<Unfused>(self, m, dt)
     }
 }
 
@@ -300,10 +302,10 @@ fn paper_chains(e: &Errors, int_e: [f64; 2], lambda: [f64; 2]) -> ([f64; 3], [f6
     )
 }
 
-impl Controller for HosmController {
+impl HosmController {
     #[inline(always)]
-    fn update(&mut self, m: &Measurement, dt: f64) -> Result<ControlOutput> {
-        let io = self.base.evaluate(m);
+    fn update<M: MulAdd>(&mut self, m: &Measurement, dt: f64) -> Result<ControlOutput> {
+        let io = self.base.evaluate::<M>(m);
         let e = errors(m, &io);
         let (zv, zh) = paper_chains(&e, m.int_e, self.lambda);
         let (lv, lh) = (self.lambda[0], self.lambda[1]);
@@ -328,7 +330,7 @@ impl Controller for HosmController {
             Discretization::Explicit => [self.law_v.control(&zv), self.law_h.control(&zh)],
             Discretization::Implicit => {
                 let [sv, sh] = &mut self.law_state;
-                implicit_controls([&self.law_v, &self.law_h], [sv, sh], [&zv, &zh], dt)
+                implicit_controls::<M, 2>([&self.law_v, &self.law_h], [sv, sh], [&zv, &zh], dt)
             }
         };
         // u~ = -A - d_hat + w  <=>  B u = nu - f with nu = -A_ref - d_hat + w.
@@ -355,12 +357,10 @@ impl SmcController {
             -k * s.signum()
         }
     }
-}
 
-impl Controller for SmcController {
     #[inline(always)]
-    fn update(&mut self, m: &Measurement, dt: f64) -> Result<ControlOutput> {
-        let io = self.base.evaluate(m);
+    fn update<M: MulAdd>(&mut self, m: &Measurement, dt: f64) -> Result<ControlOutput> {
+        let io = self.base.evaluate::<M>(m);
         let e = errors(m, &io);
         let (zv, zh) = paper_chains(&e, m.int_e, self.paper_lambda);
         let (l1, l2) = (self.lambda[0], self.lambda[1]);

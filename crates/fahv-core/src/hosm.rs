@@ -1,6 +1,8 @@
 //! Hong's continuous homogeneous finite-time controller for an integrator chain
 //! z_1' = z_2, ..., z_r' = w (paper Theorem 1, eqs 17-18; controller.md §2).
 
+use crate::num::{MulAdd, Unfused};
+
 /// |x|^k sign(x), continuous for k > 0 and exactly 0 at 0.
 #[inline(always)]
 pub fn spow(x: f64, k: f64) -> f64 {
@@ -92,12 +94,12 @@ impl Binomial {
     /// (1 - t)^p - 1 = t sum_(k>=1) coef_k t^(k-1), by Estrin's scheme (four dependent
     /// levels instead of twelve: the series sits on the law's critical path).
     #[inline(always)]
-    fn minus_one(&self, t: f64) -> f64 {
-        let c = &self.coef;
-        let (t2, p) = (t * t, |k: usize| c[k] + t * if k + 1 < SERIES { c[k + 1] } else { 0.0 });
+    fn minus_one<M: MulAdd>(&self, t: f64) -> f64 {
+        let (c, fma) = (&self.coef, M::mul_add);
+        let (t2, p) = (t * t, |k: usize| fma(t, if k + 1 < SERIES { c[k + 1] } else { 0.0 }, c[k]));
         let t4 = t2 * t2;
-        let q = |k: usize| p(k) + t2 * p(k + 2); // coefficients k..k+3
-        t * ((q(1) + t4 * q(5)) + (t4 * t4) * q(9))
+        let q = |k: usize| fma(t2, p(k + 2), p(k)); // coefficients k..k+3
+        t * fma(t4 * t4, q(9), fma(t4, q(5), q(1)))
     }
 }
 
@@ -205,7 +207,7 @@ impl HongLaw {
     /// The implicit equation has one root, between 0 and the explicit value (its left side
     /// is increasing in w), found by safeguarded Halley steps; as dt -> 0 it tends to the law.
     pub fn control_implicit(&self, z: &[f64], dt: f64) -> f64 {
-        implicit_controls([self], [&mut HongState::default()], [z], dt)[0]
+        implicit_controls::<Unfused, 1>([self], [&mut HongState::default()], [z], dt)[0]
     }
 }
 
@@ -222,10 +224,10 @@ struct PowerNear {
 impl PowerNear {
     /// [x]^c: from the base while |tau| <= SERIES_T, else `exact(x)`, which becomes the base.
     #[inline(always)]
-    fn get(&mut self, x: f64, series: &Binomial, exact: impl FnOnce(f64) -> f64) -> f64 {
+    fn get<M: MulAdd>(&mut self, x: f64, series: &Binomial, exact: impl FnOnce(f64) -> f64) -> f64 {
         let tau = 1.0 - x * self.inv_base;
         if tau.abs() <= SERIES_T {
-            self.at(tau, series)
+            self.at::<M>(tau, series)
         } else {
             let p = exact(x);
             if series.valid && x != 0.0 && x.is_finite() && p != 0.0 && p.is_finite() {
@@ -237,8 +239,8 @@ impl PowerNear {
 
     /// The power at tau = 1 - x / base.
     #[inline(always)]
-    fn at(&self, tau: f64, series: &Binomial) -> f64 {
-        self.pow + self.pow * series.minus_one(tau)
+    fn at<M: MulAdd>(&self, tau: f64, series: &Binomial) -> f64 {
+        M::mul_add(self.pow, series.minus_one::<M>(tau), self.pow)
     }
 }
 
@@ -269,8 +271,8 @@ pub struct HongState {
     roots: [f64; 2],
 }
 
-/// [`HongLaw::control_implicit`] of several laws at once, each law with its own state; each
-/// result has the bits the law gives alone.
+/// [`HongLaw::control_implicit`] of several laws at once, each law with its own state, with
+/// the series evaluated by `M`; each result has the bits the law gives alone.
 ///
 /// The law is a chain of powers, each waiting for the one before. Here the powers of the
 /// chain states, which do not depend on the lower levels, are taken first for every law,
@@ -281,12 +283,12 @@ pub struct HongState {
 /// [w_(k+1)]^beta_(k+1) = -gains_k^beta_(k+1) [d_k]^(outer_k beta_(k+1)), and the control is
 /// the implicit solution of the top level (see [`TopSolve`]).
 #[inline(always)]
-pub fn implicit_controls<const N: usize>(laws: [&HongLaw; N], states: [&mut HongState; N], z: [&[f64]; N], dt: f64) -> [f64; N] {
+pub fn implicit_controls<M: MulAdd, const N: usize>(laws: [&HongLaw; N], states: [&mut HongState; N], z: [&[f64]; N], dt: f64) -> [f64; N] {
     let mut zb = [[0.0f64; 4]; N];
     for j in 0..N {
         let law = laws[j];
         for k in 0..law.r {
-            zb[j][k] = states[j].z[k].get(z[j][k], &law.z_series[k], |x| spow_exact(x, law.beta[k]));
+            zb[j][k] = states[j].z[k].get::<M>(z[j][k], &law.z_series[k], |x| spow_exact(x, law.beta[k]));
         }
     }
     // wb[j]: [w_k]^beta_k of the level being formed (0 at the first).
@@ -297,7 +299,7 @@ pub fn implicit_controls<const N: usize>(laws: [&HongLaw; N], states: [&mut Hong
             let law = laws[j];
             if k + 1 < law.r {
                 let (d, c) = (zb[j][k] - wb[j], law.outer[k] * law.beta[k + 1]);
-                wb[j] = -law.d_gain[k + 1] * states[j].d[k + 1].get(d, &law.d_series[k + 1], |x| spow_exact(x, c));
+                wb[j] = -law.d_gain[k + 1] * states[j].d[k + 1].get::<M>(d, &law.d_series[k + 1], |x| spow_exact(x, c));
             }
         }
     }
@@ -311,7 +313,7 @@ pub fn implicit_controls<const N: usize>(laws: [&HongLaw; N], states: [&mut Hong
             * if e == 1.0 || e == 0.5 {
                 spow_outer(d, e)
             } else {
-                states[j].outer.get(d, &law.top_outer, |x| spow_exact(x, e))
+                states[j].outer.get::<M>(d, &law.top_outer, |x| spow_exact(x, e))
             };
         if !(explicit.is_finite() && c.is_finite() && zbt.is_finite()) && z[..=top_k].iter().all(|v| !v.is_nan()) {
             (explicit, zbt, c) = law.exact_top_inputs(z);
@@ -322,7 +324,7 @@ pub fn implicit_controls<const N: usize>(laws: [&HongLaw; N], states: [&mut Hong
         let mut all_done = true;
         for t in top.iter_mut().flatten() {
             if !t.done {
-                t.done = t.step();
+                t.done = t.step::<M>();
                 all_done &= t.done;
             }
         }
@@ -406,7 +408,7 @@ impl<'a> TopSolve<'a> {
     /// (The reciprocals are taken once and independently: divisions on the iteration's
     /// dependency chain dominate its latency.)
     #[inline(always)]
-    fn phi(&mut self, u: f64) -> (f64, f64, f64, f64) {
+    fn phi<M: MulAdd>(&mut self, u: f64) -> (f64, f64, f64, f64) {
         let law = self.law;
         let top = law.r - 1;
         let (b, e, g) = (law.beta[top], law.outer[top], law.gains[top]);
@@ -420,15 +422,15 @@ impl<'a> TopSolve<'a> {
             let series = &law.top_inv_outer;
             let tau = 1.0 - u * self.near_explicit.inv_base;
             let v = if tau.abs() <= SERIES_T {
-                self.near_explicit.at(tau, series)
+                self.near_explicit.at::<M>(tau, series)
             } else {
-                self.cache.get(u, series, |x| spow_exact(x, inv_e))
+                self.cache.get::<M>(u, series, |x| spow_exact(x, inv_e))
             };
             (v, inv_e * v * inv_u)
         };
         let d2u = due * (inv_e - 1.0) * inv_u; // d/du of due
         let (f, floor, xb_slope) = if self.series_ok && t.abs() <= SERIES_T {
-            let s1 = law.top_beta.minus_one(t);
+            let s1 = law.top_beta.minus_one::<M>(t);
             // d/du [z_r - dt g u]^b = -[z_r]^b b k_t (1 - t)^(b - 1).
             let slope = zb * b * k_t * (1.0 + s1) * inv_omt;
             ((ue - self.d_e) - zb * s1, 4.0 * f64::EPSILON * (ue.abs() + self.d_e.abs() + (zb * s1).abs()), slope)
@@ -443,9 +445,9 @@ impl<'a> TopSolve<'a> {
 
     /// One safeguarded Halley step; true when the iterate is final.
     #[inline(always)]
-    fn step(&mut self) -> bool {
+    fn step<M: MulAdd>(&mut self) -> bool {
         let u = self.u;
-        let (f, df, d2f, floor) = self.phi(u);
+        let (f, df, d2f, floor) = self.phi::<M>(u);
         if f.abs() <= floor {
             return true;
         }
@@ -667,8 +669,9 @@ mod tests {
             for i in -100..=100 {
                 let t = i as f64 * (SERIES_T / 100.0);
                 let want = (1.0 - t).powf(p) - 1.0;
-                let got = b.minus_one(t);
-                assert!((got - want).abs() <= 4.0 * f64::EPSILON * (1.0 + want.abs()), "p={p} t={t}: {got} vs {want}");
+                for got in [b.minus_one::<Unfused>(t), b.minus_one::<crate::num::Fused>(t)] {
+                    assert!((got - want).abs() <= 4.0 * f64::EPSILON * (1.0 + want.abs()), "p={p} t={t}: {got} vs {want}");
+                }
             }
         }
         assert!(!Binomial::new(40.0).valid);
@@ -684,17 +687,17 @@ mod tests {
             for base in [3.7e-9, -0.42, 1.0, 2.5e4] {
                 let mut near = PowerNear::default();
                 let exact = |x: f64| spow_exact(x, c);
-                assert_eq!(near.get(base, &series, exact), spow_exact(base, c)); // the first is exact
+                assert_eq!(near.get::<Unfused>(base, &series, exact), spow_exact(base, c)); // the first is exact
                 for i in -99..=99 {
                     let x = base * (1.0 + i as f64 * (SERIES_T / 100.0));
-                    let (got, want) = (near.get(x, &series, exact), x.abs().powf(c).copysign(x));
+                    let (got, want) = (near.get::<Unfused>(x, &series, exact), x.abs().powf(c).copysign(x));
                     // The base itself is exp(c ln|x|), whose error grows with |c ln|x||.
                     let tol = (4.0 + (c * x.abs().ln()).abs()) * f64::EPSILON * want.abs();
                     assert!((got - want).abs() <= tol, "c={c} x={x}: {got} vs {want}");
                 }
                 // Past the radius the power is exact again and becomes the new base.
                 let far = base * (1.0 + 2.0 * SERIES_T);
-                assert_eq!(near.get(far, &series, exact), spow_exact(far, c));
+                assert_eq!(near.get::<Unfused>(far, &series, exact), spow_exact(far, c));
                 assert_eq!(near.inv_base, 1.0 / far);
             }
         }
@@ -716,7 +719,7 @@ mod tests {
             let z = |k: usize| 0.3 * (-(0.2 + 0.1 * k as f64) * t).exp() * (1.3 * t + k as f64).cos() + wiggle;
             let (zv, zh) = ([z(0), z(1), z(2), 0.0], [z(3), z(4), z(5), z(6)]);
             let [sv, sh] = &mut states;
-            let w = implicit_controls([&laws[0], &laws[1]], [sv, sh], [&zv[..3], &zh[..]], 1e-3);
+            let w = implicit_controls::<Unfused, 2>([&laws[0], &laws[1]], [sv, sh], [&zv[..3], &zh[..]], 1e-3);
             for (i, (law, z)) in laws.iter().zip([&zv[..3], &zh[..]]).enumerate() {
                 let top = law.r - 1;
                 let (b, e, g) = (law.beta[top], law.outer[top], law.gains[top]);

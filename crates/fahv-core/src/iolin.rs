@@ -7,7 +7,7 @@
 //! truncated power-series arithmetic on the same force model as the plant. The decoupling
 //! matrix B has short closed forms because phi_c enters only phi'' and delta_e only Q'.
 
-use crate::num::{Dual, Jet, Scalar};
+use crate::num::{Dual, Jet, MulAdd, Scalar, Unfused};
 use crate::plant::{actuator_accel, forces, ix, rigid_rates, Coupling, Surfaces, Uncertainty, NX};
 use crate::vehicle::Vehicle;
 
@@ -58,8 +58,8 @@ pub fn design_state(x: &[f64; NX]) -> [f64; ND] {
 #[inline(always)]
 pub fn design_rhs<T: Scalar>(v: &Vehicle, x: &[T; ND], u: [f64; 2], lift: ElevatorLift) -> [T; ND] {
     let z = T::cst(0.0);
-    let f = forces(v, Coupling::of(v), x[0], x[4], x[2], x[5], lift.surfaces(T::cst(u[1])), [z; 3], &Uncertainty::default());
-    let r = rigid_rates(v, x[0], x[1], x[2], x[3], &f);
+    let f = forces::<Unfused, T>(v, Coupling::of(v), x[0], x[4], x[2], x[5], lift.surfaces(T::cst(u[1])), [z; 3], &Uncertainty::default());
+    let r = rigid_rates::<Unfused, T>(v, x[0], x[1], x[2], x[3], &f);
     [r[0], r[1], r[2], r[3], r[4], x[6], actuator_accel(v, x[5], x[6], T::cst(u[0]))]
 }
 
@@ -108,12 +108,23 @@ pub fn io_linearization_generic(v: &Vehicle, x: &[f64; ND], lift: ElevatorLift) 
 /// four and eight. The last pass computes only what the fourth derivative of h needs, and B
 /// reuses qbar and the sines and cosines of order 0. The operations run in the same order
 /// as the generic jets' (the tests check the agreement).
-#[allow(unused_assignments)] // the last pass skips what the output does not need
 #[inline(always)]
 pub fn io_linearization(v: &Vehicle, x: &[f64; ND], lift: ElevatorLift) -> IoLinearization {
-    use crate::num::series::{div, exp, mul, sin_cos};
+    io_linearization_with::<Unfused>(v, x, lift)
+}
+
+/// [`io_linearization`] with the series products and the order-0 exp and sin_cos evaluated
+/// by `M`.
+#[allow(unused_assignments)] // the last pass skips what the output does not need
+#[inline(always)]
+pub fn io_linearization_with<M: MulAdd>(v: &Vehicle, x: &[f64; ND], lift: ElevatorLift) -> IoLinearization {
+    use crate::num::series;
     const N: usize = 5;
     type S = [f64; N];
+    let mul = |a: &S, b: &S, k: usize| series::mul::<M, N>(a, b, k);
+    let div = |a_k: f64, b: &S, q: &S, inv: f64, k: usize| series::div::<M, N>(a_k, b, q, inv, k);
+    let exp = |a: &S, e: &S, k: usize| series::exp::<M, N>(a, e, k);
+    let sin_cos = |a: &S, s: &S, c: &S, k: usize| series::sin_cos::<M, N>(a, s, c, k);
     let st = |i: usize| -> S {
         let mut a = [0.0; N];
         a[0] = x[i];
@@ -239,7 +250,7 @@ fn decoupling_from(v: &Vehicle, x: &[f64; ND], qbar: f64, sca: [f64; 2], scg: [f
 pub fn decoupling_matrix(v: &Vehicle, x: &[f64; ND], lift: ElevatorLift) -> [[f64; 2]; 2] {
     let (alpha, phi) = (Dual::<2>::var(x[2], 0), Dual::<2>::var(x[5], 1));
     let z = Dual::cst(0.0);
-    let f = forces(v, Coupling::of(v), Dual::cst(x[0]), Dual::cst(x[4]), alpha, phi, lift.surfaces(z), [z; 3], &Uncertainty::default());
+    let f = forces::<Unfused, _>(v, Coupling::of(v), Dual::cst(x[0]), Dual::cst(x[4]), alpha, phi, lift.surfaces(z), [z; 3], &Uncertainty::default());
     let (t, t_a, t_phi) = (f.thrust.v, f.thrust.d[0], f.thrust.d[1]);
     let (d_a, l_a) = (f.drag.d[0], f.lift.d[0]);
     let (sa, ca) = crate::num::sin_cos(x[2]);

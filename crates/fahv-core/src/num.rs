@@ -3,6 +3,37 @@
 
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
+/// How the hot path's polynomial and dot-product kernels evaluate a * b + c: `Fused`, with
+/// the processor's fused multiply-add (one rounding, one instruction), in the x86-64-v3 step
+/// loop; `Unfused`, as a product and a sum (two roundings), everywhere else. Hardware FMA
+/// is not in the x86-64 baseline, where `f64::mul_add` would be a slow library call, so the
+/// choice is made once per loop, at compile time, by this type parameter.
+pub trait MulAdd: Copy {
+    fn mul_add(a: f64, b: f64, c: f64) -> f64;
+}
+
+/// a * b + c with one rounding.
+#[derive(Clone, Copy, Debug)]
+pub struct Fused;
+
+/// a * b + c rounded after the product and after the sum.
+#[derive(Clone, Copy, Debug)]
+pub struct Unfused;
+
+impl MulAdd for Fused {
+    #[inline(always)]
+    fn mul_add(a: f64, b: f64, c: f64) -> f64 {
+        a.mul_add(b, c)
+    }
+}
+
+impl MulAdd for Unfused {
+    #[inline(always)]
+    fn mul_add(a: f64, b: f64, c: f64) -> f64 {
+        a * b + c
+    }
+}
+
 /// (sin x, cos x). The flight-path angle and the angle of attack stay small, and there a
 /// short Taylor series (within an ulp of libm: the first omitted terms are below 3e-21
 /// relative for |x| <= 1/8) replaces the libm call, whose range reduction and dispatch cost
@@ -10,16 +41,23 @@ use std::ops::{Add, Div, Mul, Neg, Sub};
 /// function for its value, so values, Jacobians and Lie derivatives stay consistent.
 #[inline(always)]
 pub fn sin_cos(x: f64) -> (f64, f64) {
+    sin_cos_with::<Unfused>(x)
+}
+
+/// [`sin_cos`] with its polynomials evaluated by `M`.
+#[inline(always)]
+pub fn sin_cos_with<M: MulAdd>(x: f64) -> (f64, f64) {
+    let fma = M::mul_add;
     if x.abs() <= 0.125 {
         let x2 = x * x;
         // sin x = x + x^3 (-1/3! + x^2 (1/5! + ...)), cos x = 1 - x^2/2 + x^4 (1/4! - ...).
         const S: [f64; 5] = [-1.0 / 6.0, 1.0 / 120.0, -1.0 / 5040.0, 1.0 / 362_880.0, -1.0 / 39_916_800.0];
         const C: [f64; 5] = [1.0 / 24.0, -1.0 / 720.0, 1.0 / 40_320.0, -1.0 / 3_628_800.0, 1.0 / 479_001_600.0];
-        let ps = S[0] + x2 * (S[1] + x2 * (S[2] + x2 * (S[3] + x2 * S[4])));
-        let pc = C[0] + x2 * (C[1] + x2 * (C[2] + x2 * (C[3] + x2 * C[4])));
+        let ps = fma(x2, fma(x2, fma(x2, fma(x2, S[4], S[3]), S[2]), S[1]), S[0]);
+        let pc = fma(x2, fma(x2, fma(x2, fma(x2, C[4], C[3]), C[2]), C[1]), C[0]);
         // x + (-0) would turn sin(-0) into +0.
-        let sin = if x == 0.0 { x } else { x + x * x2 * ps };
-        (sin, (1.0 - 0.5 * x2) + x2 * x2 * pc)
+        let sin = if x == 0.0 { x } else { fma(x * x2, ps, x) };
+        (sin, fma(x2 * x2, pc, 1.0 - 0.5 * x2))
     } else {
         large_sin_cos(x)
     }
@@ -39,6 +77,13 @@ fn large_sin_cos(x: f64) -> (f64, f64) {
 /// around it. Larger arguments take libm.
 #[inline(always)]
 pub fn exp(x: f64) -> f64 {
+    exp_with::<Unfused>(x)
+}
+
+/// [`exp`] with its polynomial evaluated by `M`.
+#[inline(always)]
+pub fn exp_with<M: MulAdd>(x: f64) -> f64 {
+    let fma = M::mul_add;
     if x.abs() <= 0.5 {
         // sum_k x^k / k!, k = 0..17, by Estrin's scheme: the pairs, then x^2, x^4, x^8 and
         // x^16 combine them in five dependent levels instead of Horner's seventeen (the
@@ -54,12 +99,12 @@ pub fn exp(x: f64) -> f64 {
         };
         // e^x = 1 + (x + x^2 P(x)), P = sum_(k>=2) x^(k-2) / k!: the rounding of P is
         // scaled down by x^2, so the result stays within an ulp.
-        let (x2, p) = (x * x, |k: usize| F[k] + x * F[k + 1]);
+        let (x2, p) = (x * x, |k: usize| fma(x, F[k + 1], F[k]));
         let x4 = x2 * x2;
         let x8 = x4 * x4;
-        let q = |k: usize| p(k) + x2 * p(k + 2); // terms k..k+3
-        let big_p = (q(2) + x4 * q(6)) + x8 * (q(10) + x4 * q(14)); // terms 2..17
-        1.0 + (x + x2 * big_p)
+        let q = |k: usize| fma(x2, p(k + 2), p(k)); // terms k..k+3
+        let big_p = fma(x8, fma(x4, q(14), q(10)), fma(x4, q(6), q(2))); // terms 2..17
+        1.0 + fma(x2, big_p, x)
     } else {
         large_exp(x)
     }
@@ -84,8 +129,17 @@ pub trait Scalar:
 {
     fn cst(x: f64) -> Self;
     fn value(&self) -> f64;
-    fn exp(self) -> Self;
-    fn sin_cos(self) -> (Self, Self);
+    /// exp and (sin, cos) with the polynomial kernels evaluated by `M`.
+    fn exp_with<M: MulAdd>(self) -> Self;
+    fn sin_cos_with<M: MulAdd>(self) -> (Self, Self);
+    #[inline(always)]
+    fn exp(self) -> Self {
+        self.exp_with::<Unfused>()
+    }
+    #[inline(always)]
+    fn sin_cos(self) -> (Self, Self) {
+        self.sin_cos_with::<Unfused>()
+    }
 }
 
 impl Scalar for f64 {
@@ -98,12 +152,12 @@ impl Scalar for f64 {
         *self
     }
     #[inline(always)]
-    fn exp(self) -> Self {
-        exp(self)
+    fn exp_with<M: MulAdd>(self) -> Self {
+        exp_with::<M>(self)
     }
     #[inline(always)]
-    fn sin_cos(self) -> (Self, Self) {
-        sin_cos(self)
+    fn sin_cos_with<M: MulAdd>(self) -> (Self, Self) {
+        sin_cos_with::<M>(self)
     }
 }
 
@@ -204,12 +258,12 @@ impl<const N: usize> Scalar for Dual<N> {
     fn value(&self) -> f64 {
         self.v
     }
-    fn exp(self) -> Self {
-        let e = exp(self.v);
+    fn exp_with<M: MulAdd>(self) -> Self {
+        let e = exp_with::<M>(self.v);
         self.map(e, e)
     }
-    fn sin_cos(self) -> (Self, Self) {
-        let (s, c) = sin_cos(self.v);
+    fn sin_cos_with<M: MulAdd>(self) -> (Self, Self) {
+        let (s, c) = sin_cos_with::<M>(self.v);
         (self.map(s, c), self.map(c, -s))
     }
 }
@@ -314,10 +368,10 @@ impl<const N: usize> Scalar for Jet<N> {
     fn value(&self) -> f64 {
         self.c[0]
     }
-    fn exp(self) -> Self {
+    fn exp_with<M: MulAdd>(self) -> Self {
         // e' = a' e  =>  k e_k = sum_{j=1..k} j a_j e_{k-j}
         let mut e = [0.0; N];
-        e[0] = exp(self.c[0]);
+        e[0] = exp_with::<M>(self.c[0]);
         for k in 1..N {
             let mut s = 0.0;
             for j in 1..=k {
@@ -327,11 +381,11 @@ impl<const N: usize> Scalar for Jet<N> {
         }
         Jet { c: e }
     }
-    fn sin_cos(self) -> (Self, Self) {
+    fn sin_cos_with<M: MulAdd>(self) -> (Self, Self) {
         // s' = a' c, c' = -a' s
         let mut s = [0.0; N];
         let mut c = [0.0; N];
-        (s[0], c[0]) = sin_cos(self.c[0]);
+        (s[0], c[0]) = sin_cos_with::<M>(self.c[0]);
         for k in 1..N {
             let (mut ss, mut cc) = (0.0, 0.0);
             for j in 1..=k {
@@ -350,52 +404,54 @@ impl<const N: usize> Scalar for Jet<N> {
 /// coefficient `k` of a result from coefficients `0..=k` of its operands (and `0..k` of the
 /// result itself). An evaluation that needs orders 0..=K then costs one pass with
 /// O(K^2 / 2) work per product, instead of K passes of [`Jet`] arithmetic. The sums run in
-/// the same order as [`Jet`]'s, so both give the same bits.
+/// the same order as [`Jet`]'s, so with `Unfused` both give the same bits.
 pub mod series {
+    use super::MulAdd;
+
     /// Coefficient k of a * b.
     #[inline(always)]
-    pub fn mul<const N: usize>(a: &[f64; N], b: &[f64; N], k: usize) -> f64 {
+    pub fn mul<M: MulAdd, const N: usize>(a: &[f64; N], b: &[f64; N], k: usize) -> f64 {
         let mut s = 0.0;
         for i in 0..=k {
-            s += a[i] * b[k - i];
+            s = M::mul_add(a[i], b[k - i], s);
         }
         s
     }
 
     /// Coefficient k of q = a / b, given a_k, b and q_0..q_{k-1}; `inv` = 1 / b_0.
     #[inline(always)]
-    pub fn div<const N: usize>(a_k: f64, b: &[f64; N], q: &[f64; N], inv: f64, k: usize) -> f64 {
+    pub fn div<M: MulAdd, const N: usize>(a_k: f64, b: &[f64; N], q: &[f64; N], inv: f64, k: usize) -> f64 {
         let mut s = a_k;
         for i in 1..=k {
-            s -= b[i] * q[k - i];
+            s = M::mul_add(-b[i], q[k - i], s);
         }
         s * inv
     }
 
     /// Coefficient k of e = exp(a), given e_0..e_{k-1}.
     #[inline(always)]
-    pub fn exp<const N: usize>(a: &[f64; N], e: &[f64; N], k: usize) -> f64 {
+    pub fn exp<M: MulAdd, const N: usize>(a: &[f64; N], e: &[f64; N], k: usize) -> f64 {
         if k == 0 {
-            return super::exp(a[0]);
+            return super::exp_with::<M>(a[0]);
         }
         let mut s = 0.0;
         for j in 1..=k {
-            s += j as f64 * a[j] * e[k - j];
+            s = M::mul_add(j as f64 * a[j], e[k - j], s);
         }
         s / k as f64
     }
 
     /// Coefficient k of (sin a, cos a), given both up to k - 1.
     #[inline(always)]
-    pub fn sin_cos<const N: usize>(a: &[f64; N], s: &[f64; N], c: &[f64; N], k: usize) -> (f64, f64) {
+    pub fn sin_cos<M: MulAdd, const N: usize>(a: &[f64; N], s: &[f64; N], c: &[f64; N], k: usize) -> (f64, f64) {
         if k == 0 {
-            return super::sin_cos(a[0]);
+            return super::sin_cos_with::<M>(a[0]);
         }
         let (mut ss, mut cc) = (0.0, 0.0);
         for j in 1..=k {
             let ja = j as f64 * a[j];
-            ss += ja * c[k - j];
-            cc -= ja * s[k - j];
+            ss = M::mul_add(ja, c[k - j], ss);
+            cc = M::mul_add(-ja, s[k - j], cc);
         }
         (ss / k as f64, cc / k as f64)
     }
@@ -453,9 +509,15 @@ mod tests {
     }
 
     /// The small-angle series agrees with libm to an ulp inside its range and hands over
-    /// to it outside.
+    /// to it outside, with and without fused multiply-adds.
     #[test]
     fn small_angle_sin_cos_matches_libm() {
+        check_sin_cos::<Unfused>();
+        check_sin_cos::<Fused>();
+    }
+
+    fn check_sin_cos<M: MulAdd>() {
+        let sin_cos = sin_cos_with::<M>;
         let mut worst = [0.0f64; 2];
         for i in -20_000..=20_000 {
             let x = i as f64 * (0.13 / 20_000.0);
@@ -473,9 +535,16 @@ mod tests {
         assert_eq!(sin_cos(-0.0).0.to_bits(), (-0.0f64).to_bits());
     }
 
-    /// The density's exp agrees with libm to an ulp on its range and hands over outside it.
+    /// The density's exp agrees with libm to an ulp on its range and hands over outside it,
+    /// with and without fused multiply-adds.
     #[test]
     fn short_range_exp_matches_libm() {
+        check_exp::<Unfused>();
+        check_exp::<Fused>();
+    }
+
+    fn check_exp<M: MulAdd>() {
+        let exp = exp_with::<M>;
         let mut worst = 0.0f64;
         for i in -50_000..=50_000 {
             let x = i as f64 * (0.52 / 50_000.0);

@@ -2,7 +2,7 @@
 //! curve-fit forces. Written once over [`Scalar`] so values, Jacobians and Lie derivatives
 //! all come from the same lines.
 
-use crate::num::Scalar;
+use crate::num::{MulAdd, Scalar, Unfused};
 use crate::vehicle::Vehicle;
 
 pub const NX: usize = 13;
@@ -111,10 +111,10 @@ impl Coupling {
 
 /// Curve-fit forces at speed `vel`, altitude `h`, angle of attack `alpha`, fuel ratio `phi`,
 /// for a vehicle with the term groups `c` (`Coupling::of(v)`, which the simulator finds
-/// once per run).
+/// once per run); `M` evaluates the density's exponential.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-pub fn forces<T: Scalar>(
+pub fn forces<M: MulAdd, T: Scalar>(
     v: &Vehicle,
     c: Coupling,
     vel: T,
@@ -125,7 +125,7 @@ pub fn forces<T: Scalar>(
     eta: [T; 3],
     unc: &Uncertainty,
 ) -> Forces<T> {
-    let rho = ((h + (-v.h0)) * (-1.0 / v.hs)).exp() * v.rho0;
+    let rho = ((h + (-v.h0)) * (-1.0 / v.hs)).exp_with::<M>() * v.rho0;
     let qbar = rho * vel * vel * 0.5;
     let a2 = alpha * alpha;
     // The terms are added in one fixed order whichever are present.
@@ -180,11 +180,12 @@ pub fn forces<T: Scalar>(
     }
 }
 
-/// Rigid-body rates (V', gamma', alpha', Q', h') of eq. (1).
+/// Rigid-body rates (V', gamma', alpha', Q', h') of eq. (1); `M` evaluates the sines and
+/// cosines.
 #[inline(always)]
-pub fn rigid_rates<T: Scalar>(v: &Vehicle, vel: T, gamma: T, alpha: T, q: T, f: &Forces<T>) -> [T; 5] {
-    let (sa, ca) = alpha.sin_cos();
-    let (sg, cg) = gamma.sin_cos();
+pub fn rigid_rates<M: MulAdd, T: Scalar>(v: &Vehicle, vel: T, gamma: T, alpha: T, q: T, f: &Forces<T>) -> [T; 5] {
+    let (sa, ca) = alpha.sin_cos_with::<M>();
+    let (sg, cg) = gamma.sin_cos_with::<M>();
     let vdot = (f.thrust * ca - f.drag) * (1.0 / v.m) - sg * v.g;
     let gdot = ((f.lift + f.thrust * sa) * (1.0 / v.m) - cg * v.g) / vel;
     [vdot, gdot, q - gdot, f.moment * (1.0 / v.iyy), vel * sg]
@@ -199,27 +200,27 @@ pub fn actuator_accel<T: Scalar>(v: &Vehicle, phi: T, phi_dot: T, phi_c: T) -> T
 /// Forces of the full (truth) plant at state `x` and inputs `u` = (phi_c, delta_e).
 #[inline(always)]
 pub fn truth_forces<T: Scalar>(v: &Vehicle, x: &[T; NX], u: &[T; NU], unc: &Uncertainty) -> Forces<T> {
-    truth_forces_with(v, Coupling::of(v), x, u, unc)
+    truth_forces_with::<Unfused, T>(v, Coupling::of(v), x, u, unc)
 }
 
 #[inline(always)]
-fn truth_forces_with<T: Scalar>(v: &Vehicle, c: Coupling, x: &[T; NX], u: &[T; NU], unc: &Uncertainty) -> Forces<T> {
+fn truth_forces_with<M: MulAdd, T: Scalar>(v: &Vehicle, c: Coupling, x: &[T; NX], u: &[T; NU], unc: &Uncertainty) -> Forces<T> {
     let eta = [x[ix::ETA[0]], x[ix::ETA[1]], x[ix::ETA[2]]];
     let surf = Surfaces { lift_drag: Some(u[1]), moment: u[1] };
-    forces(v, c, x[ix::V], x[ix::H], x[ix::ALPHA], x[ix::PHI], surf, eta, unc)
+    forces::<M, T>(v, c, x[ix::V], x[ix::H], x[ix::ALPHA], x[ix::PHI], surf, eta, unc)
 }
 
 /// Time derivative of the full 13-state plant.
 #[inline(always)]
 pub fn derivatives<T: Scalar>(v: &Vehicle, x: &[T; NX], u: &[T; NU], unc: &Uncertainty) -> [T; NX] {
-    derivatives_with(v, Coupling::of(v), x, u, unc)
+    derivatives_with::<Unfused, T>(v, Coupling::of(v), x, u, unc)
 }
 
-/// [`derivatives`] with the vehicle's [`Coupling`] known.
+/// [`derivatives`] with the vehicle's [`Coupling`] known and the kernels evaluated by `M`.
 #[inline(always)]
-pub fn derivatives_with<T: Scalar>(v: &Vehicle, c: Coupling, x: &[T; NX], u: &[T; NU], unc: &Uncertainty) -> [T; NX] {
-    let f = truth_forces_with(v, c, x, u, unc);
-    let r = rigid_rates(v, x[ix::V], x[ix::GAMMA], x[ix::ALPHA], x[ix::Q], &f);
+pub fn derivatives_with<M: MulAdd, T: Scalar>(v: &Vehicle, c: Coupling, x: &[T; NX], u: &[T; NU], unc: &Uncertainty) -> [T; NX] {
+    let f = truth_forces_with::<M, T>(v, c, x, u, unc);
+    let r = rigid_rates::<M, T>(v, x[ix::V], x[ix::GAMMA], x[ix::ALPHA], x[ix::Q], &f);
     let mut dx = [T::cst(0.0); NX];
     dx[..5].copy_from_slice(&r);
     dx[ix::PHI] = x[ix::PHI_DOT];
@@ -294,9 +295,9 @@ mod tests {
                 x[i] = 0.5 * unif();
             }
             let u = [0.3 + 0.2 * unif(), 0.2 * unif()];
-            let want = derivatives_with(&v, full, &x, &u, &Uncertainty::default());
+            let want = derivatives_with::<Unfused, f64>(&v, full, &x, &u, &Uncertainty::default());
             for c in [Coupling::of(&v), Coupling { elastic: true, ..Coupling::of(&v) }, Coupling { modal: true, ..Coupling::of(&v) }, Coupling { canard: true, ..Coupling::of(&v) }] {
-                let got = derivatives_with(&v, c, &x, &u, &Uncertainty::default());
+                let got = derivatives_with::<Unfused, f64>(&v, c, &x, &u, &Uncertainty::default());
                 for i in 0..NX {
                     assert!(got[i] == want[i], "{c:?} state {}: {} vs {}", STATE_NAMES[i], got[i], want[i]);
                 }

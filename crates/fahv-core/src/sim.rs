@@ -4,6 +4,7 @@
 
 use crate::control::{build, ControllerConfig, Measurement};
 use crate::error::{check_finite, invalid, Result};
+use crate::num::{MulAdd, Unfused};
 use crate::plant::{derivatives_with, ix, Coupling, Uncertainty, NU, NX};
 use crate::reference::{FilterState, Prefilter};
 use crate::vehicle::Vehicle;
@@ -190,10 +191,10 @@ impl Loop<'_> {
 
     /// The augmented state's rate at `a`, written into `out`.
     #[inline(always)]
-    fn rate(&self, a: &[f64; NA], u: &[f64; NU], out: &mut [f64; NA]) {
+    fn rate<M: MulAdd>(&self, a: &[f64; NA], u: &[f64; NU], out: &mut [f64; NA]) {
         let (x, fv, fh, _) = Self::split(a);
         let sc = self.sc;
-        let dx = derivatives_with(&sc.truth, self.coupling, x, u, &sc.uncertainty);
+        let dx = derivatives_with::<M, f64>(&sc.truth, self.coupling, x, u, &sc.uncertainty);
         let p = &sc.prefilter;
         let (rv, rh) = (p.rate(&fv, sc.command[0]), p.rate(&fh, sc.command[1]));
         out[..NX].copy_from_slice(&dx);
@@ -207,23 +208,24 @@ impl Loop<'_> {
     /// One RK4 step from `a`, written into `next` (the buffers live in the caller's frame:
     /// arrays returned by value were copied at every stage).
     #[inline(always)]
-    fn rk4(&self, a: &[f64; NA], u: &[f64; NU], dt: f64, k: &mut [[f64; NA]; 4], next: &mut [f64; NA]) {
+    fn rk4<M: MulAdd>(&self, a: &[f64; NA], u: &[f64; NU], dt: f64, k: &mut [[f64; NA]; 4], next: &mut [f64; NA]) {
         let [k1, k2, k3, k4] = k;
-        self.rate(a, u, k1);
+        let fma = M::mul_add;
+        self.rate::<M>(a, u, k1);
         for (y, (a, k)) in next.iter_mut().zip(a.iter().zip(k1.iter())) {
-            *y = a + 0.5 * dt * k;
+            *y = fma(0.5 * dt, *k, *a);
         }
-        self.rate(next, u, k2);
+        self.rate::<M>(next, u, k2);
         for (y, (a, k)) in next.iter_mut().zip(a.iter().zip(k2.iter())) {
-            *y = a + 0.5 * dt * k;
+            *y = fma(0.5 * dt, *k, *a);
         }
-        self.rate(next, u, k3);
+        self.rate::<M>(next, u, k3);
         for (y, (a, k)) in next.iter_mut().zip(a.iter().zip(k3.iter())) {
-            *y = a + dt * k;
+            *y = fma(dt, *k, *a);
         }
-        self.rate(next, u, k4);
+        self.rate::<M>(next, u, k4);
         for i in 0..NA {
-            next[i] = a[i] + dt / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+            next[i] = fma(dt / 6.0, fma(2.0, k2[i] + k3[i], k1[i]) + k4[i], a[i]);
         }
     }
 
@@ -302,16 +304,18 @@ fn validate(sc: &Scenario) -> Result<usize> {
 /// Run one closed-loop simulation. `should_stop` is polled every few thousand steps (Ctrl-C).
 ///
 /// On x86-64 processors with AVX2 and FMA (x86-64-v3) the step loop runs as compiled for
-/// them, else as compiled for the baseline; the two give the same bits (the compiler may
-/// not fuse or reorder floating-point operations, and both call the same libm), which
-/// `FAHV_CPU=baseline` lets a user check: it forces the baseline loop.
+/// them, with the hot path's polynomial and dot-product kernels in fused multiply-adds
+/// (`num::Fused`); else as compiled for the baseline, unfused. Each loop is deterministic;
+/// the two differ by the roundings the fused operations save, which the closed loop carries
+/// along: on a 60-s Case 1 the states and inputs agree to 5e-12 of their range and the
+/// observer's estimate to 7e-10 (tested). `FAHV_CPU=baseline` forces the baseline loop.
 pub fn simulate(sc: &Scenario, should_stop: &dyn Fn() -> bool) -> Result<Outcome> {
     #[cfg(target_arch = "x86_64")]
     if cpu::v3() {
         // SAFETY: the processor has the features `simulate_v3` is compiled for.
         return unsafe { simulate_v3(sc, should_stop) };
     }
-    simulate_loop(sc, should_stop)
+    simulate_loop::<Unfused>(sc, should_stop)
 }
 
 /// The step loop this process runs: "x86-64-v3" or "baseline".
@@ -326,7 +330,7 @@ pub fn cpu_path() -> &'static str {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx,avx2,bmi1,bmi2,fma,lzcnt,movbe,popcnt,f16c")]
 unsafe fn simulate_v3(sc: &Scenario, should_stop: &dyn Fn() -> bool) -> Result<Outcome> {
-    simulate_loop(sc, should_stop)
+    simulate_loop::<crate::num::Fused>(sc, should_stop)
 }
 
 /// Which code the processor runs.
@@ -355,7 +359,7 @@ pub mod cpu {
 }
 
 #[inline(always)]
-fn simulate_loop(sc: &Scenario, should_stop: &dyn Fn() -> bool) -> Result<Outcome> {
+fn simulate_loop<M: MulAdd>(sc: &Scenario, should_stop: &dyn Fn() -> bool) -> Result<Outcome> {
     let steps = validate(sc)?;
     let cfg = &sc.sim;
     let dt = cfg.dt;
@@ -404,7 +408,7 @@ fn simulate_loop(sc: &Scenario, should_stop: &dyn Fn() -> bool) -> Result<Outcom
     loop {
         let t = k as f64 * dt;
         let m = lp.measure(&a);
-        let out = ctrl.update(&m, dt);
+        let out = ctrl.update::<M>(&m, dt);
         let out = match out {
             Ok(o) => o,
             Err(e) => {
@@ -470,7 +474,7 @@ fn simulate_loop(sc: &Scenario, should_stop: &dyn Fn() -> bool) -> Result<Outcom
             message = format!("interrupted at t = {t} s");
             break;
         }
-        lp.rk4(&a, &out.u, dt, &mut k_buf, &mut next);
+        lp.rk4::<M>(&a, &out.u, dt, &mut k_buf, &mut next);
         let xn: &[f64; NX] = next[..NX].try_into().unwrap();
         if let Some(why) = if lp.in_domain(xn) { None } else { lp.domain_violation(xn) } {
             success = false;

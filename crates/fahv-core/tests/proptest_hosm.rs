@@ -3,6 +3,7 @@
 
 use fahv_core::discretization::Discretization;
 use fahv_core::hosm::{implicit_controls, spow, HongLaw, HongState};
+use fahv_core::num::Unfused;
 use fahv_core::smdo::{Smdo, SmdoGains};
 use proptest::prelude::*;
 
@@ -180,7 +181,7 @@ proptest! {
         a in law(), b in law(), za in prop::collection::vec(anything(), 4), zb in prop::collection::vec(anything(), 4),
         dt in prop_oneof![Just(1e-3), anything()],
     ) {
-        let both = implicit_controls([&a, &b], [&mut HongState::default(), &mut HongState::default()], [&za, &zb], dt);
+        let both = implicit_controls::<Unfused, 2>([&a, &b], [&mut HongState::default(), &mut HongState::default()], [&za, &zb], dt);
         let alone = [a.control_implicit(&za, dt), b.control_implicit(&zb, dt)];
         for (x, y) in both.iter().zip(alone) {
             prop_assert!(x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()), "{both:?} vs {alone:?}");
