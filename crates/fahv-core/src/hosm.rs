@@ -225,7 +225,7 @@ impl PowerNear {
     /// [x]^c: from the base while |tau| <= SERIES_T, else `exact(x)`, which becomes the base.
     #[inline(always)]
     fn get<M: MulAdd>(&mut self, x: f64, series: &Binomial, exact: impl FnOnce(f64) -> f64) -> f64 {
-        let tau = 1.0 - x * self.inv_base;
+        let tau = M::mul_add(-x, self.inv_base, 1.0);
         if tau.abs() <= SERIES_T {
             self.at::<M>(tau, series)
         } else {
@@ -420,7 +420,7 @@ impl<'a> TopSolve<'a> {
             pow_slope(u, inv_e)
         } else {
             let series = &law.top_inv_outer;
-            let tau = 1.0 - u * self.near_explicit.inv_base;
+            let tau = M::mul_add(-u, self.near_explicit.inv_base, 1.0);
             let v = if tau.abs() <= SERIES_T {
                 self.near_explicit.at::<M>(tau, series)
             } else {
@@ -433,7 +433,7 @@ impl<'a> TopSolve<'a> {
             let s1 = law.top_beta.minus_one::<M>(t);
             // d/du [z_r - dt g u]^b = -[z_r]^b b k_t (1 - t)^(b - 1).
             let slope = zb * b * k_t * (1.0 + s1) * inv_omt;
-            ((ue - self.d_e) - zb * s1, 4.0 * f64::EPSILON * (ue.abs() + self.d_e.abs() + (zb * s1).abs()), slope)
+            (M::mul_add(-zb, s1, ue - self.d_e), 4.0 * f64::EPSILON * (ue.abs() + self.d_e.abs() + (zb * s1).abs()), slope)
         } else {
             let (xb, dxb) = pow_slope(self.zr - self.dt * g * u, b);
             (ue + self.c - xb, 4.0 * f64::EPSILON * (ue.abs() + self.c.abs() + xb.abs()), self.dt * g * dxb)
@@ -448,6 +448,7 @@ impl<'a> TopSolve<'a> {
     fn step<M: MulAdd>(&mut self) -> bool {
         let u = self.u;
         let (f, df, d2f, floor) = self.phi::<M>(u);
+        let fma = M::mul_add;
         if f.abs() <= floor {
             return true;
         }
@@ -457,7 +458,7 @@ impl<'a> TopSolve<'a> {
             self.lo = u;
         }
         // Halley's step (Newton's if the curvature term is not usable).
-        let halley = 2.0 * f * df / (2.0 * df * df - f * d2f);
+        let halley = 2.0 * f * df / fma(2.0 * df, df, -(f * d2f));
         let step = if halley.is_finite() && halley * f * df > 0.0 { halley } else { f / df };
         // Cubic convergence: after a step below 1e-6 |u| the next error is about
         // step^3 / u^2 < 1e-18 |u|, so the iterate is final.
