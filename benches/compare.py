@@ -281,7 +281,7 @@ def render(r: dict) -> str:
     L.append(f"- {m['platform']}")
     if m.get("fahv_cpu_path"):
         L.append(f"- fahv's step loop: {m['fahv_cpu_path']} (chosen at run time; `FAHV_CPU=baseline` forces the baseline loop, "
-                 "which gives the same bits: tests/test_reliability_determinism.py)")
+                 "which reproduces it to 1e-9 without fused multiply-adds: docs/reliability.md)")
     L.append(f"- Python {v['python']}, NumPy {v['numpy']}, Numba {v['numba']}, SciPy {v['scipy']}, SymPy {v['sympy']}, fahv {v['fahv']}, {v['rustc']}")
     L.append(f"- Load average (1, 5, 15 min) at start: {fmt_la(la0)}; at end: {fmt_la(la1)}. The machine is shared: "
              "times are process CPU times (min over repeats), which other jobs inflate less than wall times.\n")
@@ -362,13 +362,20 @@ NOTES = """See the instruction counts above (and `callgrind_annotate` on the fil
 leaves in `target/callgrind/`; `perf record -e cpu-clock` works on this VM for time profiles).
 What was optimised, in the order it paid:
 
-- The step loop is compiled twice, for the x86-64 baseline and for x86-64-v3 (AVX2, BMI2),
-  and picked at run time as NumPy and polars do; Case 1 takes 15 % less time in the v3 loop.
-  The compiler may not fuse or reorder floating-point operations, and both loops call the
-  same libm, so the two give the same bits (tested on a 60-s Case 1 and three short runs).
-  For this the laws are dispatched by a `match` instead of a virtual call, and the hot
-  functions are inlined into the loop: an out-of-line `array::from_fn` in the implicit law
-  had stayed baseline code and cost 6 %.
+- The step loop is compiled twice, for the x86-64 baseline and for x86-64-v3 (AVX2, BMI2,
+  FMA), and picked at run time as NumPy and polars do; Case 1 takes 15 % less time in the v3
+  loop from the instruction set alone. For this the laws are dispatched by a `match` instead
+  of a virtual call, and the hot functions are inlined into the loop: an out-of-line
+  `array::from_fn` in the implicit law had stayed baseline code and cost 6 %.
+- Fused multiply-adds in the v3 loop (a further 10 %): the polynomial and dot-product kernels
+  (the density exp, the small-angle sin/cos, the binomial series, the Taylor products, the
+  RK4 combinations, the top level's residual) take `a * b + c` through a `MulAdd` type
+  parameter, `Fused` in the v3 loop and `Unfused` in the baseline one, where `mul_add` would
+  be a slow library call. The loop is bound by instruction throughput (about 4 per cycle),
+  so one instruction instead of two pays directly. The baseline loop keeps its bits; the
+  two loops now agree to 5e-12 on the states and 7e-10 on the observer's estimate over a
+  60-s Case 1 instead of bit for bit (docs/reliability.md). The peers do not fuse
+  (Numba compiles without fastmath by default).
 - `hosm.rs`: Hong's law is a chain of powers, each waiting for the one before (about 30
   exp and ln calls per sample for the two laws, 40 % of the time). Three changes:
   (1) the two laws are evaluated together, level by level and Halley step by Halley step,
@@ -389,14 +396,20 @@ What was optimised, in the order it paid:
 - The density exp and the sin/cos of alpha and gamma come from short series on their
   envelope ranges (within an ulp of libm, tested), evaluated by Estrin's scheme.
 - Tried and dropped (measured slower or no faster): inline exp/ln without tables (twice
-  libm's latency without FMA), batched two-lane exp/ln (10 % faster than libm, too little),
+  libm's latency), batched two-lane exp/ln (10 % faster than libm, too little),
   reusing the first RK4 stage's exp and sin_cos in the later stages, six-term series for
   small arguments (the branch costs more), a 0.02 or 0.1 series radius, quadratic
   extrapolation of the roots, AVX-512 for the loop, reciprocals of the constants.
-- What is left (perf, Case 1, v3 loop): the two laws about 30 %, the plant's four
-  evaluations about 25 %, the series exp/sin_cos and Taylor products 18 %, libm 8 %
-  (the exact powers), `io_linearization` 5 %, the step loop and metrics 9 %; no single
-  line above 5 %.
+- What is left (perf, Case 1, v3 loop, before the fused multiply-adds): the two laws about
+  30 %, the plant's four evaluations about 25 %, the series exp/sin_cos and Taylor products
+  18 %, libm 8 % (the exact powers), `io_linearization` 5 %, the step loop and metrics 9 %;
+  no single line above 5 %. With them, the fused kernels (which perf attributes to
+  `f64::mul_add`) take 22 % and the rest keeps its proportions.
+- The Numba peer is compiled with Numba's default `fastmath=False`, which is also why it
+  reproduces fahv's unfused loop to 1e-13. Compiled with `fastmath=True` (contraction, but
+  also reassociation and no NaN or infinity) it took 0.259 s against its 0.293 s in one
+  interleaved run of this session, where fahv took 0.130 s: fahv is then 2.0x faster, not
+  2.1-2.2x.
 - Monte-Carlo scaling on this 2-core machine depends on what the other users run at the same
   time: the same measurement gave 1.96x and 1.03x in two runs an hour apart.
 """
