@@ -281,7 +281,7 @@ def render(r: dict) -> str:
     L.append(f"- {m['platform']}")
     if m.get("fahv_cpu_path"):
         L.append(f"- fahv's step loop: {m['fahv_cpu_path']} (chosen at run time; `FAHV_CPU=baseline` forces the baseline loop, "
-                 "which reproduces it to 1e-9 without fused multiply-adds: docs/reliability.md)")
+                 "which reproduces it to 4e-10 without fused multiply-adds: docs/reliability.md)")
     L.append(f"- Python {v['python']}, NumPy {v['numpy']}, Numba {v['numba']}, SciPy {v['scipy']}, SymPy {v['sympy']}, fahv {v['fahv']}, {v['rustc']}")
     L.append(f"- Load average (1, 5, 15 min) at start: {fmt_la(la0)}; at end: {fmt_la(la1)}. The machine is shared: "
              "times are process CPU times (min over repeats), which other jobs inflate less than wall times.\n")
@@ -373,8 +373,8 @@ What was optimised, in the order it paid:
   parameter, `Fused` in the v3 loop and `Unfused` in the baseline one, where `mul_add` would
   be a slow library call. The loop is bound by instruction throughput (about 4 per cycle),
   so one instruction instead of two pays directly. The baseline loop keeps its bits; the
-  two loops now agree to 5e-12 on the states and 7e-10 on the observer's estimate over a
-  60-s Case 1 instead of bit for bit (docs/reliability.md). The peers do not fuse
+  two loops now agree to 3e-12 on the states, 1.2e-11 on the inputs and 4e-10 on the
+  observer's estimate over a 60-s Case 1 instead of bit for bit (docs/reliability.md). The peers do not fuse
   (Numba compiles without fastmath by default).
 - `hosm.rs`: Hong's law is a chain of powers, each waiting for the one before (about 30
   exp and ln calls per sample for the two laws, 40 % of the time). Three changes:

@@ -94,8 +94,8 @@ def test_baseline_and_vector_loops_reproduce_each_other(tmp_path):
     """The x86-64-v3 step loop, whose kernels use fused multiply-adds, and the baseline one
     (FAHV_CPU=baseline), which rounds products and sums separately, give the same
     trajectories by the criterion the benchmark peers are held to: every recorded signal
-    within 1e-6 of its largest magnitude (measured on a 60-s Case 1 at every step: 7e-10
-    on the observer's estimate, 5e-12 or less on the states and inputs).
+    within 1e-6 of its largest magnitude (measured on a 60-s Case 1 at every step: 4e-10
+    on the observer's estimate, 1.2e-11 or less on the states and inputs).
     They are not bitwise equal: the closed loop carries the saved roundings along. Each
     loop on its own is bitwise repeatable (the other tests here). Where the processor lacks
     AVX2 both runs take the baseline loop and the trajectories must be bitwise equal."""

@@ -104,8 +104,8 @@ pub fn io_linearization_generic(v: &Vehicle, x: &[f64; ND], lift: ElevatorLift) 
 /// design model's equations (those of `plant::forces` and `plant::rigid_rates` with the
 /// elastic states at zero and u = 0): every intermediate keeps its coefficient array and
 /// pass k computes only coefficient k of each (`num::series`). This costs about a quarter
-/// of the arithmetic of four generic passes, and one exp and two sin_cos in libm instead of
-/// four and eight. The last pass computes only what the fourth derivative of h needs, and B
+/// of the arithmetic of four generic passes, and one exp and two sin_cos instead of four
+/// and eight. The last pass computes only what the fourth derivative of h needs, and B
 /// reuses qbar and the sines and cosines of order 0. The operations run in the same order
 /// as the generic jets' (the tests check the agreement).
 #[inline(always)]

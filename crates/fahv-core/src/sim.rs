@@ -307,8 +307,8 @@ fn validate(sc: &Scenario) -> Result<usize> {
 /// them, with the hot path's polynomial and dot-product kernels in fused multiply-adds
 /// (`num::Fused`); else as compiled for the baseline, unfused. Each loop is deterministic;
 /// the two differ by the roundings the fused operations save, which the closed loop carries
-/// along: on a 60-s Case 1 the states and inputs agree to 5e-12 of their range and the
-/// observer's estimate to 7e-10 (tested). `FAHV_CPU=baseline` forces the baseline loop.
+/// along: on a 60-s Case 1 the states and inputs agree to 1.2e-11 of their range and the
+/// observer's estimate to 4e-10 (tested). `FAHV_CPU=baseline` forces the baseline loop.
 pub fn simulate(sc: &Scenario, should_stop: &dyn Fn() -> bool) -> Result<Outcome> {
     #[cfg(target_arch = "x86_64")]
     if cpu::v3() {
