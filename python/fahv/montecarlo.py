@@ -76,7 +76,8 @@ def _traces(out: dict) -> dict:
     tr = {n: states[STATE_NAMES.index(n)] for n in ("V", "h", "alpha", "gamma")}
     tr.update({n: inputs[INPUT_NAMES.index(n)] for n in ("phi_c", "delta_e")})
     tr["V_d"], tr["h_d"] = out["ref_V"][0], out["ref_h"][0]
-    return {k: np.asarray(tr[k]) for k in TRACE_SIGNALS}
+    # Copies: a row view would keep the run's whole (channels, samples) buffer alive.
+    return {k: np.array(tr[k]) for k in TRACE_SIGNALS}
 
 
 def run_chunk(scenario: Scenario, runs: Sequence[int], seed: int, bound: float, record_every: int,

@@ -22,13 +22,13 @@ fn nominal_case1_tracks_and_ends_in_the_final_trim() {
     // The final state is the open-loop trim at the commanded condition.
     let fin = trim(&sc.truth, 7810.0, 87000.0, &Uncertainty::default()).unwrap();
     let n = out.record.time.len() - 1;
-    let a_end = out.record.states[ix::ALPHA][n];
-    let de_end = out.record.inputs[1][n];
-    let phi_end = out.record.inputs[0][n];
+    let a_end = out.record.states.channel(ix::ALPHA)[n];
+    let de_end = out.record.inputs.channel(1)[n];
+    let phi_end = out.record.inputs.channel(0)[n];
     assert!((a_end - fin.state[ix::ALPHA]).abs() < 1e-5, "alpha {a_end} vs trim {}", fin.state[ix::ALPHA]);
     assert!((de_end - fin.inputs[1]).abs() < 1e-4, "delta_e {de_end} vs trim {}", fin.inputs[1]);
     assert!((phi_end - fin.inputs[0]).abs() < 1e-4, "phi {phi_end} vs trim {}", fin.inputs[0]);
-    assert!(out.record.states[ix::GAMMA][n].abs() < 1e-6);
+    assert!(out.record.states.channel(ix::GAMMA)[n].abs() < 1e-6);
 }
 
 #[test]

@@ -5,7 +5,7 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
-use numpy::{PyArray1, PyArray2, PyReadonlyArray1};
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1};
 use pyo3::exceptions::PyKeyboardInterrupt;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -13,7 +13,7 @@ use pyo3::types::{PyDict, PyList};
 use fahv_core::control::{ControllerConfig, ControllerKind, Limits, LiftTreatment, SmcGains};
 use fahv_core::iolin::{decoupling_matrix, io_linearization, ElevatorLift};
 use fahv_core::reference::{Prefilter, PrefilterOrder};
-use fahv_core::sim::{Metrics, Outcome, Scenario, SimConfig};
+use fahv_core::sim::{Metrics, Outcome, Scenario, SimConfig, Trace};
 use fahv_core::discretization::Discretization;
 use fahv_core::smdo::{Smdo, SmdoGains};
 use fahv_core::{hosm::HongLaw, plant, Error, Uncertainty, Vehicle, NU, NX};
@@ -448,19 +448,18 @@ fn scenario_from(d: &Bound<'_, PyDict>) -> PyResult<Scenario> {
     })
 }
 
-fn rows<'py>(py: Python<'py>, r: &[Vec<f64>]) -> PyResult<Mat<'py>> {
-    if r.first().is_none_or(|x| x.is_empty()) {
-        return Ok(PyArray2::zeros(py, [r.len(), 0], false));
-    }
-    Ok(PyArray2::from_vec2(py, r)?)
+/// A recorded trace as a (channels, samples) array that owns the trace's buffer (no copy).
+fn trace_array<'py>(py: Python<'py>, t: Trace) -> PyResult<Mat<'py>> {
+    let shape = [t.channels(), t.len()];
+    PyArray1::from_vec(py, t.into_row_major()).reshape(shape)
 }
 
 fn outcome_dict<'py>(py: Python<'py>, o: Outcome) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     let r = o.record;
     d.set_item("time", PyArray1::from_vec(py, r.time))?;
-    for (k, v) in [("states", &r.states), ("inputs", &r.inputs), ("ref_V", &r.ref_v), ("ref_h", &r.ref_h), ("chain_V", &r.chain_v), ("chain_h", &r.chain_h), ("d_hat", &r.d_hat), ("surface", &r.surface)] {
-        d.set_item(k, rows(py, v)?)?;
+    for (k, v) in [("states", r.states), ("inputs", r.inputs), ("ref_V", r.ref_v), ("ref_h", r.ref_h), ("chain_V", r.chain_v), ("chain_h", r.chain_h), ("d_hat", r.d_hat), ("surface", r.surface)] {
+        d.set_item(k, trace_array(py, v)?)?;
     }
     let m = PyDict::new(py);
     for (k, v) in Metrics::NAMES.iter().zip(o.metrics.values()) {
