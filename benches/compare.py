@@ -388,6 +388,11 @@ What was optimised, in the order it paid:
   two roots when that lies in the bracket (1.9 evaluations per law and sample instead
   of 2.1 and 2.7). The peers run the same start (same iteration); their powers are plain
   `**`.
+- The recorded traces reach NumPy without a copy: each group of signals is recorded
+  channel-major in one buffer (`sim::Trace`), which the NumPy array takes over. Before,
+  every signal was its own vector and `from_vec2` copied them into a new array: 8.6 MB and
+  2,100 page faults more per Case 1 at record_every = 10, 8 ms of its 0.13 s (6 %); the
+  recording now costs 2.4 ms, mostly the first touch of its fresh pages.
 - `plant.rs`: the groups of terms a vehicle does not have are skipped (parker2007 has no
   elastic coupling, modal forcing or canard: its N, eta and canard coefficients are 0),
   found once per run; skipping a zero term gives the same bits (tested). 8 % of Case 1.
@@ -399,7 +404,13 @@ What was optimised, in the order it paid:
   libm's latency), batched two-lane exp/ln (10 % faster than libm, too little),
   reusing the first RK4 stage's exp and sin_cos in the later stages, six-term series for
   small arguments (the branch costs more), a 0.02 or 0.1 series radius, quadratic
-  extrapolation of the roots, AVX-512 for the loop, reciprocals of the constants.
+  extrapolation of the roots, AVX-512 for the loop, reciprocals of the constants, and a
+  new base set ahead of an argument that leaves its series range, in the
+  direction it moved: 40 % fewer exact powers, no measurable gain.
+- Where Case 1 spends its exact powers: after about 170 s the chain states are near 1e-7
+  and move by 1-2 % per sample, so a power leaves its 5 % range every few samples (about
+  3 exp-ln pairs per sample against 0.3 before); those last 100 s take 30 % more time per
+  sample than the first 200 s.
 - What is left (perf, Case 1, v3 loop, before the fused multiply-adds): the two laws about
   30 %, the plant's four evaluations about 25 %, the series exp/sin_cos and Taylor products
   18 %, libm 8 % (the exact powers), `io_linearization` 5 %, the step loop and metrics 9 %;
@@ -407,9 +418,8 @@ What was optimised, in the order it paid:
   `f64::mul_add`) take 22 % and the rest keeps its proportions.
 - The Numba peer is compiled with Numba's default `fastmath=False`, which is also why it
   reproduces fahv's unfused loop to 1e-13. Compiled with `fastmath=True` (contraction, but
-  also reassociation and no NaN or infinity) it took 0.259 s against its 0.293 s in one
-  interleaved run of this session, where fahv took 0.130 s: fahv is then 2.0x faster, not
-  2.1-2.2x.
+  also reassociation and no NaN or infinity) it took 0.253 s against its 0.270 s in one
+  interleaved run (min of 9), where fahv took 0.122 s: fahv is then 2.07x faster, not 2.21x.
 - Monte-Carlo scaling on this 2-core machine depends on what the other users run at the same
   time: the same measurement gave 1.96x and 1.03x in two runs an hour apart.
 """
