@@ -83,17 +83,16 @@ def main() -> None:
     # The x86-64-v3 step loop, where valgrind's processor has its features ("auto" is not
     # "baseline", so fahv picks the loop itself). Some valgrind versions do not decode all of
     # its instructions (3.19 stops at a register-form VMOVQ); then it is not counted.
-    note = ("Counted with FAHV_CPU=baseline (the loop every x86-64 processor runs) but for the last row. "
-            "The closed-loop step includes the controller update, four plant evaluations and the metrics.")
+    counted = "Counted with FAHV_CPU=baseline (the loop every x86-64 processor runs) but for the last row. "
     try:
         v3 = (count(exe, "case1", 1, outdir / "case1.v3.out", cpu="auto") - count(exe, "case1", 0, outdir / "case1.v3.0.out", cpu="auto"))
         per_op["Case 1, 300 s at 1 ms (whole run), x86-64-v3 loop if available"] = v3
         print(f"Case 1 with the loop fahv picks under valgrind: {v3:,.0f} instructions")
     except (subprocess.CalledProcessError, RuntimeError):
-        note = ("Counted with FAHV_CPU=baseline (the loop every x86-64 processor runs): this valgrind does not decode "
-                "every instruction of the x86-64-v3 loop, which is therefore not counted. "
-                "The closed-loop step includes the controller update, four plant evaluations and the metrics.")
+        counted = ("Counted with FAHV_CPU=baseline (the loop every x86-64 processor runs): this valgrind does not decode "
+                   "every instruction of the x86-64-v3 loop, which is therefore not counted. ")
         print("valgrind could not run the x86-64-v3 loop; only the baseline loop is counted")
+    note = counted + "The closed-loop step includes the controller update, four plant evaluations and the metrics."
     rustc = subprocess.run(["rustc", "--version"], capture_output=True, text=True).stdout.strip()
     res = {"tool": "valgrind --tool=callgrind (Ir)", "binary": "crates/fahv-core/examples/ops.rs, release profile",
            "rustc": rustc, "note": note,

@@ -276,25 +276,28 @@ impl Loop<'_> {
     fn rk4<M: MulAdd>(&self, a: &[f64; NA], u: &[f64; NU], dt: f64, k: &mut [[f64; NA]; 4], next: &mut [f64; NA]) {
         let [k1, k2, k3, k4] = k;
         let fma = M::mul_add;
+        // The state a + h k at which the next stage is evaluated.
+        let stage = |y: &mut [f64; NA], h: f64, k: &[f64; NA]| {
+            for i in 0..NA {
+                y[i] = fma(h, k[i], a[i]);
+            }
+        };
         self.rate::<M>(a, u, k1);
-        for (y, (a, k)) in next.iter_mut().zip(a.iter().zip(k1.iter())) {
-            *y = fma(0.5 * dt, *k, *a);
-        }
+        stage(next, 0.5 * dt, k1);
         self.rate::<M>(next, u, k2);
-        for (y, (a, k)) in next.iter_mut().zip(a.iter().zip(k2.iter())) {
-            *y = fma(0.5 * dt, *k, *a);
-        }
+        stage(next, 0.5 * dt, k2);
         self.rate::<M>(next, u, k3);
-        for (y, (a, k)) in next.iter_mut().zip(a.iter().zip(k3.iter())) {
-            *y = fma(dt, *k, *a);
-        }
+        stage(next, dt, k3);
         self.rate::<M>(next, u, k4);
         for i in 0..NA {
             next[i] = fma(dt / 6.0, fma(2.0, k2[i] + k3[i], k1[i]) + k4[i], a[i]);
         }
     }
 
-    /// Whether the state is inside the model's domain (finite, V, h and alpha in range).
+    /// Whether the state is inside the model's domain (finite, V, h and alpha in range): the
+    /// step loop's test, one conjunction; `domain_violation` repeats the bounds only to say
+    /// which one failed. (A single check returning the reason, inlined, made Case 1 8-13 %
+    /// slower.)
     #[inline(always)]
     fn in_domain(&self, x: &[f64; NX]) -> bool {
         let e = &self.sc.truth.envelope;
