@@ -51,6 +51,17 @@ def test_deterministic_bitwise():
     np.testing.assert_array_equal(a.inputs, b.inputs)
 
 
+def test_the_run_takes_the_whole_steps_that_fit_in_its_duration():
+    # 0.3125 s at 1 ms is 312.5 steps: the run stops at 0.312 s, not past its horizon
+    # (a rounded step count ran to 0.313 s); a multiple of dt whose division rounds down
+    # (0.7 / 1e-3 = 699.9999999999999) still runs all its steps.
+    for duration, steps in [(0.3125, 312), (0.7, 700), (0.0004, 0)]:
+        r = fahv.simulate(fahv.scenarios.case1().copy(duration=duration, record_every=1))
+        assert r.success, r.message
+        assert r.time.size == steps + 1 and r.t_end == pytest.approx(steps * 1e-3, abs=1e-12)
+        assert r.t_end <= duration + 1e-12  # k dt itself rounds
+
+
 def test_scenario_is_editable_and_validated():
     sc = fahv.scenarios.case1()
     assert (sc.vehicle, sc.dt, sc.duration, sc.controller) == ("parker2007", 1e-3, 300.0, "hosm_smdo")

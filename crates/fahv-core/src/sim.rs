@@ -12,6 +12,7 @@ use crate::vehicle::Vehicle;
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SimConfig {
     pub dt: f64,
+    /// Horizon, s: the run takes the whole steps of dt that fit in it.
     pub duration: f64,
     /// Record every n-th step (the first and last sample are always kept).
     pub record_every: usize,
@@ -348,7 +349,10 @@ fn validate(sc: &Scenario) -> Result<usize> {
     if !(s.duration.is_finite() && s.duration > 0.0) {
         return Err(invalid("duration", format!("must be finite and > 0, got {}", s.duration)));
     }
-    let steps = (s.duration / s.dt).round();
+    // Whole steps that do not run past the duration: a duration that is a multiple of dt up
+    // to the division's rounding (0.7 / 0.001 = 699.9999999999999) takes that multiple.
+    let q = s.duration / s.dt;
+    let steps = if (q - q.round()).abs() <= 1e-9 * q.max(1.0) { q.round() } else { q.floor() };
     if steps > 1e9 {
         return Err(invalid("duration", format!("{steps} steps is more than the 1e9 fahv accepts")));
     }
