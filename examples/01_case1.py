@@ -7,10 +7,9 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-import numpy as np  # noqa: E402
-
-import fahv  # noqa: E402
-from _common import QUICK, out_dir  # noqa: E402
+import fahv
+import numpy as np
+from _common import QUICK, out_dir
 
 t = fahv.trim("parker2007", V=7710, h=85000)
 print(t)

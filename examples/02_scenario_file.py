@@ -5,9 +5,9 @@
 
 from pathlib import Path
 
-import fahv  # noqa: E402
-from fahv.scenario_file import dumps, load_scenario  # noqa: E402
-from _common import QUICK, out_dir  # noqa: E402
+import fahv
+from _common import QUICK, out_dir
+from fahv.scenario_file import dumps, load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 sc = load_scenario(ROOT / "scenarios" / "descent-worst-corner.toml")

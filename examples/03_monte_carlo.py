@@ -7,8 +7,8 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-import fahv  # noqa: E402
-from _common import QUICK, out_dir  # noqa: E402
+import fahv
+from _common import QUICK, out_dir
 
 sc = fahv.scenarios.case2()
 runs = 200

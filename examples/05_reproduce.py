@@ -3,8 +3,8 @@
     python examples/05_reproduce.py
 """
 
-import fahv.report  # noqa: E402
-from _common import QUICK, out_dir  # noqa: E402
+import fahv.report
+from _common import QUICK, out_dir
 
 out = out_dir("reproduce")
 rep, paths = fahv.report.reproduce(out, runs=4 if QUICK else 200, duration=60.0 if QUICK else None)

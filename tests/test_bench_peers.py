@@ -6,10 +6,9 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+import fahv
 import numpy as np
 import pytest
-
-import fahv
 
 PEERS = Path(__file__).resolve().parents[1] / "benches" / "peers"
 sys.path.insert(0, str(PEERS))

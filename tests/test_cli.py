@@ -6,10 +6,9 @@ import shutil
 import subprocess
 import sys
 
+import fahv
 import numpy as np
 import pytest
-
-import fahv
 from fahv import cli
 from fahv.export import read_csv
 

@@ -1,9 +1,8 @@
 """Case 3: the sign-function SMC chatters, the continuous HOSM does not (issue 5)."""
 
+import fahv
 import matplotlib.figure
 import pytest
-
-import fahv
 
 
 @pytest.fixture(scope="module")

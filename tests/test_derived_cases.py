@@ -6,11 +6,10 @@ About 25 s: 23 closed-loop runs of 300 s at dt = 1 ms plus a few trims."""
 import math
 from pathlib import Path
 
+import fahv
 import numpy as np
 import pytest
 from _support import load_fit_script
-
-import fahv
 
 ROOT = Path(__file__).resolve().parents[1]
 

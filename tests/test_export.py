@@ -4,10 +4,9 @@ import json
 import math
 import sys
 
+import fahv
 import numpy as np
 import pytest
-
-import fahv
 from fahv import export as ex
 
 

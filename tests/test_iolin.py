@@ -1,9 +1,8 @@
 """Input-output linearization from Python; Remark 1 (B nonsingular at trim)."""
 
+import fahv
 import numpy as np
 import pytest
-
-import fahv
 
 
 def test_f_plus_bu_vanishes_at_trim_with_frozen_elevator():

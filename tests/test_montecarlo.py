@@ -2,11 +2,10 @@
 
 import pickle
 
+import fahv
 import matplotlib.figure
 import numpy as np
 import pytest
-
-import fahv
 from fahv.montecarlo import draw_multipliers
 
 

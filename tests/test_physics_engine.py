@@ -4,7 +4,6 @@ import math
 
 import numpy as np
 import pytest
-
 from fahv import physics as P
 
 gd = P.gasdynamics
@@ -20,7 +19,7 @@ def _eval(alpha_deg=1.5, phi=0.3, de_deg=10.0, **kw):
 def test_vehicle_file_geometry_closes_and_cowl_lip_on_design_shock():
     # tau2 + tau1u equals the aftbody closure angle (physics-model.md §4.2)
     assert abs(math.degrees(VEH.closure_error)) < 0.01
-    assert VEH.L == pytest.approx(100.0)
+    assert pytest.approx(100.0) == VEH.L
     # thrust line 8.36 ft below the c.g. (read z_T of the rigid fit)
     assert VEH.z_T == pytest.approx(8.36, abs=0.01)
     assert VEH.x_cg == pytest.approx(55.0, abs=0.05)
@@ -65,8 +64,8 @@ def test_combustor_energy_and_momentum_conservation(phi):
     # adiabatic inlet, diffuser and nozzle conserve total temperature
     T0inf = e.stations["inf"].T0
     for k in ("a", "1", "2"):
-        assert e.stations[k].T0 == pytest.approx(T0inf, rel=1e-9)
-    assert e.stations["e"].T0 == pytest.approx(s3.T0, rel=1e-9)
+        assert pytest.approx(T0inf, rel=1e-9) == e.stations[k].T0
+    assert pytest.approx(s3.T0, rel=1e-9) == e.stations["e"].T0
     # entropy: total pressure never rises through shocks or heat addition
     p0 = [e.stations[k].p * gd.p0_over_p(e.stations[k].M) for k in ("inf", "a", "1", "2", "3")]
     assert all(b <= a * (1 + 1e-9) for a, b in zip(p0, p0[1:]))
@@ -75,7 +74,7 @@ def test_combustor_energy_and_momentum_conservation(phi):
 def test_thermal_choking_is_detected_and_limits_heat():
     e = _eval(1.5, 3.0).engine
     assert e.choked
-    assert e.stations["3"].M == pytest.approx(1.0)
+    assert pytest.approx(1.0) == e.stations["3"].M
     assert e.heat < e.heat_requested
     # more fuel past choking cannot add heat
     e2 = _eval(1.5, 4.0).engine
@@ -106,4 +105,4 @@ def test_elastic_deflection_changes_inlet_and_thrust():
     e1 = _eval(eta=eta)
     # bending mode 1 moves the nose relative to the inlet: ramp turn and capture change
     assert e1.engine.mdot != pytest.approx(e0.engine.mdot, rel=1e-4)
-    assert e1.T != pytest.approx(e0.T, rel=1e-4)
+    assert pytest.approx(e0.T, rel=1e-4) != e1.T

@@ -1,11 +1,11 @@
 """The checked-in fahv-derived.toml is what tools/fit_derived.py produces, and it is sane."""
 
 import math
-import tomllib
 from pathlib import Path
 
 import numpy as np
 import pytest
+import tomllib
 from _support import load_fit_script
 
 ROOT = Path(__file__).resolve().parents[1]

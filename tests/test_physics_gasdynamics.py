@@ -3,7 +3,6 @@
 import math
 
 import pytest
-
 from fahv.physics import gasdynamics as gd
 
 rad = math.radians
@@ -15,12 +14,12 @@ def test_oblique_shock_check_values_physics_model_7_2():
     assert math.degrees(s.beta) == pytest.approx(13.288, abs=2e-3)
     assert s.p_ratio == pytest.approx(3.778, abs=2e-3)
     assert s.T_ratio == pytest.approx(1.561, abs=2e-3)
-    assert s.M2 == pytest.approx(6.262, abs=2e-3)
+    assert pytest.approx(6.262, abs=2e-3) == s.M2
     # upper surface at the same alpha: turn 1.485 deg
     s = gd.oblique_shock(8.0, rad(1.485))
     assert math.degrees(s.beta) == pytest.approx(8.142, abs=2e-3)
     assert s.p_ratio == pytest.approx(1.331, abs=2e-3)
-    assert s.M2 == pytest.approx(7.651, abs=2e-3)
+    assert pytest.approx(7.651, abs=2e-3) == s.M2
 
 
 def test_oblique_shock_naca1135_values():
@@ -28,7 +27,7 @@ def test_oblique_shock_naca1135_values():
     s = gd.oblique_shock(2.0, rad(10.0))
     assert math.degrees(s.beta) == pytest.approx(39.31, abs=0.01)
     assert s.p_ratio == pytest.approx(1.707, abs=2e-3)
-    assert s.M2 == pytest.approx(1.641, abs=2e-3)
+    assert pytest.approx(1.641, abs=2e-3) == s.M2
     # M=3, theta=20 deg -> beta = 37.76 deg, p2/p1 = 3.771
     s = gd.oblique_shock(3.0, rad(20.0))
     assert math.degrees(s.beta) == pytest.approx(37.76, abs=0.01)
@@ -54,7 +53,7 @@ def test_normal_shock_naca1135():
     assert s.p_ratio == pytest.approx(4.5, rel=1e-12)
     assert s.rho_ratio == pytest.approx(2.6667, abs=1e-4)
     assert s.T_ratio == pytest.approx(1.6875, abs=1e-4)
-    assert s.M2 == pytest.approx(0.57735, abs=1e-5)
+    assert pytest.approx(0.57735, abs=1e-5) == s.M2
     assert s.p0_ratio == pytest.approx(0.72087, abs=1e-5)
 
 
@@ -71,7 +70,7 @@ def test_expansion_is_isentropic_and_reversible():
     t = gd.expansion(8.0, rad(5.0))
     assert t.M2 > 8.0 and t.p_ratio < 1.0
     back = gd.expansion(t.M2, -rad(5.0))
-    assert back.M2 == pytest.approx(8.0, rel=1e-10)
+    assert pytest.approx(8.0, rel=1e-10) == back.M2
     assert t.p_ratio * back.p_ratio == pytest.approx(1.0, rel=1e-10)
     assert t.p_ratio == pytest.approx(t.T_ratio ** 3.5, rel=1e-12)
 
@@ -117,7 +116,7 @@ def test_rayleigh_heat_addition_and_choking():
 def test_us1976_atmosphere():
     # physics-model.md §3 (US-76 at 85 000 ft): T = 222.45 K, p = 2219 Pa, rho = 6.7434e-5 slug/ft3
     a = gd.atmosphere(85000.0)
-    assert a.T / 1.8 == pytest.approx(222.45, abs=0.02)
+    assert pytest.approx(222.45, abs=0.02) == a.T / 1.8
     assert a.p * 47.880259 == pytest.approx(2219.0, abs=1.0)
     assert a.rho == pytest.approx(6.7434e-5, rel=2e-4)
     assert a.a == pytest.approx(980.95, abs=0.05)
@@ -125,7 +124,7 @@ def test_us1976_atmosphere():
     T, p, rho, c = gd.atmosphere_si(0.0)
     assert (T, p, rho) == pytest.approx((288.15, 101325.0, 1.2250), rel=1e-4)
     T, p, rho, c = gd.atmosphere_si(11019.1)   # geopotential 11 km
-    assert T == pytest.approx(216.65, abs=0.01) and p == pytest.approx(22632.0, rel=2e-4)
+    assert pytest.approx(216.65, abs=0.01) == T and p == pytest.approx(22632.0, rel=2e-4)
     # 150 kft = 45.72 km: US-76 table T = 266.3 K, p ~ 140 Pa (interpolated: 45 km 149.1 Pa)
     T, p, rho, c = gd.atmosphere_si(45000.0)
-    assert T == pytest.approx(264.16, abs=0.1) and p == pytest.approx(149.1, rel=5e-3)
+    assert pytest.approx(264.16, abs=0.1) == T and p == pytest.approx(149.1, rel=5e-3)

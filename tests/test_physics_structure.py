@@ -4,9 +4,7 @@ import math
 
 import numpy as np
 import pytest
-
 from fahv.physics import structure as st
-
 
 L, M_LEN, EI = 100.0, 3.0, 2.4e8
 
@@ -70,7 +68,7 @@ def test_generalized_force_of_uniform_load_on_free_free_beam_is_zero():
     assert np.all(np.abs(N) < 1e-3 * 0.5 * L * np.abs(b.phi([0.0])[:, 0]))
     # a point load at the nose excites mode i by F phi_i(0)
     N = st.generalized_forces(b, [], [], point_loads=[(0.0, 100.0)])
-    assert N == pytest.approx(100.0 * b.phi([0.0])[:, 0])
+    assert pytest.approx(100.0 * b.phi([0.0])[:, 0]) == N
 
 
 def test_vehicle_mass_model_totals():

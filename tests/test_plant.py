@@ -2,12 +2,11 @@
 
 import math
 import pickle
-import tomllib
-
-import numpy as np
-import pytest
 
 import fahv
+import numpy as np
+import pytest
+import tomllib
 from fahv.vehicle import VEHICLE_DIR
 
 

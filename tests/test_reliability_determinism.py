@@ -3,10 +3,9 @@ counts and the order of a batch."""
 
 from __future__ import annotations
 
+import fahv
 import numpy as np
 import pytest
-
-import fahv
 from fahv import _core
 
 ARRAYS = ("time", "states", "inputs", "ref_V", "ref_h", "chain_V", "chain_h", "d_hat", "surface")

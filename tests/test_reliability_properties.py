@@ -5,14 +5,13 @@ from __future__ import annotations
 
 import os
 
+import fahv
 import numpy as np
 import pytest
+from fahv import _core
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
-
-import fahv
-from fahv import _core
 
 PLANT = fahv.Plant("parker2007")
 TRIM = fahv.trim("parker2007")

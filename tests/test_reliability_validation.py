@@ -6,10 +6,9 @@ from __future__ import annotations
 
 import math
 
+import fahv
 import numpy as np
 import pytest
-
-import fahv
 from fahv import _core
 from fahv.errors import InvalidInputError, TrimError, UnknownNameError, VehicleFileError
 

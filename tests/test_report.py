@@ -9,10 +9,9 @@ import shutil
 import subprocess
 from pathlib import Path
 
+import fahv
 import numpy as np
 import pytest
-
-import fahv
 from fahv import cli, report
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -2,10 +2,9 @@
 
 from pathlib import Path
 
+import fahv
 import numpy as np
 import pytest
-
-import fahv
 from fahv.scenario_file import ScenarioFileError, ScenarioValueError, dumps, find_line, load, loads
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -1,10 +1,9 @@
 """The Python simulation API on Case 1 (the bounds themselves are also tested in Rust)."""
 
+import fahv
 import matplotlib.figure
 import numpy as np
 import pytest
-
-import fahv
 
 
 @pytest.fixture(scope="module")

@@ -4,10 +4,9 @@ native test-vector entry points agree with controller.md."""
 import ast
 from pathlib import Path
 
+import fahv
 import numpy as np
 import pytest
-
-import fahv
 from fahv import _core
 
 STUB = Path(fahv.__file__).with_name("_core.pyi")

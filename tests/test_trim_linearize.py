@@ -1,9 +1,8 @@
 """Trim against fahv-model.md §3.2; linearization against finite differences."""
 
+import fahv
 import numpy as np
 import pytest
-
-import fahv
 
 # (V, h, alpha deg, phi, delta_e deg) from the reference sheet's independent fsolve.
 TABLE = [

@@ -16,10 +16,10 @@ from __future__ import annotations
 
 import argparse
 import math
-import tomllib
 from pathlib import Path
 
 import numpy as np
+import tomllib
 
 ROOT = Path(__file__).resolve().parents[1]
 VEH_DIR = ROOT / "python" / "fahv" / "vehicles"
@@ -455,6 +455,7 @@ def v_mach8():
 def variant(overrides, name, path=OUT):
     """A fahv.Vehicle from the vehicle file with some coefficient values replaced."""
     import re
+
     import fahv
     s = Path(path).read_text().replace('name = "fahv-derived"', f'name = "{name}"')
     for k, val in overrides.items():
@@ -580,6 +581,7 @@ def run_cases():
     """Case 1 (nominal, parker2007 for reference, the 16 corners of eq. 4) and Case 3 on
     fahv-derived; returns {label: SimulationResult}."""
     import itertools
+
     import fahv
     res = {"Case 1, parker2007 (reference)": fahv.simulate(fahv.scenarios.case1("parker2007")),
            "Case 1, fahv-derived": fahv.simulate(fahv.scenarios.case1("fahv-derived"))}

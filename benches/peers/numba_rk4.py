@@ -8,7 +8,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-
 from peer_common import Setup, hong_exponents, hong_implicit, lie_module, smdo_implicit
 
 

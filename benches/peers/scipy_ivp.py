@@ -6,7 +6,6 @@ solve_ivp (DOP853, rtol 1e-11) integrates the plant, prefilters and error integr
 from __future__ import annotations
 
 import numpy as np
-
 import numpy_rk4
 from peer_common import Setup
 

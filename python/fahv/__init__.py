@@ -3,9 +3,7 @@
 Implements Wang, Zong, Su & Tian, ISA Transactions 53 (2014) 690-698, on a Rust core.
 """
 
-from . import errors, scenarios
-from . import export, report, scenario_file  # noqa: E402  (CLI/report/export, issue 8)
-from .scenario_file import load_scenario
+from . import errors, export, report, scenario_file, scenarios
 from ._core import __version__
 from .compare import Comparison, compare
 from .errors import (
@@ -24,26 +22,26 @@ from .montecarlo import Campaign, CampaignInterrupted, monte_carlo
 from .plant import INPUT_NAMES, STATE_NAMES, Plant
 from .result import SimulationResult
 from .scenario import CONTROLLERS, ControllerOptions, Scenario
+from .scenario_file import load_scenario
 from .simulate import simulate
 from .trim import Trim, trim
 from .vehicle import Vehicle, vehicle, vehicles
 
 __all__ = [
-    "__version__",
     "CONTROLLERS",
+    "INPUT_NAMES",
+    "STATE_NAMES",
     "Campaign",
     "CampaignInterrupted",
     "Comparison",
     "ControllerOptions",
     "DomainError",
     "FahvError",
-    "INPUT_NAMES",
     "IOLinearization",
     "InternalError",
     "InvalidInputError",
     "Linearization",
     "Plant",
-    "STATE_NAMES",
     "Scenario",
     "SimulationResult",
     "SingularMatrixError",
@@ -52,16 +50,17 @@ __all__ = [
     "UnknownNameError",
     "Vehicle",
     "VehicleFileError",
-    "envelope_map",
+    "__version__",
     "compare",
+    "envelope_map",
     "errors",
     "export",
-    "load_scenario",
-    "report",
-    "scenario_file",
     "io_linearization",
     "linearize",
+    "load_scenario",
     "monte_carlo",
+    "report",
+    "scenario_file",
     "scenarios",
     "simulate",
     "trim",

@@ -1,5 +1,6 @@
 # Type stubs of the native module built from crates/fahv-py (kept in sync by tests/test_stubs.py).
-from typing import Any, Optional, Sequence
+from collections.abc import Sequence
+from typing import Any, Optional
 
 import numpy as np
 import numpy.typing as npt

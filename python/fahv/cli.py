@@ -19,8 +19,9 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Optional, Sequence
+from typing import Any, Optional
 
 import numpy as np
 
@@ -135,6 +136,7 @@ def _warn_windows(sc) -> None:
 
 def _simulate(args) -> int:
     import fahv
+
     from .export import export
     from .scenario_file import dumps
 

@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Optional, Sequence
+from typing import Optional
 
+from .errors import UnknownNameError
 from .result import SimulationResult
 from .scenario import CONTROLLERS, Scenario
 from .simulate import simulate
-from .errors import UnknownNameError
 
 TABLE_METRICS = (
     "max_abs_err_V_after", "max_abs_err_h_after", "final_abs_err_V", "final_abs_err_h",

@@ -37,12 +37,12 @@ class InternalError(FahvError, RuntimeError):
 
 
 __all__ = [
+    "DomainError",
     "FahvError",
+    "InternalError",
     "InvalidInputError",
+    "SingularMatrixError",
+    "TrimError",
     "UnknownNameError",
     "VehicleFileError",
-    "TrimError",
-    "DomainError",
-    "SingularMatrixError",
-    "InternalError",
 ]

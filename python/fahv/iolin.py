@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Optional, Sequence, Union
+from typing import Any, Optional, Union
 
 import numpy as np
 
@@ -11,7 +12,8 @@ from . import _core
 from ._validate import number, vector
 from .errors import TrimError
 from .trim import trim
-from .vehicle import Vehicle, vehicle as load_vehicle
+from .vehicle import Vehicle
+from .vehicle import vehicle as load_vehicle
 
 
 @dataclass(frozen=True)

@@ -13,10 +13,11 @@ import json
 import os
 import sys
 import time
+from collections.abc import Sequence
 from concurrent.futures import Executor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Optional, Sequence, Union
+from typing import Any, Callable, Optional, Union
 
 import numpy as np
 
@@ -34,7 +35,7 @@ RUN_KEYS = ("V0", "h0", "mass_scale", "inertia_scale")
 class CampaignInterrupted(KeyboardInterrupt):
     """Ctrl-C during `monte_carlo`; `.campaign` holds every run finished before it."""
 
-    def __init__(self, campaign: "Campaign") -> None:
+    def __init__(self, campaign: Campaign) -> None:
         super().__init__(f"Monte-Carlo interrupted after {len(campaign.summary)} of {campaign.runs} runs")
         self.campaign = campaign
 
@@ -259,7 +260,7 @@ def _open_store(out: Path, fp: dict) -> dict:
 # ---- progress ---------------------------------------------------------------------------
 
 class _Progress:
-    def __init__(self, total: int, enabled: Union[None, bool, Callable]) -> None:
+    def __init__(self, total: int, enabled: Union[bool, Callable, None]) -> None:
         self.total, self.done, self.t0 = total, 0, time.perf_counter()
         self.callback = enabled if callable(enabled) else None
         self.bar = enabled is True or (enabled is None and sys.stderr.isatty())
@@ -282,8 +283,8 @@ class _Progress:
 # ---- the campaign -----------------------------------------------------------------------
 
 def monte_carlo(scenario: Scenario, runs: int = 200, seed: int = 0, workers: Optional[int] = None,
-                executor: Optional[Executor] = None, out: Union[None, str, os.PathLike] = None,
-                progress: Union[None, bool, Callable[[int, int], Any]] = None, record_every: int = 100,
+                executor: Optional[Executor] = None, out: Union[str, os.PathLike, None] = None,
+                progress: Union[bool, Callable[[int, int], Any], None] = None, record_every: int = 100,
                 bound: float = 0.1, chunk_size: Optional[int] = None) -> Campaign:
     """Run `runs` copies of `scenario` with the truth plant's C_L, C_D, C_M, C_T multiplied by
     draws from U[1 - bound, 1 + bound] (eq 4; the controller stays nominal).

@@ -2,14 +2,16 @@
 
 from __future__ import annotations
 
-from typing import Any, Mapping, Optional, Sequence, Union
+from collections.abc import Mapping, Sequence
+from typing import Any, Optional, Union
 
 import numpy as np
 
 from . import _core
 from ._validate import vector
 from .errors import InvalidInputError
-from .vehicle import Vehicle, vehicle as load_vehicle
+from .vehicle import Vehicle
+from .vehicle import vehicle as load_vehicle
 
 STATE_NAMES: tuple[str, ...] = tuple(_core.STATE_NAMES)
 INPUT_NAMES: tuple[str, ...] = tuple(_core.INPUT_NAMES)

@@ -193,7 +193,7 @@ def run(vehicle: str = "parker2007", runs: int = 200, seed: int = 0, duration: O
     return Reproduction(vehicle, runs, seed, case1, campaign, comparison, timings, trims, duration, started)
 
 
-def claims(rep: "Reproduction") -> list[dict]:
+def claims(rep: Reproduction) -> list[dict]:
     """The paper's qualitative claims (section 4), each with the number fahv measured and an
     explicit pass criterion. `holds` is None when the number cannot be computed."""
     c1 = rep.case1.metrics

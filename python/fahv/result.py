@@ -36,7 +36,7 @@ class SimulationResult:
     input_names: tuple = INPUT_NAMES
 
     @classmethod
-    def from_native(cls, d: dict, scenario: Any = None, wall_time: float = 0.0, k_ec: float = 0.0) -> "SimulationResult":
+    def from_native(cls, d: dict, scenario: Any = None, wall_time: float = 0.0, k_ec: float = 0.0) -> SimulationResult:
         refs = {}
         for ch, key in (("V", "ref_V"), ("h", "ref_h")):
             for k, suffix in enumerate(REFERENCE_ORDERS):

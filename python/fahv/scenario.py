@@ -14,7 +14,8 @@ from ._validate import number, vector
 from .errors import InvalidInputError, UnknownNameError
 from .plant import UNCERTAINTY_KEYS, uncertainty_array
 from .trim import trim
-from .vehicle import Vehicle, vehicle as load_vehicle
+from .vehicle import Vehicle
+from .vehicle import vehicle as load_vehicle
 
 CONTROLLERS: tuple[str, ...] = tuple(_core.CONTROLLERS)
 
@@ -56,7 +57,7 @@ class Scenario:
     name: str = "custom"
     vehicle: Union[str, Vehicle] = "parker2007"
     #: The controller's design model; None means the nominal `vehicle`.
-    design_vehicle: Union[None, str, Vehicle] = None
+    design_vehicle: Union[str, Vehicle, None] = None
     #: Initial level-flight trim point (ft/s, ft) of the nominal plant.
     V0: float = 7710.0
     h0: float = 85000.0
@@ -89,7 +90,7 @@ class Scenario:
     settle_eps: float = 1e-3
     highpass_hz: float = 1.0
 
-    def copy(self, **changes: Any) -> "Scenario":
+    def copy(self, **changes: Any) -> Scenario:
         """A copy with some attributes changed (the options are copied too)."""
         new = dataclasses.replace(self, **changes)
         if "controller_options" not in changes:

@@ -5,9 +5,9 @@ from __future__ import annotations
 import time
 
 from . import _core
+from .errors import InvalidInputError
 from .result import SimulationResult
 from .scenario import Scenario
-from .errors import InvalidInputError
 
 
 def simulate(scenario: Scenario) -> SimulationResult:

@@ -10,7 +10,8 @@ import numpy as np
 from . import _core
 from ._validate import number
 from .plant import INPUT_NAMES, STATE_NAMES, Uncertainty, uncertainty_array
-from .vehicle import Vehicle, vehicle as load_vehicle
+from .vehicle import Vehicle
+from .vehicle import vehicle as load_vehicle
 
 
 @dataclass(frozen=True)

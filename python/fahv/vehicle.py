@@ -47,7 +47,7 @@ class Vehicle:
     _native: Any = field(repr=False, compare=False)
 
     @classmethod
-    def from_toml(cls, text: str, file: str = "<string>") -> "Vehicle":
+    def from_toml(cls, text: str, file: str = "<string>") -> Vehicle:
         native = _core.Vehicle(text, file)
         return cls(native.name, file, text, native)
 

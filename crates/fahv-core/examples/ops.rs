@@ -34,7 +34,8 @@ fn main() {
         "iolin" => {
             let xd = design_state(&x);
             for _ in 0..n {
-                acc += black_box(io_linearization(&sc.design, black_box(&xd), ElevatorLift::Frozen(black_box(u[1])))).f[1];
+                acc +=
+                    black_box(io_linearization(&sc.design, black_box(&xd), ElevatorLift::Frozen(black_box(u[1])))).f[1];
             }
         }
         "update" => {

@@ -2,12 +2,12 @@
 //! the sliding-mode disturbance observer (and without it), and the traditional sliding-mode
 //! baselines with sign and saturation reaching laws. All share one design-model evaluation.
 
+use crate::discretization::Discretization;
 use crate::error::{Error, Result};
 use crate::hosm::{implicit_controls, HongLaw, HongState};
 use crate::iolin::{design_state, io_linearization_with, ElevatorLift, IoLinearization};
 use crate::num::{MulAdd, Unfused};
 use crate::plant::{ix, NX};
-use crate::discretization::Discretization;
 use crate::smdo::{Smdo, SmdoGains};
 use crate::vehicle::Vehicle;
 
@@ -38,7 +38,9 @@ impl ControllerKind {
 pub enum LiftTreatment {
     Removed,
     /// Frozen at a first-order low-pass (time constant `tau`, s) of the commanded delta_e.
-    FilteredCommand { tau: f64 },
+    FilteredCommand {
+        tau: f64,
+    },
 }
 
 /// Gains of the traditional SMC baseline (all fahv's choices; docs/paper-deviations.md).
@@ -366,11 +368,13 @@ impl SmcController {
         let (l1, l2) = (self.lambda[0], self.lambda[1]);
         // (d/dt + l)^3 int e and (d/dt + l)^4 int e, binomial coefficients.
         let sv = e.v[2] + 3.0 * l1 * e.v[1] + 3.0 * l1 * l1 * e.v[0] + l1.powi(3) * m.int_e[0];
-        let sh = e.h[3] + 4.0 * l2 * e.h[2] + 6.0 * l2 * l2 * e.h[1] + 4.0 * l2.powi(3) * e.h[0] + l2.powi(4) * m.int_e[1];
+        let sh =
+            e.h[3] + 4.0 * l2 * e.h[2] + 6.0 * l2 * l2 * e.h[1] + 4.0 * l2.powi(3) * e.h[0] + l2.powi(4) * m.int_e[1];
         // S' = e^(r) + (lower terms) = -k sign(S), with e^(r) = y^(r) - y_d^(r).
         let nu_v = m.ref_v[3] - 3.0 * l1 * e.v[2] - 3.0 * l1 * l1 * e.v[1] - l1.powi(3) * e.v[0] + self.reach(0, sv);
-        let nu_h = m.ref_h[4] - 4.0 * l2 * e.h[3] - 6.0 * l2 * l2 * e.h[2] - 4.0 * l2.powi(3) * e.h[1] - l2.powi(4) * e.h[0]
-            + self.reach(1, sh);
+        let nu_h =
+            m.ref_h[4] - 4.0 * l2 * e.h[3] - 6.0 * l2 * l2 * e.h[2] - 4.0 * l2.powi(3) * e.h[1] - l2.powi(4) * e.h[0]
+                + self.reach(1, sh);
         let (u, _, saturated) = self.base.inputs(&io, [nu_v, nu_h], dt)?;
         Ok(ControlOutput { u, chain_v: zv, chain_h: zh, d_hat: [0.0; 2], surface: [sv, sh], saturated })
     }

@@ -127,12 +127,26 @@ impl HongLaw {
         }
         let ln_gains = l.map(f64::ln);
         let z_series = beta.map(Binomial::new);
-        let d_series: [Binomial; 4] = std::array::from_fn(|k| Binomial::new(if k == 0 { 1.0 } else { outer[k - 1] * beta[k] }));
+        let d_series: [Binomial; 4] =
+            std::array::from_fn(|k| Binomial::new(if k == 0 { 1.0 } else { outer[k - 1] * beta[k] }));
         let d_gain: [f64; 4] = std::array::from_fn(|k| if k == 0 { 0.0 } else { l[k - 1].powf(beta[k]) });
         let top_outer = Binomial::new(outer[r - 1]);
         let top_beta = Binomial::new(beta[r - 1]);
         let top_inv_outer = Binomial::new(1.0 / outer[r - 1]);
-        Ok(HongLaw { r, gains: l, p, beta, outer, ln_gains, z_series, d_series, d_gain, top_outer, top_beta, top_inv_outer })
+        Ok(HongLaw {
+            r,
+            gains: l,
+            p,
+            beta,
+            outer,
+            ln_gains,
+            z_series,
+            d_series,
+            d_gain,
+            top_outer,
+            top_beta,
+            top_inv_outer,
+        })
     }
 
     /// Virtual controls w_1..w_r (w_r is the control) for chain state `z`.
@@ -283,7 +297,12 @@ pub struct HongState {
 /// [w_(k+1)]^beta_(k+1) = -gains_k^beta_(k+1) [d_k]^(outer_k beta_(k+1)), and the control is
 /// the implicit solution of the top level (see [`TopSolve`]).
 #[inline(always)]
-pub fn implicit_controls<M: MulAdd, const N: usize>(laws: [&HongLaw; N], states: [&mut HongState; N], z: [&[f64]; N], dt: f64) -> [f64; N] {
+pub fn implicit_controls<M: MulAdd, const N: usize>(
+    laws: [&HongLaw; N],
+    states: [&mut HongState; N],
+    z: [&[f64]; N],
+    dt: f64,
+) -> [f64; N] {
     let mut zb = [[0.0f64; 4]; N];
     for j in 0..N {
         let law = laws[j];
@@ -372,7 +391,16 @@ struct TopSolve<'a> {
 
 impl<'a> TopSolve<'a> {
     #[inline(always)]
-    fn new(law: &'a HongLaw, cache: PowerNear, roots: [f64; 2], zr: f64, explicit: f64, zb: f64, c: f64, dt: f64) -> Self {
+    fn new(
+        law: &'a HongLaw,
+        cache: PowerNear,
+        roots: [f64; 2],
+        zr: f64,
+        explicit: f64,
+        zb: f64,
+        c: f64,
+        dt: f64,
+    ) -> Self {
         let top = law.r - 1;
         let (b, e, g) = (law.beta[top], law.outer[top], law.gains[top]);
         let u_e = -explicit / g;
@@ -401,7 +429,24 @@ impl<'a> TopSolve<'a> {
         } else {
             PowerNear::default()
         };
-        TopSolve { law, explicit, trivial, zr, zb, c, d_e, k_t, dt, series_ok, near_explicit, cache, u, lo, hi, done: trivial }
+        TopSolve {
+            law,
+            explicit,
+            trivial,
+            zr,
+            zb,
+            c,
+            d_e,
+            k_t,
+            dt,
+            series_ok,
+            near_explicit,
+            cache,
+            u,
+            lo,
+            hi,
+            done: trivial,
+        }
     }
 
     /// phi, its first two derivatives, and its rounding floor at u.
@@ -433,7 +478,11 @@ impl<'a> TopSolve<'a> {
             let s1 = law.top_beta.minus_one::<M>(t);
             // d/du [z_r - dt g u]^b = -[z_r]^b b k_t (1 - t)^(b - 1).
             let slope = zb * b * k_t * (1.0 + s1) * inv_omt;
-            (M::mul_add(-zb, s1, ue - self.d_e), 4.0 * f64::EPSILON * (ue.abs() + self.d_e.abs() + (zb * s1).abs()), slope)
+            (
+                M::mul_add(-zb, s1, ue - self.d_e),
+                4.0 * f64::EPSILON * (ue.abs() + self.d_e.abs() + (zb * s1).abs()),
+                slope,
+            )
         } else {
             let (xb, dxb) = pow_slope(self.zr - self.dt * g * u, b);
             (ue + self.c - xb, 4.0 * f64::EPSILON * (ue.abs() + self.c.abs() + xb.abs()), self.dt * g * dxb)
@@ -613,7 +662,11 @@ mod tests {
                     let c = if top == 0 { 0.0 } else { spow(law.virtual_controls(&z)[top - 1], b) };
                     let xb = spow(z[top] + dt * w, b);
                     let res = spow(-w / g, 1.0 / e) - (xb - c);
-                    assert!(res.abs() <= 1e-14 * (xb.abs() + c.abs()).max(1e-300), "r={} {z:?} dt={dt}: residual {res:e}", law.r);
+                    assert!(
+                        res.abs() <= 1e-14 * (xb.abs() + c.abs()).max(1e-300),
+                        "r={} {z:?} dt={dt}: residual {res:e}",
+                        law.r
+                    );
                     assert!(w * we >= 0.0 && w.abs() <= we.abs() * (1.0 + 1e-15), "{z:?}: {w} outside (0, {we})");
                     let neg: Vec<f64> = z.iter().map(|x| -x).collect();
                     assert!((law.control_implicit(&neg, dt) + w).abs() <= 1e-15 * w.abs());
@@ -671,7 +724,10 @@ mod tests {
                 let t = i as f64 * (SERIES_T / 100.0);
                 let want = (1.0 - t).powf(p) - 1.0;
                 for got in [b.minus_one::<Unfused>(t), b.minus_one::<crate::num::Fused>(t)] {
-                    assert!((got - want).abs() <= 4.0 * f64::EPSILON * (1.0 + want.abs()), "p={p} t={t}: {got} vs {want}");
+                    assert!(
+                        (got - want).abs() <= 4.0 * f64::EPSILON * (1.0 + want.abs()),
+                        "p={p} t={t}: {got} vs {want}"
+                    );
                 }
             }
         }
@@ -737,15 +793,24 @@ mod tests {
                 typical.push(rel);
             }
         }
-        let (early, late) = (typical[..4000].iter().fold(0.0f64, |m, x| m.max(*x)), typical[typical.len() - 4000..].iter().fold(0.0f64, |m, x| m.max(*x)));
+        let (early, late) = (
+            typical[..4000].iter().fold(0.0f64, |m, x| m.max(*x)),
+            typical[typical.len() - 4000..].iter().fold(0.0f64, |m, x| m.max(*x)),
+        );
         typical.sort_by(f64::total_cmp);
         let (median, p99) = (typical[typical.len() / 2], typical[typical.len() * 99 / 100]);
         // The residual is taken against c from the explicit chain, so it also carries that
         // chain's conditioning (level differences that nearly cancel): fresh evaluations
         // show the same size.
-        assert!(worst_res <= 2.0 * worst_fresh + 1e-15, "residual {worst_res:e} against {worst_fresh:e} for fresh evaluations");
+        assert!(
+            worst_res <= 2.0 * worst_fresh + 1e-15,
+            "residual {worst_res:e} against {worst_fresh:e} for fresh evaluations"
+        );
         assert!(median <= 4.0 * f64::EPSILON && p99 <= 64.0 * f64::EPSILON, "median {median:e}, 99 % {p99:e}");
-        assert!(late <= 10.0 * early.max(1e-15), "the difference grows: {early:e} in the first 2 s, {late:e} in the last 2 s");
+        assert!(
+            late <= 10.0 * early.max(1e-15),
+            "the difference grows: {early:e} in the first 2 s, {late:e} in the last 2 s"
+        );
         eprintln!("law with memory: residual <= {worst_res:e} (fresh: {worst_fresh:e}); vs fresh: median {median:e}, 99 % {p99:e}, largest {worst_rel:e}; first 2 s {early:e}, last 2 s {late:e}");
     }
 

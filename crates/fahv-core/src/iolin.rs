@@ -58,7 +58,17 @@ pub fn design_state(x: &[f64; NX]) -> [f64; ND] {
 #[inline(always)]
 pub fn design_rhs<T: Scalar>(v: &Vehicle, x: &[T; ND], u: [f64; 2], lift: ElevatorLift) -> [T; ND] {
     let z = T::cst(0.0);
-    let f = forces::<Unfused, T>(v, Coupling::of(v), x[0], x[4], x[2], x[5], lift.surfaces(T::cst(u[1])), [z; 3], &Uncertainty::default());
+    let f = forces::<Unfused, T>(
+        v,
+        Coupling::of(v),
+        x[0],
+        x[4],
+        x[2],
+        x[5],
+        lift.surfaces(T::cst(u[1])),
+        [z; 3],
+        &Uncertainty::default(),
+    );
     let r = rigid_rates::<Unfused, T>(v, x[0], x[1], x[2], x[3], &f);
     [r[0], r[1], r[2], r[3], r[4], x[6], actuator_accel(v, x[5], x[6], T::cst(u[0]))]
 }
@@ -149,51 +159,51 @@ pub fn io_linearization_with<M: MulAdd>(v: &Vehicle, x: &[f64; ND], lift: Elevat
     // Pass k, with k a literal so that every inner sum is unrolled.
     macro_rules! pass {
         ($k:literal) => {{
-        let k: usize = $k;
-        let first = k == 0;
-        let at0 = |c: f64| if first { c } else { 0.0 };
-        arg[k] = (if first { h[0] + (-v.h0) } else { h[k] }) * (-1.0 / v.hs);
-        e[k] = exp(&arg, &e, k);
-        rho[k] = e[k] * v.rho0;
-        rv[k] = mul(&rho, &vel, k);
-        qb[k] = mul(&rv, &vel, k) * 0.5;
-        a2[k] = mul(&al, &al, k);
-        cl[k] = al[k] * v.cl_alpha + at0(v.cl_0);
-        cd[k] = a2[k] * v.cd_alpha2 + al[k] * v.cd_alpha + at0(v.cd_0);
-        if let (true, Some((cl_s, cd_s))) = (first, frozen) {
-            cl[0] = cl[0] + cl_s[0] + cl_s[1];
-            cd[0] = cd[0] + cd_s[0] + cd_s[1];
-        }
-        cm[k] = a2[k] * v.cm_alpha2 + al[k] * v.cm_alpha + at0(v.cm_0);
-        c0[k] = phi[k] * v.ct_phi[0] + at0(v.ct[0]);
-        c1[k] = phi[k] * v.ct_phi[1] + at0(v.ct[1]);
-        c2[k] = phi[k] * v.ct_phi[2] + at0(v.ct[2]);
-        c3[k] = phi[k] * v.ct_phi[3] + at0(v.ct[3]);
-        p1[k] = mul(&c0, &al, k) + c1[k];
-        p2[k] = mul(&p1, &al, k) + c2[k];
-        tp[k] = mul(&p2, &al, k) + c3[k];
-        thr[k] = if v.thrust_scales_with_qbar { mul(&qb, &tp, k) } else { tp[k] };
-        qs[k] = qb[k] * v.s;
-        let (lf, dg) = (mul(&qs, &cl, k), mul(&qs, &cd, k));
-        (sa[k], ca[k]) = sin_cos(&al, &sa, &ca, k);
-        (sg[k], cg[k]) = sin_cos(&gam, &sg, &cg, k);
-        let vdot = (mul(&thr, &ca, k) - dg) * inv_m - sg[k] * v.g;
-        let gn = (lf + mul(&thr, &sa, k)) * inv_m - cg[k] * v.g;
-        gd[k] = div(gn, &vel, &gd, inv_v, k);
-        let r = (k + 1) as f64;
-        vel[k + 1] = vdot / r;
-        gam[k + 1] = gd[k] / r;
-        h[k + 1] = mul(&vel, &sg, k) / r;
-        if k < 2 {
-            // alpha, Q, phi, phi' beyond order 2 do not reach V''' or h''''.
-            let mo = thr[k] * v.z_t + mul(&qs, &cm, k) * v.cbar;
-            al[k + 1] = (q[k] - gd[k]) / r;
-            q[k + 1] = mo * inv_iyy / r;
-            phi[k + 1] = phid[k] / r;
-            phid[k + 1] = -(phid[k] * c_act_d + phi[k] * c_act) / r;
-        } else {
-            vdot2 = vdot;
-        }
+            let k: usize = $k;
+            let first = k == 0;
+            let at0 = |c: f64| if first { c } else { 0.0 };
+            arg[k] = (if first { h[0] + (-v.h0) } else { h[k] }) * (-1.0 / v.hs);
+            e[k] = exp(&arg, &e, k);
+            rho[k] = e[k] * v.rho0;
+            rv[k] = mul(&rho, &vel, k);
+            qb[k] = mul(&rv, &vel, k) * 0.5;
+            a2[k] = mul(&al, &al, k);
+            cl[k] = al[k] * v.cl_alpha + at0(v.cl_0);
+            cd[k] = a2[k] * v.cd_alpha2 + al[k] * v.cd_alpha + at0(v.cd_0);
+            if let (true, Some((cl_s, cd_s))) = (first, frozen) {
+                cl[0] = cl[0] + cl_s[0] + cl_s[1];
+                cd[0] = cd[0] + cd_s[0] + cd_s[1];
+            }
+            cm[k] = a2[k] * v.cm_alpha2 + al[k] * v.cm_alpha + at0(v.cm_0);
+            c0[k] = phi[k] * v.ct_phi[0] + at0(v.ct[0]);
+            c1[k] = phi[k] * v.ct_phi[1] + at0(v.ct[1]);
+            c2[k] = phi[k] * v.ct_phi[2] + at0(v.ct[2]);
+            c3[k] = phi[k] * v.ct_phi[3] + at0(v.ct[3]);
+            p1[k] = mul(&c0, &al, k) + c1[k];
+            p2[k] = mul(&p1, &al, k) + c2[k];
+            tp[k] = mul(&p2, &al, k) + c3[k];
+            thr[k] = if v.thrust_scales_with_qbar { mul(&qb, &tp, k) } else { tp[k] };
+            qs[k] = qb[k] * v.s;
+            let (lf, dg) = (mul(&qs, &cl, k), mul(&qs, &cd, k));
+            (sa[k], ca[k]) = sin_cos(&al, &sa, &ca, k);
+            (sg[k], cg[k]) = sin_cos(&gam, &sg, &cg, k);
+            let vdot = (mul(&thr, &ca, k) - dg) * inv_m - sg[k] * v.g;
+            let gn = (lf + mul(&thr, &sa, k)) * inv_m - cg[k] * v.g;
+            gd[k] = div(gn, &vel, &gd, inv_v, k);
+            let r = (k + 1) as f64;
+            vel[k + 1] = vdot / r;
+            gam[k + 1] = gd[k] / r;
+            h[k + 1] = mul(&vel, &sg, k) / r;
+            if k < 2 {
+                // alpha, Q, phi, phi' beyond order 2 do not reach V''' or h''''.
+                let mo = thr[k] * v.z_t + mul(&qs, &cm, k) * v.cbar;
+                al[k + 1] = (q[k] - gd[k]) / r;
+                q[k + 1] = mo * inv_iyy / r;
+                phi[k + 1] = phid[k] / r;
+                phid[k + 1] = -(phid[k] * c_act_d + phi[k] * c_act) / r;
+            } else {
+                vdot2 = vdot;
+            }
         }};
     }
     pass!(0);
@@ -250,7 +260,17 @@ fn decoupling_from(v: &Vehicle, x: &[f64; ND], qbar: f64, sca: [f64; 2], scg: [f
 pub fn decoupling_matrix(v: &Vehicle, x: &[f64; ND], lift: ElevatorLift) -> [[f64; 2]; 2] {
     let (alpha, phi) = (Dual::<2>::var(x[2], 0), Dual::<2>::var(x[5], 1));
     let z = Dual::cst(0.0);
-    let f = forces::<Unfused, _>(v, Coupling::of(v), Dual::cst(x[0]), Dual::cst(x[4]), alpha, phi, lift.surfaces(z), [z; 3], &Uncertainty::default());
+    let f = forces::<Unfused, _>(
+        v,
+        Coupling::of(v),
+        Dual::cst(x[0]),
+        Dual::cst(x[4]),
+        alpha,
+        phi,
+        lift.surfaces(z),
+        [z; 3],
+        &Uncertainty::default(),
+    );
     let (t, t_a, t_phi) = (f.thrust.v, f.thrust.d[0], f.thrust.d[1]);
     let (d_a, l_a) = (f.drag.d[0], f.lift.d[0]);
     let (sa, ca) = crate::num::sin_cos(x[2]);
@@ -367,7 +387,11 @@ mod tests {
     /// qbar-scaled thrust and a canard).
     #[test]
     fn fast_path_matches_the_generic_jets() {
-        let derived = Vehicle::from_toml_str(include_str!("../../../python/fahv/vehicles/fahv-derived.toml"), "fahv-derived.toml").unwrap();
+        let derived = Vehicle::from_toml_str(
+            include_str!("../../../python/fahv/vehicles/fahv-derived.toml"),
+            "fahv-derived.toml",
+        )
+        .unwrap();
         let mut unif = crate::test_rng::uniform_pm1(0x2545f4914f6cdd1d);
         let mut worst = 0.0f64;
         for v in [Vehicle::parker2007(), derived] {
@@ -384,9 +408,17 @@ mod tests {
                 for lift in [ElevatorLift::Removed, ElevatorLift::Frozen(0.3 * unif())] {
                     let (a, b) = (io_linearization(&v, &x, lift), io_linearization_generic(&v, &x, lift));
                     let pairs = [
-                        (a.f[0], b.f[0]), (a.f[1], b.f[1]), (a.v_dot, b.v_dot), (a.v_ddot, b.v_ddot),
-                        (a.h_dot, b.h_dot), (a.h_ddot, b.h_ddot), (a.h_dddot, b.h_dddot),
-                        (a.b[0][0], b.b[0][0]), (a.b[0][1], b.b[0][1]), (a.b[1][0], b.b[1][0]), (a.b[1][1], b.b[1][1]),
+                        (a.f[0], b.f[0]),
+                        (a.f[1], b.f[1]),
+                        (a.v_dot, b.v_dot),
+                        (a.v_ddot, b.v_ddot),
+                        (a.h_dot, b.h_dot),
+                        (a.h_ddot, b.h_ddot),
+                        (a.h_dddot, b.h_dddot),
+                        (a.b[0][0], b.b[0][0]),
+                        (a.b[0][1], b.b[0][1]),
+                        (a.b[1][0], b.b[1][0]),
+                        (a.b[1][1], b.b[1][1]),
                     ];
                     for (i, (p, r)) in pairs.into_iter().enumerate() {
                         let err = (p - r).abs() / r.abs().max(1e-300);

@@ -6,13 +6,13 @@ pub mod control;
 pub mod discretization;
 pub mod error;
 pub mod hosm;
-pub mod reference;
-pub mod sim;
-pub mod smdo;
 pub mod iolin;
 pub mod linearize;
 pub mod num;
 pub mod plant;
+pub mod reference;
+pub mod sim;
+pub mod smdo;
 pub mod trim;
 pub mod vehicle;
 

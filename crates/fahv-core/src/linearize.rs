@@ -22,7 +22,11 @@ impl Linearization {
     pub fn eigenvalues(&self) -> Vec<Complex<f64>> {
         let a = DMatrix::from_iterator(NX, NX, self.a.iter().copied());
         let mut ev: Vec<Complex<f64>> = a.complex_eigenvalues().iter().copied().collect();
-        ev.sort_by(|p, q| p.re.partial_cmp(&q.re).unwrap_or(std::cmp::Ordering::Equal).then(p.im.partial_cmp(&q.im).unwrap_or(std::cmp::Ordering::Equal)));
+        ev.sort_by(|p, q| {
+            p.re.partial_cmp(&q.re)
+                .unwrap_or(std::cmp::Ordering::Equal)
+                .then(p.im.partial_cmp(&q.im).unwrap_or(std::cmp::Ordering::Equal))
+        });
         ev
     }
 }
@@ -61,7 +65,13 @@ mod tests {
         for j in 0..NX + NU {
             let scale = [1.0, 1e-4, 1e-4, 1e-4, 1.0, 1e-4, 1e-4, 1e-4, 1e-4, 1e-4, 1e-4, 1e-4, 1e-4, 1e-4, 1e-4][j];
             let (mut xp, mut xm, mut up, mut um) = (x, x, u, u);
-            if j < NX { xp[j] += scale; xm[j] -= scale; } else { up[j - NX] += scale; um[j - NX] -= scale; }
+            if j < NX {
+                xp[j] += scale;
+                xm[j] -= scale;
+            } else {
+                up[j - NX] += scale;
+                um[j - NX] -= scale;
+            }
             let fp = derivatives(&v, &xp, &up, &unc);
             let fm = derivatives(&v, &xm, &um, &unc);
             for i in 0..NX {

@@ -8,10 +8,8 @@ use crate::vehicle::Vehicle;
 pub const NX: usize = 13;
 pub const NU: usize = 2;
 
-pub const STATE_NAMES: [&str; NX] = [
-    "V", "gamma", "alpha", "Q", "h", "phi", "phi_dot", "eta1", "eta1_dot", "eta2", "eta2_dot",
-    "eta3", "eta3_dot",
-];
+pub const STATE_NAMES: [&str; NX] =
+    ["V", "gamma", "alpha", "Q", "h", "phi", "phi_dot", "eta1", "eta1_dot", "eta2", "eta2_dot", "eta3", "eta3_dot"];
 pub const INPUT_NAMES: [&str; NU] = ["phi_c", "delta_e"];
 
 /// State indices.
@@ -103,7 +101,10 @@ impl Coupling {
         let nonzero = |c: &[f64]| c.iter().any(|x| *x != 0.0);
         Coupling {
             elastic: [&v.cl_eta, &v.cd_eta, &v.cm_eta, &v.ct_eta].iter().any(|c| nonzero(&c[..])),
-            modal: [&v.n_alpha2, &v.n_alpha, &v.n_de, &v.n_dc, &v.n_0].iter().chain(&v.n_eta.each_ref()).any(|c| nonzero(&c[..])),
+            modal: [&v.n_alpha2, &v.n_alpha, &v.n_de, &v.n_dc, &v.n_0]
+                .iter()
+                .chain(&v.n_eta.each_ref())
+                .any(|c| nonzero(&c[..])),
             canard: v.k_ec != 0.0,
         }
     }
@@ -204,7 +205,13 @@ pub fn truth_forces<T: Scalar>(v: &Vehicle, x: &[T; NX], u: &[T; NU], unc: &Unce
 }
 
 #[inline(always)]
-fn truth_forces_with<M: MulAdd, T: Scalar>(v: &Vehicle, c: Coupling, x: &[T; NX], u: &[T; NU], unc: &Uncertainty) -> Forces<T> {
+fn truth_forces_with<M: MulAdd, T: Scalar>(
+    v: &Vehicle,
+    c: Coupling,
+    x: &[T; NX],
+    u: &[T; NU],
+    unc: &Uncertainty,
+) -> Forces<T> {
     let eta = [x[ix::ETA[0]], x[ix::ETA[1]], x[ix::ETA[2]]];
     let surf = Surfaces { lift_drag: Some(u[1]), moment: u[1] };
     forces::<M, T>(v, c, x[ix::V], x[ix::H], x[ix::ALPHA], x[ix::PHI], surf, eta, unc)
@@ -218,7 +225,13 @@ pub fn derivatives<T: Scalar>(v: &Vehicle, x: &[T; NX], u: &[T; NU], unc: &Uncer
 
 /// [`derivatives`] with the vehicle's [`Coupling`] known and the kernels evaluated by `M`.
 #[inline(always)]
-pub fn derivatives_with<M: MulAdd, T: Scalar>(v: &Vehicle, c: Coupling, x: &[T; NX], u: &[T; NU], unc: &Uncertainty) -> [T; NX] {
+pub fn derivatives_with<M: MulAdd, T: Scalar>(
+    v: &Vehicle,
+    c: Coupling,
+    x: &[T; NX],
+    u: &[T; NU],
+    unc: &Uncertainty,
+) -> [T; NX] {
     let f = truth_forces_with::<M, T>(v, c, x, u, unc);
     let r = rigid_rates::<M, T>(v, x[ix::V], x[ix::GAMMA], x[ix::ALPHA], x[ix::Q], &f);
     let mut dx = [T::cst(0.0); NX];
@@ -228,8 +241,7 @@ pub fn derivatives_with<M: MulAdd, T: Scalar>(v: &Vehicle, c: Coupling, x: &[T; 
     for i in 0..3 {
         let (e, ed) = (x[ix::ETA[i]], x[ix::ETA_DOT[i]]);
         dx[ix::ETA[i]] = ed;
-        dx[ix::ETA_DOT[i]] =
-            f.n[i] - ed * (2.0 * v.zeta[i] * v.omega[i]) - e * (v.omega[i] * v.omega[i]);
+        dx[ix::ETA_DOT[i]] = f.n[i] - ed * (2.0 * v.zeta[i] * v.omega[i]) - e * (v.omega[i] * v.omega[i]);
     }
     dx
 }
@@ -290,13 +302,26 @@ mod tests {
         let mut unif = crate::test_rng::uniform_pm1(0x2545f4914f6cdd1d);
         for _ in 0..1000 {
             let mut x = [0.0; NX];
-            x[..7].copy_from_slice(&[7700.0 + 500.0 * unif(), 0.03 * unif(), 0.03 + 0.05 * unif(), 0.02 * unif(), 85000.0 + 5000.0 * unif(), 0.3 + 0.2 * unif(), 0.1 * unif()]);
+            x[..7].copy_from_slice(&[
+                7700.0 + 500.0 * unif(),
+                0.03 * unif(),
+                0.03 + 0.05 * unif(),
+                0.02 * unif(),
+                85000.0 + 5000.0 * unif(),
+                0.3 + 0.2 * unif(),
+                0.1 * unif(),
+            ]);
             for i in 7..NX {
                 x[i] = 0.5 * unif();
             }
             let u = [0.3 + 0.2 * unif(), 0.2 * unif()];
             let want = derivatives_with::<Unfused, f64>(&v, full, &x, &u, &Uncertainty::default());
-            for c in [Coupling::of(&v), Coupling { elastic: true, ..Coupling::of(&v) }, Coupling { modal: true, ..Coupling::of(&v) }, Coupling { canard: true, ..Coupling::of(&v) }] {
+            for c in [
+                Coupling::of(&v),
+                Coupling { elastic: true, ..Coupling::of(&v) },
+                Coupling { modal: true, ..Coupling::of(&v) },
+                Coupling { canard: true, ..Coupling::of(&v) },
+            ] {
                 let got = derivatives_with::<Unfused, f64>(&v, c, &x, &u, &Uncertainty::default());
                 for i in 0..NX {
                     assert!(got[i] == want[i], "{c:?} state {}: {} vs {}", STATE_NAMES[i], got[i], want[i]);

@@ -102,7 +102,9 @@ mod tests {
             let mut prev = f.output(&s, 1.0);
             for _ in 0..300_000 {
                 let k1 = f.rate(&s, 1.0);
-                let add = |a: &FilterState, b: &FilterState, h: f64| -> FilterState { std::array::from_fn(|i| a[i] + h * b[i]) };
+                let add = |a: &FilterState, b: &FilterState, h: f64| -> FilterState {
+                    std::array::from_fn(|i| a[i] + h * b[i])
+                };
                 let k2 = f.rate(&add(&s, &k1, dt / 2.0), 1.0);
                 let k3 = f.rate(&add(&s, &k2, dt / 2.0), 1.0);
                 let k4 = f.rate(&add(&s, &k3, dt), 1.0);

@@ -205,18 +205,49 @@ pub struct Metrics {
 
 impl Metrics {
     pub const NAMES: [&'static str; 20] = [
-        "max_abs_err_V", "max_abs_err_h", "max_abs_err_V_after", "max_abs_err_h_after", "rms_err_V",
-        "rms_err_h", "final_abs_err_V", "final_abs_err_h", "tv_phi_c", "tv_delta_e", "hp_rms_phi_c",
-        "hp_rms_delta_e", "max_step_phi_c", "max_step_delta_e", "settle_time_s1", "settle_time_s2",
-        "max_abs_phi_c", "max_abs_delta_e", "max_abs_alpha", "saturation_events",
+        "max_abs_err_V",
+        "max_abs_err_h",
+        "max_abs_err_V_after",
+        "max_abs_err_h_after",
+        "rms_err_V",
+        "rms_err_h",
+        "final_abs_err_V",
+        "final_abs_err_h",
+        "tv_phi_c",
+        "tv_delta_e",
+        "hp_rms_phi_c",
+        "hp_rms_delta_e",
+        "max_step_phi_c",
+        "max_step_delta_e",
+        "settle_time_s1",
+        "settle_time_s2",
+        "max_abs_phi_c",
+        "max_abs_delta_e",
+        "max_abs_alpha",
+        "saturation_events",
     ];
     pub fn values(&self) -> [f64; 20] {
         [
-            self.max_abs_err_v, self.max_abs_err_h, self.max_abs_err_v_after, self.max_abs_err_h_after,
-            self.rms_err_v, self.rms_err_h, self.final_abs_err_v, self.final_abs_err_h, self.tv_phi_c,
-            self.tv_delta_e, self.hp_rms_phi_c, self.hp_rms_delta_e, self.max_step_phi_c,
-            self.max_step_delta_e, self.settle_time_s1, self.settle_time_s2, self.max_abs_phi_c,
-            self.max_abs_delta_e, self.max_abs_alpha, self.saturation_events as f64,
+            self.max_abs_err_v,
+            self.max_abs_err_h,
+            self.max_abs_err_v_after,
+            self.max_abs_err_h_after,
+            self.rms_err_v,
+            self.rms_err_h,
+            self.final_abs_err_v,
+            self.final_abs_err_h,
+            self.tv_phi_c,
+            self.tv_delta_e,
+            self.hp_rms_phi_c,
+            self.hp_rms_delta_e,
+            self.max_step_phi_c,
+            self.max_step_delta_e,
+            self.settle_time_s1,
+            self.settle_time_s2,
+            self.max_abs_phi_c,
+            self.max_abs_delta_e,
+            self.max_abs_alpha,
+            self.saturation_events as f64,
         ]
     }
 }
@@ -329,7 +360,9 @@ impl Loop<'_> {
         if !(a > e.alpha_min && a < e.alpha_max) {
             return Some(format!(
                 "alpha = {:.3} deg left the model's range [{:.2}, {:.2}] deg",
-                a.to_degrees(), e.alpha_min.to_degrees(), e.alpha_max.to_degrees()
+                a.to_degrees(),
+                e.alpha_min.to_degrees(),
+                e.alpha_max.to_degrees()
             ));
         }
         None
@@ -344,7 +377,14 @@ fn validate(sc: &Scenario) -> Result<usize> {
     // RK4 on the fastest plant mode: |lambda dt| must stay well inside the stability region.
     let fastest = sc.truth.omega.iter().chain([&sc.truth.omega_n]).fold(0.0f64, |m, w| m.max(*w));
     if fastest * s.dt > 1.0 {
-        return Err(invalid("dt", format!("{} s is too large for the fastest plant mode ({fastest} rad/s): need dt <= {:.3e} s", s.dt, 1.0 / fastest)));
+        return Err(invalid(
+            "dt",
+            format!(
+                "{} s is too large for the fastest plant mode ({fastest} rad/s): need dt <= {:.3e} s",
+                s.dt,
+                1.0 / fastest
+            ),
+        ));
     }
     if !(s.duration.is_finite() && s.duration > 0.0) {
         return Err(invalid("duration", format!("must be finite and > 0, got {}", s.duration)));
@@ -474,7 +514,15 @@ fn simulate_loop<M: MulAdd>(sc: &Scenario, should_stop: &dyn Fn() -> bool) -> Re
         let m = lp.measure(&a);
         rec.push(0.0, &sc.x0, &m, &crate::control::ControlOutput { u: sc.u0, ..Default::default() });
         let message = format!("started outside the model's domain at t = 0 s: {why}");
-        return Ok(Outcome { record: rec, metrics: mt, success: false, message, t_end: 0.0, steps: 0, interrupted: false });
+        return Ok(Outcome {
+            record: rec,
+            metrics: mt,
+            success: false,
+            message,
+            t_end: 0.0,
+            steps: 0,
+            interrupted: false,
+        });
     }
     let (mut k_buf, mut next) = ([[0.0; NA]; 4], [0.0; NA]);
     let mut k = 0usize;
@@ -578,7 +626,11 @@ fn simulate_loop<M: MulAdd>(sc: &Scenario, should_stop: &dyn Fn() -> bool) -> Re
 
 /// Run many scenarios on `workers` threads; results come back in input order, each one
 /// identical to a serial run.
-pub fn simulate_many(scenarios: &[Scenario], workers: usize, should_stop: &(dyn Fn() -> bool + Sync)) -> Vec<Result<Outcome>> {
+pub fn simulate_many(
+    scenarios: &[Scenario],
+    workers: usize,
+    should_stop: &(dyn Fn() -> bool + Sync),
+) -> Vec<Result<Outcome>> {
     use rayon::prelude::*;
     let run = || scenarios.par_iter().map(|s| simulate(s, should_stop)).collect();
     // More threads than runs (or than any machine has cores) only costs memory and time.

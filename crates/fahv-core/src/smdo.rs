@@ -236,7 +236,10 @@ mod tests {
             let n = o.z;
             let sig = n[0] - s;
             let sgn = (z[2] - n[2]) / (dt * c2);
-            assert!(sgn.abs() <= 1.0 + 1e-12 && (sig == 0.0 || (sgn - sig.signum()).abs() < 1e-12), "{z:?}: sgn {sgn}, sigma {sig}");
+            assert!(
+                sgn.abs() <= 1.0 + 1e-12 && (sig == 0.0 || (sgn - sig.signum()).abs() < 1e-12),
+                "{z:?}: sgn {sgn}, sigma {sig}"
+            );
             let r0 = dt * (-c0 * spow(sig, 2.0 / 3.0) + n[1] + a + u);
             let r1 = dt * (-c1 * spow(sig, 1.0 / 3.0) + n[2]);
             let scale = dt * (a.abs() + u.abs() + n[1].abs() + 1.0);
@@ -272,7 +275,8 @@ mod tests {
             (worst, tv)
         };
         let d_delta = |t: f64| 0.25 * (0.5 * t).cos();
-        let tv_true: f64 = (20_001..40_000).map(|k| (d_delta(k as f64 * dt) - d_delta((k - 1) as f64 * dt)).abs()).sum();
+        let tv_true: f64 =
+            (20_001..40_000).map(|k| (d_delta(k as f64 * dt) - d_delta((k - 1) as f64 * dt)).abs()).sum();
         let (err_e, tv_e) = run(Discretization::Explicit);
         let (err_i, tv_i) = run(Discretization::Implicit);
         assert!(err_e < 1e-3 && err_i < 1e-3, "errors {err_e}, {err_i}");

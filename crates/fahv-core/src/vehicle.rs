@@ -37,7 +37,13 @@ section!(GeometrySec { S: f64, cbar: f64, z_T: f64 });
 section!(AtmosphereSec { rho0: f64, h0: f64, hs: f64 });
 section!(LiftSec { CL_alpha: f64, CL_de: f64, CL_dc: f64, CL_0: f64, CL_eta: [f64; 3] });
 section!(DragSec {
-    CD_alpha2: f64, CD_alpha: f64, CD_de2: f64, CD_de: f64, CD_dc2: f64, CD_dc: f64, CD_0: f64,
+    CD_alpha2: f64,
+    CD_alpha: f64,
+    CD_de2: f64,
+    CD_de: f64,
+    CD_dc2: f64,
+    CD_dc: f64,
+    CD_0: f64,
     CD_eta: [f64; 3],
 });
 section!(MomentSec { CM_alpha2: f64, CM_alpha: f64, CM_0: f64, CM_de: f64, CM_dc: f64, CM_eta: [f64; 3] });
@@ -45,8 +51,14 @@ section!(ThrustSec { CT_phi: [f64; 4], CT: [f64; 4], CT_eta: [f64; 3] });
 section!(CanardSec { k_ec: f64 });
 section!(ActuatorSec { zeta_n: f64, omega_n: f64 });
 section!(ModesSec {
-    omega: [f64; 3], zeta: [f64; 3], N_alpha2: [f64; 3], N_alpha: [f64; 3], N_de: [f64; 3],
-    N_dc: [f64; 3], N_0: [f64; 3], N_eta: [[f64; 3]; 3],
+    omega: [f64; 3],
+    zeta: [f64; 3],
+    N_alpha2: [f64; 3],
+    N_alpha: [f64; 3],
+    N_de: [f64; 3],
+    N_dc: [f64; 3],
+    N_0: [f64; 3],
+    N_eta: [[f64; 3]; 3],
 });
 section!(EnvelopeSec { V_min: f64, V_max: f64, h_min: f64, h_max: f64, alpha_min: f64, alpha_max: f64 });
 
@@ -151,9 +163,7 @@ impl Vehicle {
             "parker" => false,
             "qbar" => true,
             other => {
-                return Err(parse_err(format!(
-                    "key `thrust_law`: expected \"parker\" or \"qbar\", got {other:?}"
-                )))
+                return Err(parse_err(format!("key `thrust_law`: expected \"parker\" or \"qbar\", got {other:?}")))
             }
         };
         let sections: [(&str, Vec<(&str, &str)>); 11] = [
@@ -266,31 +276,56 @@ impl Vehicle {
             }
         }
         let scalars = [
-            ("geometry.z_T", self.z_t), ("atmosphere.h0", self.h0), ("lift.CL_alpha", self.cl_alpha),
-            ("lift.CL_de", self.cl_de), ("lift.CL_dc", self.cl_dc), ("lift.CL_0", self.cl_0),
-            ("drag.CD_alpha2", self.cd_alpha2), ("drag.CD_alpha", self.cd_alpha), ("drag.CD_de2", self.cd_de2),
-            ("drag.CD_de", self.cd_de), ("drag.CD_dc2", self.cd_dc2), ("drag.CD_dc", self.cd_dc),
-            ("drag.CD_0", self.cd_0), ("moment.CM_alpha2", self.cm_alpha2), ("moment.CM_alpha", self.cm_alpha),
-            ("moment.CM_0", self.cm_0), ("moment.CM_de", self.cm_de), ("moment.CM_dc", self.cm_dc),
+            ("geometry.z_T", self.z_t),
+            ("atmosphere.h0", self.h0),
+            ("lift.CL_alpha", self.cl_alpha),
+            ("lift.CL_de", self.cl_de),
+            ("lift.CL_dc", self.cl_dc),
+            ("lift.CL_0", self.cl_0),
+            ("drag.CD_alpha2", self.cd_alpha2),
+            ("drag.CD_alpha", self.cd_alpha),
+            ("drag.CD_de2", self.cd_de2),
+            ("drag.CD_de", self.cd_de),
+            ("drag.CD_dc2", self.cd_dc2),
+            ("drag.CD_dc", self.cd_dc),
+            ("drag.CD_0", self.cd_0),
+            ("moment.CM_alpha2", self.cm_alpha2),
+            ("moment.CM_alpha", self.cm_alpha),
+            ("moment.CM_0", self.cm_0),
+            ("moment.CM_de", self.cm_de),
+            ("moment.CM_dc", self.cm_dc),
             ("canard.k_ec", self.k_ec),
         ];
         for (k, v) in scalars {
             crate::error::check_finite(k, &[v]).map_err(|_| invalid(k, format!("must be finite, got {v}")))?;
         }
         let arrays: [(&str, &[f64]); 14] = [
-            ("lift.CL_eta", &self.cl_eta), ("drag.CD_eta", &self.cd_eta), ("moment.CM_eta", &self.cm_eta),
-            ("thrust.CT_eta", &self.ct_eta), ("thrust.CT_phi", &self.ct_phi), ("thrust.CT", &self.ct),
-            ("modes.N_alpha2", &self.n_alpha2), ("modes.N_alpha", &self.n_alpha), ("modes.N_de", &self.n_de),
-            ("modes.N_dc", &self.n_dc), ("modes.N_0", &self.n_0),
-            ("modes.N_eta", &self.n_eta[0]), ("modes.N_eta", &self.n_eta[1]), ("modes.N_eta", &self.n_eta[2]),
+            ("lift.CL_eta", &self.cl_eta),
+            ("drag.CD_eta", &self.cd_eta),
+            ("moment.CM_eta", &self.cm_eta),
+            ("thrust.CT_eta", &self.ct_eta),
+            ("thrust.CT_phi", &self.ct_phi),
+            ("thrust.CT", &self.ct),
+            ("modes.N_alpha2", &self.n_alpha2),
+            ("modes.N_alpha", &self.n_alpha),
+            ("modes.N_de", &self.n_de),
+            ("modes.N_dc", &self.n_dc),
+            ("modes.N_0", &self.n_0),
+            ("modes.N_eta", &self.n_eta[0]),
+            ("modes.N_eta", &self.n_eta[1]),
+            ("modes.N_eta", &self.n_eta[2]),
         ];
         for (k, a) in arrays {
             crate::error::check_finite(k, a)?;
         }
         let e = &self.envelope;
         for (k, v) in [
-            ("envelope.V_min", e.v_min), ("envelope.V_max", e.v_max), ("envelope.h_min", e.h_min),
-            ("envelope.h_max", e.h_max), ("envelope.alpha_min", e.alpha_min), ("envelope.alpha_max", e.alpha_max),
+            ("envelope.V_min", e.v_min),
+            ("envelope.V_max", e.v_max),
+            ("envelope.h_min", e.h_min),
+            ("envelope.h_max", e.h_max),
+            ("envelope.alpha_min", e.alpha_min),
+            ("envelope.alpha_max", e.alpha_max),
         ] {
             if !v.is_finite() {
                 return Err(invalid(k, format!("must be finite, got {v}")));
@@ -350,7 +385,8 @@ mod tests {
         let e = Vehicle::from_toml_str(&neg, "neg.toml").unwrap_err().to_string();
         assert!(e.contains("mass.m") && e.contains("neg.toml"), "{e}");
 
-        let tag = PARKER2007_TOML.replace("tag = \"V3\", source = \"[A], [B], [C]\" }\ncbar", "tag = \"XX\", source = \"\" }\ncbar");
+        let tag = PARKER2007_TOML
+            .replace("tag = \"V3\", source = \"[A], [B], [C]\" }\ncbar", "tag = \"XX\", source = \"\" }\ncbar");
         let e = Vehicle::from_toml_str(&tag, "tag.toml").unwrap_err().to_string();
         assert!(e.contains("geometry.S.tag"), "{e}");
 

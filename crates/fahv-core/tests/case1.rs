@@ -55,7 +55,10 @@ fn uncertainty_corners_track() {
         let out = simulate(&sc, &|| false).unwrap();
         assert!(out.success, "{mult:?}: {}", out.message);
         let m = out.metrics;
-        eprintln!("{mult:?}: V after 100 s {:.2e}, h {:.2e}; last 10 s V {:.2e} h {:.2e}", m.max_abs_err_v_after, m.max_abs_err_h_after, m.final_abs_err_v, m.final_abs_err_h);
+        eprintln!(
+            "{mult:?}: V after 100 s {:.2e}, h {:.2e}; last 10 s V {:.2e} h {:.2e}",
+            m.max_abs_err_v_after, m.max_abs_err_h_after, m.final_abs_err_v, m.final_abs_err_h
+        );
         assert!(m.max_abs_err_v_after <= 0.01, "{mult:?} V after 100 s: {}", m.max_abs_err_v_after);
         assert!(m.max_abs_err_h_after <= 2.0, "{mult:?} h after 100 s: {}", m.max_abs_err_h_after);
         assert!(m.final_abs_err_v <= 1e-3, "{mult:?} V last 10 s: {}", m.final_abs_err_v);

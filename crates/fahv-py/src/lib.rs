@@ -10,11 +10,11 @@ use pyo3::exceptions::PyKeyboardInterrupt;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-use fahv_core::control::{ControllerConfig, ControllerKind, Limits, LiftTreatment, SmcGains};
+use fahv_core::control::{ControllerConfig, ControllerKind, LiftTreatment, Limits, SmcGains};
+use fahv_core::discretization::Discretization;
 use fahv_core::iolin::{decoupling_matrix, io_linearization, ElevatorLift};
 use fahv_core::reference::{Prefilter, PrefilterOrder};
 use fahv_core::sim::{Metrics, Outcome, Scenario, SimConfig, Trace};
-use fahv_core::discretization::Discretization;
 use fahv_core::smdo::{Smdo, SmdoGains};
 use fahv_core::{hosm::HongLaw, plant, Error, Uncertainty, Vehicle, NU, NX};
 
@@ -46,7 +46,11 @@ fn guard<T>(f: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
     match catch_unwind(AssertUnwindSafe(f)) {
         Ok(r) => r,
         Err(p) => {
-            let what = p.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| p.downcast_ref::<String>().cloned()).unwrap_or_default();
+            let what = p
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| p.downcast_ref::<String>().cloned())
+                .unwrap_or_default();
             Err(raise("InternalError", format!("internal error in fahv-core (please report): {what}")))
         }
     }
@@ -65,8 +69,11 @@ struct PyVehicle {
 impl PyVehicle {
     #[new]
     fn new(text: &Bound<'_, PyAny>, file: &Bound<'_, PyAny>) -> PyResult<Self> {
-        let text: String = text.extract().map_err(|_| invalid("text", format!("expected the TOML text as str, got {}", describe(text))))?;
-        let file: String = file.extract().map_err(|_| invalid("file", format!("expected str, got {}", describe(file))))?;
+        let text: String = text
+            .extract()
+            .map_err(|_| invalid("text", format!("expected the TOML text as str, got {}", describe(text))))?;
+        let file: String =
+            file.extract().map_err(|_| invalid("file", format!("expected str, got {}", describe(file))))?;
         let (text, file) = (text.as_str(), file.as_str());
         guard(|| {
             let inner = Vehicle::from_toml_str(text, file).map_err(to_py)?;
@@ -93,11 +100,24 @@ impl PyVehicle {
         let v = &self.inner;
         let d = PyDict::new(py);
         for (k, x) in [
-            ("m", v.m), ("Iyy", v.iyy), ("g", v.g), ("S", v.s), ("cbar", v.cbar), ("z_T", v.z_t),
-            ("rho0", v.rho0), ("h0", v.h0), ("hs", v.hs), ("zeta_n", v.zeta_n), ("omega_n", v.omega_n),
-            ("k_ec", v.k_ec), ("V_min", v.envelope.v_min), ("V_max", v.envelope.v_max),
-            ("h_min", v.envelope.h_min), ("h_max", v.envelope.h_max),
-            ("alpha_min", v.envelope.alpha_min), ("alpha_max", v.envelope.alpha_max),
+            ("m", v.m),
+            ("Iyy", v.iyy),
+            ("g", v.g),
+            ("S", v.s),
+            ("cbar", v.cbar),
+            ("z_T", v.z_t),
+            ("rho0", v.rho0),
+            ("h0", v.h0),
+            ("hs", v.hs),
+            ("zeta_n", v.zeta_n),
+            ("omega_n", v.omega_n),
+            ("k_ec", v.k_ec),
+            ("V_min", v.envelope.v_min),
+            ("V_max", v.envelope.v_max),
+            ("h_min", v.envelope.h_min),
+            ("h_max", v.envelope.h_max),
+            ("alpha_min", v.envelope.alpha_min),
+            ("alpha_max", v.envelope.alpha_max),
         ] {
             d.set_item(k, x)?;
         }
@@ -119,7 +139,11 @@ fn fixed<const N: usize>(a: &PyReadonlyArray1<f64>, field: &str) -> PyResult<[f6
 fn describe(obj: &Bound<'_, PyAny>) -> String {
     let ty = obj.get_type().name().map(|n| n.to_string()).unwrap_or_default();
     match (obj.getattr("dtype"), obj.getattr("shape")) {
-        (Ok(d), Ok(s)) => format!("{ty} of dtype {} and shape {}", d.str().map(|x| x.to_string()).unwrap_or_default(), s.str().map(|x| x.to_string()).unwrap_or_default()),
+        (Ok(d), Ok(s)) => format!(
+            "{ty} of dtype {} and shape {}",
+            d.str().map(|x| x.to_string()).unwrap_or_default(),
+            s.str().map(|x| x.to_string()).unwrap_or_default()
+        ),
         _ => ty,
     }
 }
@@ -127,21 +151,25 @@ fn describe(obj: &Bound<'_, PyAny>) -> String {
 /// A 1-D float64 numpy array of N finite numbers (lists, other dtypes and 2-D arrays are
 /// rejected with `InvalidInputError` naming the field; the `fahv` package converts for you).
 fn arr<const N: usize>(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<[f64; N]> {
-    let a = obj
-        .extract::<PyReadonlyArray1<f64>>()
-        .map_err(|_| invalid(field, format!("expected a 1-D float64 numpy array of {N} elements, got {}", describe(obj))))?;
+    let a = obj.extract::<PyReadonlyArray1<f64>>().map_err(|_| {
+        invalid(field, format!("expected a 1-D float64 numpy array of {N} elements, got {}", describe(obj)))
+    })?;
     fixed::<N>(&a, field)
 }
 
 /// The `vehicle` argument: a `fahv._core.Vehicle` (what `fahv.vehicle(...)._native` holds).
 fn vehicle_arg<'a, 'py>(obj: &'a Bound<'py, PyAny>) -> PyResult<&'a PyVehicle> {
-    obj.cast::<PyVehicle>()
-        .map(|b| b.get())
-        .map_err(|_| invalid("vehicle", format!("expected a fahv._core.Vehicle (fahv.vehicle(name)._native), got {}", describe(obj))))
+    obj.cast::<PyVehicle>().map(|b| b.get()).map_err(|_| {
+        invalid("vehicle", format!("expected a fahv._core.Vehicle (fahv.vehicle(name)._native), got {}", describe(obj)))
+    })
 }
 
 /// The (vehicle, state, inputs) arguments shared by the plant functions.
-fn plant_args<'a, 'py>(vehicle: &'a Bound<'py, PyAny>, x: &Bound<'py, PyAny>, u: &Bound<'py, PyAny>) -> PyResult<(&'a PyVehicle, [f64; NX], [f64; NU])> {
+fn plant_args<'a, 'py>(
+    vehicle: &'a Bound<'py, PyAny>,
+    x: &Bound<'py, PyAny>,
+    u: &Bound<'py, PyAny>,
+) -> PyResult<(&'a PyVehicle, [f64; NX], [f64; NU])> {
     Ok((vehicle_arg(vehicle)?, arr::<NX>(x, "state")?, arr::<NU>(u, "inputs")?))
 }
 
@@ -203,7 +231,16 @@ fn forces<'py>(
         let (vehicle, x, u) = plant_args(vehicle, x, u)?;
         let f = plant::truth_forces(&vehicle.inner, &x, &u, &unc_from(uncertainty)?);
         let d = PyDict::new(py);
-        for (k, v) in [("L", f.lift), ("D", f.drag), ("T", f.thrust), ("M", f.moment), ("N1", f.n[0]), ("N2", f.n[1]), ("N3", f.n[2]), ("qbar", f.qbar)] {
+        for (k, v) in [
+            ("L", f.lift),
+            ("D", f.drag),
+            ("T", f.thrust),
+            ("M", f.moment),
+            ("N1", f.n[0]),
+            ("N2", f.n[1]),
+            ("N3", f.n[2]),
+            ("qbar", f.qbar),
+        ] {
             d.set_item(k, v)?;
         }
         Ok(d)
@@ -272,9 +309,19 @@ fn io_linearize<'py>(
     guard(|| {
         let vehicle = vehicle_arg(vehicle)?;
         let x = arr::<NX>(x, "state")?;
-        let io = io_linearization(&vehicle.inner, &fahv_core::iolin::design_state(&x), lift_of(opt_num(frozen_delta_e, "frozen_delta_e")?)?);
+        let io = io_linearization(
+            &vehicle.inner,
+            &fahv_core::iolin::design_state(&x),
+            lift_of(opt_num(frozen_delta_e, "frozen_delta_e")?)?,
+        );
         let lower = PyDict::new(py);
-        for (k, v) in [("V_dot", io.v_dot), ("V_ddot", io.v_ddot), ("h_dot", io.h_dot), ("h_ddot", io.h_ddot), ("h_dddot", io.h_dddot)] {
+        for (k, v) in [
+            ("V_dot", io.v_dot),
+            ("V_ddot", io.v_ddot),
+            ("h_dot", io.h_dot),
+            ("h_ddot", io.h_ddot),
+            ("h_dddot", io.h_dddot),
+        ] {
             lower.set_item(k, v)?;
         }
         let b = PyArray2::from_vec2(py, &[io.b[0].to_vec(), io.b[1].to_vec()])?;
@@ -285,18 +332,32 @@ fn io_linearize<'py>(
 /// Decoupling matrix B only (cheaper, for envelope maps).
 #[pyfunction]
 #[pyo3(signature = (vehicle, x, frozen_delta_e=None))]
-fn decoupling<'py>(py: Python<'py>, vehicle: &Bound<'py, PyAny>, x: &Bound<'py, PyAny>, frozen_delta_e: Option<&Bound<'py, PyAny>>) -> PyResult<Mat<'py>> {
+fn decoupling<'py>(
+    py: Python<'py>,
+    vehicle: &Bound<'py, PyAny>,
+    x: &Bound<'py, PyAny>,
+    frozen_delta_e: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Mat<'py>> {
     guard(|| {
         let vehicle = vehicle_arg(vehicle)?;
         let x = arr::<NX>(x, "state")?;
-        let b = decoupling_matrix(&vehicle.inner, &fahv_core::iolin::design_state(&x), lift_of(opt_num(frozen_delta_e, "frozen_delta_e")?)?);
+        let b = decoupling_matrix(
+            &vehicle.inner,
+            &fahv_core::iolin::design_state(&x),
+            lift_of(opt_num(frozen_delta_e, "frozen_delta_e")?)?,
+        );
         Ok(PyArray2::from_vec2(py, &[b[0].to_vec(), b[1].to_vec()])?)
     })
 }
 
 /// Hong's virtual controls w_1..w_r for chain state z.
 #[pyfunction]
-fn hong_virtual_controls<'py>(py: Python<'py>, z: Vec<f64>, gains: Vec<f64>, p: f64) -> PyResult<Bound<'py, PyArray1<f64>>> {
+fn hong_virtual_controls<'py>(
+    py: Python<'py>,
+    z: Vec<f64>,
+    gains: Vec<f64>,
+    p: f64,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
     guard(|| {
         let law = HongLaw::new(&gains, p).map_err(|m| invalid("gains", m))?;
         if z.len() != law.r {
@@ -330,7 +391,16 @@ fn smdo_rate(zeta: [f64; 3], s: f64, a: f64, u: f64, lipschitz: f64, lambdas: (f
 fn item<'py, T: for<'a> FromPyObject<'a, 'py>>(d: &Bound<'py, PyDict>, key: &str, ctx: &str) -> PyResult<T> {
     let field = if ctx.is_empty() { key.to_string() } else { format!("{ctx}.{key}") };
     let v = d.get_item(key)?.ok_or_else(|| invalid(&field, "missing"))?;
-    v.extract::<T>().map_err(|_| invalid(&field, format!("has the wrong type or length ({}: {})", describe(&v), v.repr().map(|r| r.to_string()).unwrap_or_default().chars().take(80).collect::<String>())))
+    v.extract::<T>().map_err(|_| {
+        invalid(
+            &field,
+            format!(
+                "has the wrong type or length ({}: {})",
+                describe(&v),
+                v.repr().map(|r| r.to_string()).unwrap_or_default().chars().take(80).collect::<String>()
+            ),
+        )
+    })
 }
 
 fn sub<'py>(d: &Bound<'py, PyDict>, key: &str) -> PyResult<Bound<'py, PyDict>> {
@@ -348,13 +418,18 @@ fn scenario_from(d: &Bound<'_, PyDict>) -> PyResult<Scenario> {
     let c = sub(d, "controller")?;
     let kind_name: String = item(&c, "kind", "controller")?;
     let kind = ControllerKind::from_name(&kind_name).ok_or_else(|| {
-        invalid("controller.kind", format!("unknown controller {kind_name:?}; expected one of {:?}", ControllerKind::NAMES))
+        invalid(
+            "controller.kind",
+            format!("unknown controller {kind_name:?}; expected one of {:?}", ControllerKind::NAMES),
+        )
     })?;
     let lift_name: String = item(&c, "lift", "controller")?;
     let lift = match lift_name.as_str() {
         "removed" => LiftTreatment::Removed,
         "filtered" => LiftTreatment::FilteredCommand { tau: item(&c, "lift_tau", "controller")? },
-        other => return Err(invalid("controller.lift", format!("expected \"removed\" or \"filtered\", got {other:?}"))),
+        other => {
+            return Err(invalid("controller.lift", format!("expected \"removed\" or \"filtered\", got {other:?}")))
+        }
     };
     let step = |key: &str| -> PyResult<Discretization> {
         let name: String = item(&c, key, "controller")?;
@@ -366,7 +441,10 @@ fn scenario_from(d: &Bound<'_, PyDict>) -> PyResult<Scenario> {
     let limits = match c.get_item("limits")? {
         Some(l) if !l.is_none() => {
             let l = l.cast_into::<PyDict>().map_err(|_| invalid("controller.limits", "must be a dict or None"))?;
-            let lim = Limits { phi_c: item(&l, "phi_c", "controller.limits")?, delta_e: item(&l, "delta_e", "controller.limits")? };
+            let lim = Limits {
+                phi_c: item(&l, "phi_c", "controller.limits")?,
+                delta_e: item(&l, "delta_e", "controller.limits")?,
+            };
             for (k, [lo, hi]) in [("controller.limits.phi_c", lim.phi_c), ("controller.limits.delta_e", lim.delta_e)] {
                 if !(lo.is_finite() && hi.is_finite() && lo < hi) {
                     return Err(invalid(k, format!("needs finite lo < hi, got ({lo}, {hi})")));
@@ -382,11 +460,18 @@ fn scenario_from(d: &Bound<'_, PyDict>) -> PyResult<Scenario> {
         gains_v: item(&c, "gains_V", "controller")?,
         gains_h: item(&c, "gains_h", "controller")?,
         p: item(&c, "p", "controller")?,
-        smdo: SmdoGains { lipschitz: item(&c, "smdo_L", "controller")?, lambda: item(&c, "smdo_lambda", "controller")? },
+        smdo: SmdoGains {
+            lipschitz: item(&c, "smdo_L", "controller")?,
+            lambda: item(&c, "smdo_lambda", "controller")?,
+        },
         observer_step,
         law_step,
         lift,
-        smc: SmcGains { lambda: item(&c, "smc_lambda", "controller")?, k: item(&c, "smc_k", "controller")?, boundary: item(&c, "smc_boundary", "controller")? },
+        smc: SmcGains {
+            lambda: item(&c, "smc_lambda", "controller")?,
+            k: item(&c, "smc_k", "controller")?,
+            boundary: item(&c, "smc_boundary", "controller")?,
+        },
         limits,
     };
     let p = sub(d, "prefilter")?;
@@ -412,7 +497,13 @@ fn scenario_from(d: &Bound<'_, PyDict>) -> PyResult<Scenario> {
         settle_eps: item(&s, "settle_eps", "sim")?,
         highpass_hz: item(&s, "highpass_hz", "sim")?,
     };
-    for (k, v) in [("sim.tracking_from", sim.tracking_from), ("sim.chatter_from", sim.chatter_from), ("sim.final_window", sim.final_window), ("sim.settle_eps", sim.settle_eps), ("sim.highpass_hz", sim.highpass_hz)] {
+    for (k, v) in [
+        ("sim.tracking_from", sim.tracking_from),
+        ("sim.chatter_from", sim.chatter_from),
+        ("sim.final_window", sim.final_window),
+        ("sim.settle_eps", sim.settle_eps),
+        ("sim.highpass_hz", sim.highpass_hz),
+    ] {
         if !v.is_finite() {
             return Err(invalid(k, format!("must be finite, got {v}")));
         }
@@ -458,7 +549,16 @@ fn outcome_dict<'py>(py: Python<'py>, o: Outcome) -> PyResult<Bound<'py, PyDict>
     let d = PyDict::new(py);
     let r = o.record;
     d.set_item("time", PyArray1::from_vec(py, r.time))?;
-    for (k, v) in [("states", r.states), ("inputs", r.inputs), ("ref_V", r.ref_v), ("ref_h", r.ref_h), ("chain_V", r.chain_v), ("chain_h", r.chain_h), ("d_hat", r.d_hat), ("surface", r.surface)] {
+    for (k, v) in [
+        ("states", r.states),
+        ("inputs", r.inputs),
+        ("ref_V", r.ref_v),
+        ("ref_h", r.ref_h),
+        ("chain_V", r.chain_v),
+        ("chain_h", r.chain_h),
+        ("d_hat", r.d_hat),
+        ("surface", r.surface),
+    ] {
         d.set_item(k, trace_array(py, v)?)?;
     }
     let m = PyDict::new(py);
@@ -480,7 +580,8 @@ fn run_detached(py: Python<'_>, scenarios: Vec<Scenario>, workers: usize) -> PyR
     let stop = AtomicBool::new(false);
     let (results, signal) = py.detach(|| {
         std::thread::scope(|scope| {
-            let handle = scope.spawn(|| fahv_core::sim::simulate_many(&scenarios, workers, &|| stop.load(Ordering::Relaxed)));
+            let handle =
+                scope.spawn(|| fahv_core::sim::simulate_many(&scenarios, workers, &|| stop.load(Ordering::Relaxed)));
             let mut signal = None;
             while !handle.is_finished() {
                 std::thread::sleep(Duration::from_millis(20));
@@ -507,7 +608,9 @@ fn run_detached(py: Python<'_>, scenarios: Vec<Scenario>, workers: usize) -> PyR
 #[pyfunction]
 fn simulate<'py>(py: Python<'py>, scenario: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
     guard(|| {
-        let scenario = scenario.cast::<PyDict>().map_err(|_| invalid("scenario", format!("must be a dict (Scenario.to_native()), got {}", describe(scenario))))?;
+        let scenario = scenario.cast::<PyDict>().map_err(|_| {
+            invalid("scenario", format!("must be a dict (Scenario.to_native()), got {}", describe(scenario)))
+        })?;
         let sc = scenario_from(scenario)?;
         let mut out = run_detached(py, vec![sc], 1)?;
         let o = out.pop().expect("one result").map_err(to_py)?;
@@ -522,9 +625,15 @@ fn simulate<'py>(py: Python<'py>, scenario: &Bound<'py, PyAny>) -> PyResult<Boun
 /// scenario was rejected. Ctrl-C raises KeyboardInterrupt (results of the batch are lost;
 /// callers keep batches small).
 #[pyfunction]
-fn simulate_many<'py>(py: Python<'py>, scenarios: &Bound<'py, PyAny>, workers: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyList>> {
+fn simulate_many<'py>(
+    py: Python<'py>,
+    scenarios: &Bound<'py, PyAny>,
+    workers: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyList>> {
     guard(|| {
-        let workers: i64 = workers.extract().map_err(|_| invalid("workers", format!("expected an integer, got {}", describe(workers))))?;
+        let workers: i64 = workers
+            .extract()
+            .map_err(|_| invalid("workers", format!("expected an integer, got {}", describe(workers))))?;
         if workers < 0 {
             return Err(invalid("workers", format!("must be >= 0 (0 means 1), got {workers}")));
         }
@@ -535,11 +644,16 @@ fn simulate_many<'py>(py: Python<'py>, scenarios: &Bound<'py, PyAny>, workers: &
             .try_iter()
             .and_then(|it| it.collect::<PyResult<Vec<_>>>())
             .map_err(|_| invalid("scenarios", format!("expected a list of dicts, got {}", describe(scenarios))))?;
-        let scs: Vec<Scenario> = items
-            .iter()
-            .enumerate()
-            .map(|(i, s)| scenario_from(s.cast::<PyDict>().map_err(|_| invalid(&format!("scenarios[{i}]"), format!("must be a dict, got {}", describe(s))))?))
-            .collect::<PyResult<_>>()?;
+        let scs: Vec<Scenario> =
+            items
+                .iter()
+                .enumerate()
+                .map(|(i, s)| {
+                    scenario_from(s.cast::<PyDict>().map_err(|_| {
+                        invalid(&format!("scenarios[{i}]"), format!("must be a dict, got {}", describe(s)))
+                    })?)
+                })
+                .collect::<PyResult<_>>()?;
         // More threads than scenarios only costs thread start-up (and a huge count would
         // try to start that many threads).
         let workers = (workers.max(1) as usize).min(scs.len().max(1));

@@ -4,8 +4,8 @@ Pure Python + numpy.  This package imports nothing from the rest of ``fahv`` so 
 can be loaded (and tested) standalone, before the compiled extension exists.
 """
 
-from . import gasdynamics, structure, geometry, aero, engine, model
-from .model import TruthModel
+from . import aero, engine, gasdynamics, geometry, model, structure
 from .geometry import load_vehicle
+from .model import TruthModel
 
-__all__ = ["gasdynamics", "structure", "geometry", "aero", "engine", "model", "TruthModel", "load_vehicle"]
+__all__ = ["TruthModel", "aero", "engine", "gasdynamics", "geometry", "load_vehicle", "model", "structure"]

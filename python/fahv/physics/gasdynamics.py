@@ -376,7 +376,7 @@ def atmosphere_si(h_m: float):
         raise GasDynamicsError("altitude outside the US-1976 lower atmosphere (0-86 km)")
     H = _R_EARTH * h_m / (_R_EARTH + h_m)
     i = len(_LAYERS) - 1
-    while i > 0 and H < _LAYERS[i][0]:
+    while i > 0 and _LAYERS[i][0] > H:
         i -= 1
     hb, Tb, L = _LAYERS[i]
     T = Tb + L * (H - hb)

@@ -15,14 +15,14 @@ position, c.g., thrust-line offset, aftbody closure angle) are computed here.
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import tomllib
 
 from . import gasdynamics as gd
-from .structure import MassModel, vehicle_modes, BeamModes
+from .structure import BeamModes, MassModel, vehicle_modes
 
 DEFAULT_FILE = Path(__file__).resolve().parents[1] / "vehicles" / "bolender-physics.toml"
 TAGS = ("read", "recalled", "inferred", "chosen")

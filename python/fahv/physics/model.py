@@ -26,8 +26,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import gasdynamics as gd
-from .aero import FlowState, surface_loads, flat_plate, chavez_schmidt_pressure
-from .engine import scramjet, entrance_top
+from .aero import FlowState, chavez_schmidt_pressure, flat_plate, surface_loads
+from .engine import entrance_top, scramjet
 from .geometry import Vehicle, load_vehicle
 from .structure import generalized_forces
 
