@@ -81,8 +81,8 @@ def test_simulate_scenario_file_with_out(capsys, tmp_path):
 
 @pytest.mark.parametrize("argv,needle", [
     (["simulate", "case9"], "unknown scenario"),
-    (["simulate", "case1", "--dt", "-1"], "dt: must be > 0"),
-    (["simulate", "case1", "--controller", "pid"], "unknown controller"),
+    (["simulate", "case1", "--dt", "-1"], "dt: must be finite and > 0"),
+    (["simulate", "case1", "--controller", "pid"], "controller: unknown name"),
     (["simulate", "case1", "--vehicle", "x-15"], "unknown vehicle"),
     (["simulate", "/nonexistent/file.toml"], "cannot read"),
     (["simulate"], "required"),
@@ -104,7 +104,7 @@ def test_malformed_scenario_file_exit_2_names_line(capsys, tmp_path):
     f.write_text('name = "bad"\n\n[controller_options]\nlamda_V = 0.5\n')
     rc, _, err = run(capsys, "simulate", str(f))
     assert rc == 2
-    assert f"{f}:4: controller_options.lamda_V: unknown key" in err
+    assert f"{f}:4:1: controller_options.lamda_V: unknown field" in err
 
 
 def test_diverging_run_exits_1(capsys, tmp_path):

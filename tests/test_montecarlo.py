@@ -106,7 +106,8 @@ def test_failed_runs_are_recorded_and_the_campaign_goes_on():
 
 def test_chunks_are_picklable():
     sc = short_case2()
-    assert pickle.loads(pickle.dumps(sc)).to_native()["command"] == sc.to_native()["command"]
+    again = pickle.loads(pickle.dumps(sc))
+    assert again == sc and again.to_spec() == sc.to_spec()
 
 
 def test_bad_arguments():

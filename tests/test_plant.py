@@ -68,7 +68,7 @@ def test_malformed_vehicle_files_name_file_and_key(tmp_path):
     text = (VEHICLE_DIR / "parker2007.toml").read_text()
     bad = tmp_path / "bad.toml"
     bad.write_text(text.replace("CD_alpha2 =", "CD_alpha2x ="))
-    with pytest.raises(fahv.VehicleFileError, match=r"(?s)bad\.toml.*line 41.*CD_alpha2x"):
+    with pytest.raises(fahv.VehicleFileError, match=r"bad\.toml:41:1: drag\.CD_alpha2x: unknown field"):
         fahv.vehicle(bad)
     bad.write_text(text.replace('g   = { value = 32.17,', 'g   = { value = "fast",'))
     with pytest.raises(fahv.VehicleFileError, match=r"bad\.toml"):

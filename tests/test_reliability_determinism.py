@@ -20,7 +20,7 @@ def natives():
         base.copy(uncertainty={"C_L": 1.1, "C_D": 0.9, "C_M": 1.1, "C_T": 0.9}, dV=-50.0),
         base.copy(controller="smc_sat", dh=-1000.0),
     ]
-    return [s.to_native() for s in scs]
+    return [s.native_args() for s in scs]
 
 
 def assert_bitwise_equal(a: dict, b: dict):
@@ -45,9 +45,9 @@ def test_the_four_runs_differ():
 
 def test_repeated_runs_are_bitwise_identical():
     n = natives()[1]
-    first = _core.simulate(n)
+    first = _core.simulate(*n)
     for _ in range(2):
-        assert_bitwise_equal(first, _core.simulate(n))
+        assert_bitwise_equal(first, _core.simulate(*n))
     r1, r2 = fahv.simulate(fahv.scenarios.case1().copy(duration=1.0)), fahv.simulate(fahv.scenarios.case1().copy(duration=1.0))
     assert r1.states.tobytes() == r2.states.tobytes()
     assert r1.metrics.keys() == r2.metrics.keys()
@@ -58,7 +58,7 @@ def test_repeated_runs_are_bitwise_identical():
 @pytest.mark.parametrize("workers", [1, 2, 4])
 def test_thread_count_and_order_do_not_change_results(workers):
     ns = natives()
-    serial = [_core.simulate(n) for n in ns]
+    serial = [_core.simulate(*n) for n in ns]
     batch = _core.simulate_many(ns, workers)
     for a, b in zip(serial, batch):
         assert_bitwise_equal(a, b)
@@ -83,7 +83,7 @@ _RUN_IN_CHILD = """
 import sys, numpy as np, fahv
 from fahv import _core
 from test_reliability_determinism import natives, ARRAYS
-outs = _core.simulate_many(natives() + [fahv.scenarios.case1().copy(duration=60.0, record_every=1).to_native()], 1)
+outs = _core.simulate_many(natives() + [fahv.scenarios.case1().copy(duration=60.0, record_every=1).native_args()], 1)
 np.savez(sys.argv[1], path=_core.CPU_PATH, **{f"{i}_{k}": np.asarray(o[k]) for i, o in enumerate(outs) for k in ARRAYS},
          **{f"{i}_m": np.array([o["metrics"][k] for k in sorted(o["metrics"])]) for i, o in enumerate(outs)})
 """

@@ -25,7 +25,7 @@ fahv.simulate(sc)
 print("finished", flush=True)
 """,
     "simulate_many": PRELUDE + """
-native = sc.to_native()
+native = sc.native_args()
 print("ready", flush=True)
 fahv._core.simulate_many([native, native, native], 2)
 print("finished", flush=True)

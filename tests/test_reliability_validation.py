@@ -78,14 +78,14 @@ def opts(**changes):
 
 
 SCENARIO_CASES = [
-    ("dt 0", sim(dt=0.0), "dt: must be > 0"),
-    ("dt < 0", sim(dt=-1e-3), "dt: must be > 0"),
+    ("dt 0", sim(dt=0.0), "dt: must be finite and > 0"),
+    ("dt < 0", sim(dt=-1e-3), "dt: must be finite and > 0"),
     ("dt NaN", sim(dt=NAN), "dt: must be finite"),
-    ("dt text", sim(dt="small"), "dt: expected a number"),
-    ("dt None", sim(dt=None), "dt: expected a number"),
+    ("dt text", sim(dt="small"), "dt: wrong type"),
+    ("dt None", sim(dt=None), "dt: wrong type"),
     ("dt unstable", sim(dt=0.05), "dt: 0.05 s is too large"),
     ("dt tiny (too many steps)", sim(dt=1e-12), "duration"),
-    ("duration 0", sim(duration=0.0), "duration: must be > 0"),
+    ("duration 0", sim(duration=0.0), "duration: must be finite and > 0"),
     ("duration inf", sim(duration=INF), "duration: must be finite"),
     ("duration 1e300", sim(duration=1e300), "duration"),
     ("record_every 0", sim(record_every=0), "record_every"),
@@ -93,10 +93,10 @@ SCENARIO_CASES = [
     ("record_every text", sim(record_every="10"), "record_every"),
     ("record_every 2**70", sim(record_every=2**70), "record_every"),
     ("uncertainty < 0", sim(uncertainty={"C_M": -0.1}), "uncertainty"),
-    ("uncertainty key", sim(uncertainty={"C_X": 1.0}), "uncertainty: unknown keys"),
+    ("uncertainty key", sim(uncertainty={"C_X": 1.0}), "uncertainty.C_X: wrong type or key (unknown field `C_X`"),
     ("uncertainty length", sim(uncertainty=[1.0] * 5), "uncertainty"),
-    ("controller unknown", sim(controller="pid"), "controller: unknown controller 'pid'"),
-    ("controller None", sim(controller=None), "controller: unknown controller"),
+    ("controller unknown", sim(controller="pid"), "controller: unknown name \"pid\""),
+    ("controller None", sim(controller=None), "controller: wrong type"),
     ("vehicle unknown", sim(vehicle="x43"), "vehicle: unknown vehicle"),
     ("vehicle int", sim(vehicle=43), "vehicle"),
     ("design vehicle unknown", sim(design_vehicle="x43"), "vehicle: unknown vehicle"),
@@ -118,12 +118,12 @@ SCENARIO_CASES = [
     ("smc_k inf", sim(controller="smc_sat", controller_options=opts(smc_k=(INF, 0.5))), "smc_k"),
     ("limits NaN", sim(controller_options=opts(limits={"phi_c": (0.0, NAN), "delta_e": (-0.3, 0.3)})), "limits.phi_c"),
     ("limits lo > hi", sim(controller_options=opts(limits={"phi_c": (1.0, 0.0), "delta_e": (-0.3, 0.3)})), "limits.phi_c"),
-    ("initial_state short", sim(initial_state=X[:5], initial_inputs=U), "initial_state: expected shape (13,)"),
+    ("initial_state short", sim(initial_state=X[:5], initial_inputs=U), "initial_state: expected 13 elements"),
     ("initial_state NaN", sim(initial_state=with_(X, 0, NAN), initial_inputs=U), "initial_state: element 0"),
-    ("initial_inputs missing", sim(initial_state=X), "initial_inputs: required"),
+    ("initial_inputs missing", sim(initial_state=X), "initial_inputs: initial_state and initial_inputs go together"),
     ("initial_inputs inf", sim(initial_state=X, initial_inputs=[INF, 0.0]), "initial_inputs: element 0"),
-    ("V0 NaN", sim(V0=NAN), "V: must be finite"),
-    ("h0 text", sim(h0="high"), "h: expected a number"),
+    ("V0 NaN", sim(V0=NAN), "V0: must be finite"),
+    ("h0 text", sim(h0="high"), "h0: wrong type"),
     ("dV inf", sim(dV=INF), "dV: must be finite"),
     ("dh NaN", sim(dh=NAN), "dh: must be finite"),
     ("tracking_from NaN", sim(tracking_from=NAN), "tracking_from"),
@@ -196,8 +196,9 @@ CORE_CASES = [
     ("trim h inf", lambda: _core.trim(NV, 7710.0, INF), "h: element 0 is not finite"),
     ("frozen_delta_e text", lambda: _core.io_linearize(NV, X, "up"), "frozen_delta_e"),
     ("Vehicle text int", lambda: _core.Vehicle(1, "x.toml"), "text"),
-    ("simulate list", lambda: _core.simulate([]), "scenario: must be a dict"),
-    ("simulate empty dict", lambda: _core.simulate({}), "missing"),
+    ("simulate list", lambda: _core.simulate([], NV), "scenario: must be a dict"),
+    ("simulate unknown key", lambda: _core.simulate({"dtt": 1.0}, NV), "dtt: wrong type or key"),
+    ("simulate truth not a vehicle", lambda: _core.simulate({}, "parker2007"), "vehicle: expected a fahv._core.Vehicle"),
     ("simulate_many element", lambda: _core.simulate_many([1], 1), "scenarios[0]"),
     ("simulate_many str", lambda: _core.simulate_many("abc", 1), "scenarios"),
     ("simulate_many workers < 0", lambda: _core.simulate_many([], -1), "workers"),
@@ -215,8 +216,8 @@ def test_core_rejects_bad_arguments(label, call, text):
     _check(call, InvalidInputError, text)
 
 
-def _native(**changes):
-    n = SHORT.to_native()
+def _spec(**changes):
+    n = SHORT.to_spec()
     for path, v in changes.items():
         d = n
         keys = path.split("__")
@@ -227,42 +228,55 @@ def _native(**changes):
     return n
 
 
-NATIVE_CASES = [
-    ("sim dt NaN", dict(sim__dt=NAN), "dt"),
-    ("sim dt text", dict(sim__dt="1e-3"), "sim.dt: has the wrong type"),
-    ("sim record_every -1", dict(sim__record_every=-1), "record_every"),
-    ("sim highpass_hz < 0", dict(sim__highpass_hz=-1.0), "sim.highpass_hz"),
-    ("sim settle_eps NaN", dict(sim__settle_eps=NAN), "sim.settle_eps"),
-    ("initial_state length", dict(initial_state=(1.0, 2.0)), "initial_state: has the wrong type or length"),
-    ("command NaN", dict(command=(NAN, 85000.0)), "command"),
-    ("controller kind", dict(controller__kind="lqr"), "controller.kind"),
-    ("controller lift", dict(controller__lift="frozen"), "controller.lift"),
-    ("controller observer_step", dict(controller__observer_step="rk4"), "controller.observer_step"),
-    ("controller law_step", dict(controller__law_step=1), "controller.law_step"),
-    ("limits lo > hi", dict(controller__limits={"phi_c": (1.0, 0.0), "delta_e": (-0.3, 0.3)}), "controller.limits.phi_c"),
-    ("limits not a dict", dict(controller__limits=[0.0, 1.0]), "controller.limits"),
+# The core's own checks of a spec given as a dict: (label, changes, field).
+SPEC_CASES = [
+    ("dt NaN", dict(dt=NAN), "dt"),
+    ("dt text", dict(dt="1e-3"), "dt"),
+    ("record_every -1", dict(record_every=-1), "record_every"),
+    ("highpass_hz < 0", dict(highpass_hz=-1.0), "highpass_hz"),
+    ("settle_eps NaN", dict(settle_eps=NAN), "settle_eps"),
+    ("initial_state length", dict(initial_state=[1.0, 2.0], initial_inputs=[0.1, 0.0]), "initial_state"),
+    ("controller kind", dict(controller="lqr"), "controller"),
+    ("elevator lift", dict(controller_options__elevator_lift="frozen"), "controller_options.elevator_lift"),
+    ("observer_step", dict(controller_options__observer_step="rk4"), "controller_options.observer_step"),
+    ("law_step", dict(controller_options__law_step=1), "controller_options.law_step"),
+    ("gains_h element", dict(controller_options__gains_h=[0.2, "a", 0.5, 7.0]), "controller_options.gains_h"),
+    ("limits lo > hi", dict(controller_options__limits={"phi_c": [1.0, 0.0], "delta_e": [-0.3, 0.3]}),
+     "controller_options.limits.phi_c"),
+    ("limits not a dict", dict(controller_options__limits=[0.0, 1.0]), "controller_options.limits"),
     ("prefilter order", dict(prefilter__order=3), "prefilter.order"),
-    ("truth not a vehicle", dict(truth="parker2007"), "truth"),
-    ("uncertainty 0", dict(uncertainty=(1.0, 1.0, 1.0, 0.0)), "uncertainty"),
+    ("uncertainty 0", dict(uncertainty__C_T=0.0), "uncertainty.C_T"),
+    ("unknown key", dict(prefilter__omgea=1.0), "prefilter.omgea"),
 ]
 
 
-@pytest.mark.parametrize("label,changes,text", NATIVE_CASES, ids=[c[0] for c in NATIVE_CASES])
-def test_core_simulate_rejects_bad_native_dicts(label, changes, text):
-    _check(lambda: _core.simulate(_native(**changes)), InvalidInputError, text)
-    # simulate_many raises for a dict it cannot read, and returns the exception instance in
-    # place of the result for a scenario the core rejects; either way it names the field.
-    try:
-        out = _core.simulate_many([_native(**changes), SHORT.to_native()], 2)
-    except fahv.FahvError as e:
-        assert isinstance(e, InvalidInputError) and text in str(e), str(e)
-    else:
-        assert isinstance(out[0], InvalidInputError) and text in str(out[0]), out[0]
-        assert out[1]["success"]
+@pytest.mark.parametrize("label,changes,field", SPEC_CASES, ids=[c[0] for c in SPEC_CASES])
+def test_core_simulate_rejects_bad_specs_naming_the_field(label, changes, field):
+    with pytest.raises(InvalidInputError) as info:
+        _core.simulate(_spec(**changes), NV)
+    assert info.value.field == field and field in str(info.value), (info.value.field, str(info.value))
+    # simulate_many returns the exception instance in place of the result of a rejected run.
+    out = _core.simulate_many([(_spec(**changes), NV, None), (SHORT.to_spec(), NV, None)], 2)
+    assert isinstance(out[0], InvalidInputError) and out[0].field == field, out[0]
+    assert out[1]["success"]
+
+
+@pytest.mark.parametrize("label,call,text", SCENARIO_CASES, ids=[c[0] for c in SCENARIO_CASES])
+def test_every_scenario_error_names_its_field(label, call, text):
+    with pytest.raises(fahv.FahvError) as info:
+        call()
+    e = info.value
+    assert e.field is not None and str(e).startswith(e.field.split(".")[0]), (e.field, str(e))
+
+
+def test_a_bad_dt_names_the_field():
+    with pytest.raises(fahv.FahvError) as info:
+        fahv.simulate(fahv.scenarios.case1().copy(dt=-1.0))
+    assert info.value.field == "dt"
 
 
 def test_huge_worker_count_does_not_try_to_start_that_many_threads():
-    out = _core.simulate_many([SHORT.to_native()], 10**6)
+    out = _core.simulate_many([(SHORT.to_spec(), NV, None)], 10**6)
     assert len(out) == 1 and out[0]["success"]
 
 
@@ -274,7 +288,7 @@ PARKER_TEXT = fahv.vehicle("parker2007").text
 @pytest.mark.parametrize(
     "label,mutate,key",
     [
-        ("not TOML", lambda t: "this is [not toml", "line 1"),
+        ("not TOML", lambda t: "this is [not toml", ":1:"),
         ("empty", lambda t: "", "schema"),
         ("missing key", lambda t: t.replace("Iyy = {", "Izz = {"), "Izz"),
         ("NaN coefficient", lambda t: t.replace("CM_0      = { value = 0.18979", "CM_0      = { value = nan", 1) if "CM_0      = { value = 0.18979" in t else t.replace("value = 0.18979", "value = nan", 1), "CM_0"),

@@ -5,7 +5,7 @@ from pathlib import Path
 import fahv
 import numpy as np
 import pytest
-from fahv.scenario_file import ScenarioFileError, ScenarioValueError, dumps, find_line, load, loads
+from fahv.scenario_file import ScenarioFileError, ScenarioValueError, dumps, load, loads
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = sorted((ROOT / "scenarios").glob("*.toml"))
@@ -73,35 +73,39 @@ def test_vehicle_path_is_relative_to_the_scenario_file(tmp_path):
 
 
 BAD = [
-    # (text, error class, line, text the message must contain)
-    ('name = "x"\ndt = "fast"\n', ScenarioFileError, 2, "dt: expected a number"),
-    ('name = "x"\n\nduraton = 10.0\n', ScenarioFileError, 3, "duraton: unknown key"),
+    # (text, error class, line, field, text the message must contain)
+    ('name = "x"\ndt = "fast"\n', ScenarioFileError, 2, "dt", "invalid type"),
+    ('name = "x"\n\nduraton = 10.0\n', ScenarioFileError, 3, "duraton", "unknown field"),
     ('dt = 0.001\n[controller_options]\nlambda_V = 0.5\ngain_V = [1.0, 2.0, 3.0]\n', ScenarioFileError, 4,
-     "controller_options.gain_V: unknown key"),
-    ('[controller_options]\ngains_h = [0.2, 0.3, 0.5]\n', ScenarioFileError, 2, "controller_options.gains_h: expected an array of 4"),
+     "controller_options.gain_V", "unknown field"),
+    ('[controller_options]\ngains_h = [0.2, 0.3, 0.5]\n', ScenarioFileError, 2, "controller_options.gains_h", "length 3"),
     ('[controller_options]\nlimits = { phi_c = [0.0, 1.0], delta_e = ["a", 0.3] }\n', ScenarioFileError, 2,
-     "controller_options.limits.delta_e"),
-    ('[controller_options.limits]\nphi_c = [0.0, 1.0]\ndelta_e = 0.3\n', ScenarioFileError, 3, "controller_options.limits.delta_e"),
-    ('[uncertainty]\nC_L = 1.0\nC_Q = 1.0\n', ScenarioFileError, 3, "uncertainty.C_Q: unknown key"),
-    ('record_every = 2.5\n', ScenarioFileError, 1, "record_every: expected an integer"),
-    ('uncertainty = 3\n', ScenarioFileError, 1, "uncertainty: expected a table"),
-    ('name = "x"\ndt = = 1\n', ScenarioFileError, 2, "TOML syntax error"),
-    ('name = "x"\n\n\ndt = -0.001\n', ScenarioValueError, 4, "dt: must be > 0"),
-    ('controller = "pid"\n', ScenarioValueError, 1, "controller: unknown controller 'pid'"),
-    ('# a comment\nvehicle = "x-15"\n', ScenarioValueError, 2, "vehicle: unknown vehicle"),
-    ('[prefilter]\nomega = 0.06\norder = 3\n', ScenarioValueError, 3, "prefilter.order: must be 2 or 4"),
-    ('[metrics]\nfinal_window = -1.0\n', ScenarioValueError, 2, "final_window"),
-    ('[compare]\ncontrollers = ["hosm", "lqr"]\n', ScenarioValueError, 2, "unknown controller 'lqr'"),
-    ('[montecarlo]\nruns = 0\n', ScenarioValueError, 2, "montecarlo.runs: must be >= 1"),
+     "controller_options.limits.delta_e", "invalid type"),
+    ('[controller_options.limits]\nphi_c = [0.0, 1.0]\ndelta_e = 0.3\n', ScenarioFileError, 3,
+     "controller_options.limits.delta_e", "invalid type"),
+    ('[uncertainty]\nC_L = 1.0\nC_Q = 1.0\n', ScenarioFileError, 3, "uncertainty.C_Q", "unknown field"),
+    ('record_every = 2.5\n', ScenarioFileError, 1, "record_every", "invalid type"),
+    ('uncertainty = 3\n', ScenarioFileError, 1, "uncertainty", "invalid type"),
+    ('name = "x"\ndt = = 1\n', ScenarioFileError, 2, None, "TOML syntax error"),
+    ('name = "x"\n\n\ndt = -0.001\n', ScenarioValueError, 4, "dt", "must be finite and > 0"),
+    ('controller = "pid"\n', ScenarioValueError, 1, "controller", "unknown name \"pid\""),
+    ('# a comment\nvehicle = "x-15"\n', ScenarioValueError, 2, "vehicle", "unknown vehicle"),
+    ('[prefilter]\nomega = 0.06\norder = 3\n', ScenarioValueError, 3, "prefilter.order", "must be 2 or 4"),
+    ('[metrics]\nfinal_window = -1.0\n', ScenarioValueError, 2, "final_window", "must be finite and >= 0"),
+    ('[compare]\ncontrollers = ["hosm", "lqr"]\n', ScenarioValueError, 2, "compare.controllers", "unknown controller \"lqr\""),
+    ('[montecarlo]\nruns = 0\n', ScenarioValueError, 2, "montecarlo.runs", "must be >= 1"),
+    ('[dispersions]\nmass = 1.5\n', ScenarioValueError, 2, "dispersions.mass", "[0, 1)"),
 ]
 
 
-@pytest.mark.parametrize("text,cls,line,needle", BAD, ids=[b[3] for b in BAD])
-def test_errors_name_file_line_and_key(text, cls, line, needle):
+@pytest.mark.parametrize("text,cls,line,field,needle", BAD, ids=[f"{b[3]}-{b[4]}" for b in BAD])
+def test_errors_carry_file_line_column_and_field(text, cls, line, field, needle):
     with pytest.raises(cls) as ei:
         loads(text, "my.toml")
-    msg = str(ei.value)
-    assert msg.startswith(f"my.toml:{line}: "), msg
+    e, msg = ei.value, str(ei.value)
+    assert (e.file, e.line, e.field) == ("my.toml", line, field), msg
+    assert isinstance(e.column, int) and e.column >= 1, msg
+    assert msg.startswith(f"my.toml:{line}:{e.column}: "), msg
     assert needle in msg, msg
 
 
@@ -112,12 +116,12 @@ def test_error_classes_are_fahv_errors():
         load("/nonexistent/scenario.toml")
 
 
-def test_find_line_distinguishes_tables():
-    text = 'dt = 0.001\n[prefilter]\nomega = 1\n[controller_options]\nlimits = { phi_c = [0, 1], delta_e = [0, 1] }\n'
-    assert find_line(text, "dt") == 1
-    assert find_line(text, "omega", "prefilter") == 3
-    assert find_line(text, "delta_e", "controller_options.limits") == 5
-    assert find_line(text, "nothing") is None
+def test_non_utf8_file_is_a_scenario_file_error(tmp_path):
+    p = tmp_path / "bin.toml"
+    p.write_bytes(b"dt = 0.001\n\xff\xfe\n")
+    with pytest.raises(ScenarioFileError) as ei:
+        load(p)
+    assert ei.value.file == str(p)
 
 
 def test_dispersions_and_truth_scales_round_trip_and_are_checked():
@@ -126,7 +130,7 @@ def test_dispersions_and_truth_scales_round_trip_and_are_checked():
     sc.dispersions = {"V0": 10.0, "mass": 0.02}
     text = fahv.scenario_file.dumps(sc)
     assert "[dispersions]" in text and "mass_scale = 1.05" in text
-    assert fahv.scenario_file.loads(text).scenario == sc
+    assert fahv.scenario_file.loads(text).scenario.to_spec() == sc.to_spec()
     bad = text.replace("[dispersions]\n", "[dispersions]\nwind = 3.0\n")
-    with pytest.raises(fahv.VehicleFileError, match=r"<string>:\d+: .*wind"):
+    with pytest.raises(fahv.VehicleFileError, match=r"<string>:\d+:\d+: dispersions.wind: unknown field"):
         fahv.scenario_file.loads(bad)

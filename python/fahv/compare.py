@@ -76,7 +76,7 @@ def compare(scenario: Scenario, controllers: Sequence[str] = ("hosm_smdo", "hosm
     about every step), while a continuous law's total variation converges."""
     for c in controllers:
         if c not in CONTROLLERS:
-            raise UnknownNameError(f"controllers: unknown controller {c!r}; expected from {list(CONTROLLERS)}")
+            raise UnknownNameError(f"controllers: unknown controller {c!r}; expected from {list(CONTROLLERS)}", field="controllers")
     dts = tuple(dts) if dts is not None else (scenario.dt, scenario.dt / 2)
     results: dict[tuple, SimulationResult] = {}
     for dt in dts:

@@ -2,9 +2,31 @@
 
 from __future__ import annotations
 
+from typing import Optional
+
 
 class FahvError(Exception):
-    """Base class of all fahv errors."""
+    """Base class of all fahv errors.
+
+    Besides the message, every instance carries where the problem is, where known:
+    `field` (the dotted path of the offending value, e.g. ``"dt"`` or
+    ``"controller_options.gains_h"``) and, for files, `file`, `line` and `column` (1-based).
+    """
+
+    def __init__(self, message: str = "", *, field: Optional[str] = None, file: Optional[str] = None,
+                 line: Optional[int] = None, column: Optional[int] = None) -> None:
+        super().__init__(message)
+        self.field = field
+        self.file = file
+        self.line = line
+        self.column = column
+
+    def __reduce__(self):  # keeps the attributes through pickling (process pools, Dask)
+        return (_rebuild, (type(self), str(self), self.field, self.file, self.line, self.column))
+
+
+def _rebuild(cls, message, field, file, line, column):
+    return cls(message, field=field, file=file, line=line, column=column)
 
 
 class InvalidInputError(FahvError, ValueError):
@@ -18,6 +40,15 @@ class UnknownNameError(InvalidInputError):
 
 class VehicleFileError(FahvError, ValueError):
     """A vehicle or scenario file is malformed; the message names the file and the key."""
+
+
+class ScenarioFileError(VehicleFileError):
+    """A scenario file is malformed (syntax, unknown key, wrong type); carries file, line,
+    column and the key's dotted path."""
+
+
+class ScenarioValueError(InvalidInputError):
+    """A scenario file parses but a value is invalid; carries file, line, column and field."""
 
 
 class TrimError(FahvError, RuntimeError):
@@ -41,6 +72,8 @@ __all__ = [
     "FahvError",
     "InternalError",
     "InvalidInputError",
+    "ScenarioFileError",
+    "ScenarioValueError",
     "SingularMatrixError",
     "TrimError",
     "UnknownNameError",

@@ -59,11 +59,9 @@ def draw_multipliers(seed: int, run: int, bound: float = 0.1) -> dict:
 
 def _run_scenario(scenario: Scenario, seed: int, run: int, bound: float, record_every: int) -> Scenario:
     """The run's copy of the scenario, with its multipliers and dispersions."""
-    unknown = set(scenario.dispersions) - set(DISPERSIONS)
-    if unknown:
-        raise InvalidInputError(f"dispersions: unknown keys {sorted(unknown)}; expected from {DISPERSIONS}")
     unc, z = _draws(seed, run, bound)
-    w = {k: number(scenario.dispersions.get(k, 0.0), f"dispersions.{k}", minimum=0.0) for k in DISPERSIONS}
+    # The half-widths were checked by the core's schema (Scenario.validate) before any run.
+    w = {k: float(scenario.dispersions.get(k, 0.0)) for k in DISPERSIONS}
     return scenario.copy(
         uncertainty=unc, record_every=record_every,
         V0=scenario.V0 + w["V0"] * z["V0"], h0=scenario.h0 + w["h0"] * z["h0"],
@@ -85,8 +83,8 @@ def run_chunk(scenario: Scenario, runs: Sequence[int], seed: int, bound: float, 
               threads: int = 1) -> list[dict]:
     """Run some of a campaign's runs; returns one plain record per run (picklable)."""
     scs = [_run_scenario(scenario, seed, i, bound, record_every) for i in runs]
-    natives = [s.to_native() for s in scs]
-    outs = _core.simulate_many(natives, max(1, int(threads)))
+    _, truth, design = scenario.native_args()  # one vehicle load for the chunk
+    outs = _core.simulate_many([(s.to_spec(), truth, design) for s in scs], max(1, int(threads)))
     records = []
     for i, sc, out in zip(runs, scs, outs):
         rec = {"run": int(i), **sc.uncertainty, "V0": sc.V0, "h0": sc.h0, "mass_scale": sc.mass_scale,
@@ -208,10 +206,9 @@ class Campaign:
 # ---- persistence ------------------------------------------------------------------------
 
 def _fingerprint(scenario: Scenario, seed: int, bound: float, record_every: int, runs: int) -> dict:
-    native = scenario.to_native()
-    desc = {k: v for k, v in native.items() if k not in ("truth", "design")}
-    desc["truth"] = native["truth"].text
-    desc["design"] = native["design"].text
+    desc, truth, design = scenario.native_args()
+    desc["truth"] = truth.text
+    desc["design"] = design.text if design is not None else None
     blob = json.dumps(desc, sort_keys=True, default=str).encode()
     return {"scenario_sha256": hashlib.sha256(blob).hexdigest(), "seed": int(seed), "bound": float(bound),
             "record_every": int(record_every), "runs": int(runs), "scenario_name": scenario.name,
@@ -247,7 +244,7 @@ def _open_store(out: Path, fp: dict) -> dict:
         old = json.loads(mpath.read_text())
         for k in ("scenario_sha256", "seed", "bound", "record_every"):
             if old.get(k) != fp[k]:
-                raise InvalidInputError(f"out: {out} holds a different campaign ({k} differs); use another folder")
+                raise InvalidInputError(f"out: {out} holds a different campaign ({k} differs); use another folder", field="out")
         fp = {**old, "runs": max(old.get("runs", 0), fp["runs"])}
     mpath.write_text(json.dumps(fp, indent=2))
     done = {}
@@ -297,18 +294,18 @@ def monte_carlo(scenario: Scenario, runs: int = 200, seed: int = 0, workers: Opt
     the finished runs.
     """
     if not isinstance(scenario, Scenario):
-        raise InvalidInputError(f"scenario: expected a fahv Scenario, got {type(scenario).__name__}")
+        raise InvalidInputError(f"scenario: expected a fahv Scenario, got {type(scenario).__name__}", field="scenario")
     if not isinstance(runs, (int, np.integer)) or runs < 1:
-        raise InvalidInputError(f"runs: must be an integer >= 1, got {runs!r}")
+        raise InvalidInputError(f"runs: must be an integer >= 1, got {runs!r}", field="runs")
     if not isinstance(record_every, (int, np.integer)) or record_every < 1:
-        raise InvalidInputError(f"record_every: must be an integer >= 1, got {record_every!r}")
+        raise InvalidInputError(f"record_every: must be an integer >= 1, got {record_every!r}", field="record_every")
     bound = number(bound, "bound", minimum=0.0)
     if bound >= 1:
-        raise InvalidInputError(f"bound: must be < 1, got {bound}")
+        raise InvalidInputError(f"bound: must be < 1, got {bound}", field="bound")
     workers = (os.cpu_count() or 1) if workers is None else int(workers)
     if workers < 1:
-        raise InvalidInputError(f"workers: must be >= 1, got {workers}")
-    scenario.to_native()  # validate once, before any work starts
+        raise InvalidInputError(f"workers: must be >= 1, got {workers}", field="workers")
+    scenario.validate()  # once, before any work starts
 
     t0 = time.perf_counter()
     store = Path(out) if out is not None else None

@@ -10,14 +10,24 @@ from typing import Any, Optional, Union
 import numpy as np
 
 from . import _core
-from ._validate import number, vector
-from .errors import InvalidInputError, UnknownNameError
-from .plant import UNCERTAINTY_KEYS, uncertainty_array
-from .trim import trim
 from .vehicle import Vehicle
 from .vehicle import vehicle as load_vehicle
 
 CONTROLLERS: tuple[str, ...] = tuple(_core.CONTROLLERS)
+
+# Every field and default is the core's scenario schema (crates/fahv-core/src/schema);
+# tests/test_scenario_schema.py checks that these classes list exactly its fields.
+_DEFAULTS: dict = _core.scenario_defaults()
+_OPTIONS: dict = _DEFAULTS["controller_options"]
+
+
+def _default(table: dict, key: str) -> Any:
+    v = table[key]
+    if isinstance(v, list):
+        return tuple(v)
+    if isinstance(v, dict):
+        return field(default_factory=lambda: dict(v))
+    return v
 
 
 @dataclass
@@ -25,172 +35,122 @@ class ControllerOptions:
     """Gains of all controllers. Defaults: the paper's (§4) with fahv's choices where the
     paper is silent (docs/paper-deviations.md)."""
 
-    lambda_V: float = 0.5
-    lambda_h: float = 0.5
-    gains_V: tuple = (0.5, 0.5, 5.0)
-    gains_h: tuple = (0.2, 0.3, 0.5, 7.0)
-    p: float = -0.1
-    smdo_L: float = 3.0
-    smdo_lambda: tuple = (1.5, 1.3, 1.1)
+    lambda_V: float = _default(_OPTIONS, "lambda_V")
+    lambda_h: float = _default(_OPTIONS, "lambda_h")
+    gains_V: tuple = _default(_OPTIONS, "gains_V")
+    gains_h: tuple = _default(_OPTIONS, "gains_h")
+    p: float = _default(_OPTIONS, "p")
+    smdo_L: float = _default(_OPTIONS, "smdo_L")
+    smdo_lambda: tuple = _default(_OPTIONS, "smdo_lambda")
     #: "implicit" (default): the observer by implicit Euler with the set-valued sign, and
     #: the top level of Hong's law at the top state the sample leads to; neither adds
     #: chattering at a fixed step. "explicit": the textbook explicit evaluation (D22).
-    observer_step: str = "implicit"
-    law_step: str = "implicit"
+    observer_step: str = _default(_OPTIONS, "observer_step")
+    law_step: str = _default(_OPTIONS, "law_step")
     #: "filtered": the design model keeps the elevator lift at a low-pass of the commanded
     #: delta_e (time constant lift_tau); "removed": Parker 2007's simplification.
-    elevator_lift: str = "filtered"
-    lift_tau: float = 1.0
-    smc_lambda: tuple = (0.5, 0.5)
+    elevator_lift: str = _default(_OPTIONS, "elevator_lift")
+    lift_tau: float = _default(_OPTIONS, "lift_tau")
+    smc_lambda: tuple = _default(_OPTIONS, "smc_lambda")
     #: Reaching gains above the largest |Delta_i| the observer sees under the eq (4) box
     #: after the first 5 s of Case 1 (0.22 and 7.1): docs/paper-deviations.md D19.
-    smc_k: tuple = (0.3, 8.0)
-    smc_boundary: tuple = (0.01, 0.1)
+    smc_k: tuple = _default(_OPTIONS, "smc_k")
+    smc_boundary: tuple = _default(_OPTIONS, "smc_boundary")
     #: None, or {"phi_c": (lo, hi), "delta_e": (lo, hi)} (rad for delta_e).
-    limits: Optional[dict] = None
+    limits: Optional[dict] = _default(_OPTIONS, "limits")
 
 
 @dataclass
 class Scenario:
     """One closed-loop run. Edit any attribute, then `fahv.simulate(scenario)`."""
 
-    name: str = "custom"
-    vehicle: Union[str, Vehicle] = "parker2007"
+    #: A label for the run (results, reports); never a path.
+    name: str = _default(_DEFAULTS, "name")
+    vehicle: Union[str, Vehicle] = _default(_DEFAULTS, "vehicle")
     #: The controller's design model; None means the nominal `vehicle`.
-    design_vehicle: Union[str, Vehicle, None] = None
+    design_vehicle: Union[None, str, Vehicle] = _default(_DEFAULTS, "design_vehicle")
     #: Initial level-flight trim point (ft/s, ft) of the nominal plant.
-    V0: float = 7710.0
-    h0: float = 85000.0
+    V0: float = _default(_DEFAULTS, "V0")
+    h0: float = _default(_DEFAULTS, "h0")
     #: Optional override of the 13-element initial state (and the initial inputs).
-    initial_state: Optional[Any] = None
-    initial_inputs: Optional[Any] = None
+    initial_state: Optional[Any] = _default(_DEFAULTS, "initial_state")
+    initial_inputs: Optional[Any] = _default(_DEFAULTS, "initial_inputs")
     #: Step commands applied at t = 0 (ft/s, ft).
-    dV: float = 100.0
-    dh: float = 2000.0
-    controller: str = "hosm_smdo"
+    dV: float = _default(_DEFAULTS, "dV")
+    dh: float = _default(_DEFAULTS, "dh")
+    controller: str = _default(_DEFAULTS, "controller")
     controller_options: ControllerOptions = field(default_factory=ControllerOptions)
     #: Prefilter of the step commands: omega (rad/s), zeta, order 2 (paper) or 4.
-    prefilter: dict = field(default_factory=lambda: {"omega": 0.06, "zeta": 0.95, "order": 2})
-    dt: float = 1e-3
-    duration: float = 300.0
+    prefilter: dict = _default(_DEFAULTS, "prefilter")
+    dt: float = _default(_DEFAULTS, "dt")
+    duration: float = _default(_DEFAULTS, "duration")
     #: Keep every n-th sample in the result (metrics always use every step).
-    record_every: int = 10
+    record_every: int = _default(_DEFAULTS, "record_every")
     #: Multipliers on C_L, C_D, C_M, C_T of the truth plant (eq. 4: each in [0.9, 1.1]).
-    uncertainty: dict = field(default_factory=lambda: {k: 1.0 for k in UNCERTAINTY_KEYS})
+    uncertainty: dict = _default(_DEFAULTS, "uncertainty")
     #: Truth-plant mass and pitch inertia factors (the design model keeps the nominal ones).
-    mass_scale: float = 1.0
-    inertia_scale: float = 1.0
+    mass_scale: float = _default(_DEFAULTS, "mass_scale")
+    inertia_scale: float = _default(_DEFAULTS, "inertia_scale")
     #: Monte-Carlo dispersions beyond eq (4), uniform half-widths: "V0" (ft/s), "h0" (ft),
-    #: "mass" and "inertia" (relative). Each run draws them from its own (seed, run) stream.
-    dispersions: dict = field(default_factory=dict)
-    #: Metric windows (s).
-    tracking_from: float = 30.0
-    chatter_from: float = 50.0
-    final_window: float = 10.0
-    settle_eps: float = 1e-3
-    highpass_hz: float = 1.0
+    #: "mass" and "inertia" (relative, < 1). Each run draws them from its own (seed, run) stream.
+    dispersions: dict = _default(_DEFAULTS, "dispersions")
+    #: Metric windows (s), settling threshold of the sliding variables, high-pass cut-off (Hz).
+    tracking_from: float = _default(_DEFAULTS, "tracking_from")
+    chatter_from: float = _default(_DEFAULTS, "chatter_from")
+    final_window: float = _default(_DEFAULTS, "final_window")
+    settle_eps: float = _default(_DEFAULTS, "settle_eps")
+    highpass_hz: float = _default(_DEFAULTS, "highpass_hz")
 
     def copy(self, **changes: Any) -> Scenario:
         """A copy with some attributes changed (the options are copied too)."""
         new = dataclasses.replace(self, **changes)
-        if "controller_options" not in changes:
+        if "controller_options" not in changes and isinstance(self.controller_options, ControllerOptions):
             new.controller_options = dataclasses.replace(self.controller_options)
         for k in ("prefilter", "uncertainty", "dispersions"):
-            if k not in changes:
+            if k not in changes and isinstance(getattr(self, k), dict):
                 setattr(new, k, dict(getattr(self, k)))
         return new
 
+    def vehicles(self) -> tuple[Vehicle, Optional[Vehicle]]:
+        """The truth vehicle and the design model (None: the nominal truth), loaded."""
+        truth = load_vehicle(self.vehicle)
+        return truth, (load_vehicle(self.design_vehicle) if self.design_vehicle is not None else None)
+
+    def to_spec(self) -> dict:
+        """The scenario as the plain data of the core's schema, every field filled in
+        (vehicles by their names). Wrong types and unknown keys raise `InvalidInputError`."""
+        spec = {}
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, Vehicle):
+                v = v.name
+            elif dataclasses.is_dataclass(v) and not isinstance(v, type):
+                v = dataclasses.asdict(v)
+            spec[f.name] = _plain(v)
+        return _core.normalize_scenario(spec)
+
+    def native_args(self) -> tuple:
+        """(spec, truth, design) as `fahv._core.simulate` takes them."""
+        truth, design = self.vehicles()
+        return self.to_spec(), truth._native, (design._native if design is not None else None)
+
+    def validate(self) -> None:
+        """Check every field as a run would (raises a `FahvError` naming the field)."""
+        self.initial_condition()
+
     def initial_condition(self) -> tuple[np.ndarray, np.ndarray]:
         """Initial state and inputs: the nominal trim at (V0, h0) unless overridden."""
-        if self.initial_state is not None:
-            x0 = vector(self.initial_state, 13, "initial_state")
-            if self.initial_inputs is None:
-                raise InvalidInputError("initial_inputs: required when initial_state is given")
-            return x0, vector(self.initial_inputs, 2, "initial_inputs")
-        t = trim(self.vehicle, self.V0, self.h0)
-        return t.state, t.inputs
+        return _core.resolve_scenario(*self.native_args())
 
-    def to_native(self) -> dict:
-        """The plain dict `fahv._core.simulate` takes (validates every field)."""
-        if self.controller not in CONTROLLERS:
-            raise UnknownNameError(f"controller: unknown controller {self.controller!r}; expected one of {list(CONTROLLERS)}")
-        if not isinstance(self.controller_options, ControllerOptions):
-            raise InvalidInputError(f"controller_options: expected a fahv.ControllerOptions, got {type(self.controller_options).__name__}")
-        if not isinstance(self.prefilter, dict):
-            raise InvalidInputError(f"prefilter: expected a dict with omega, zeta, order, got {type(self.prefilter).__name__}")
-        unknown = set(self.prefilter) - {"omega", "zeta", "order"}
-        if unknown:
-            raise InvalidInputError(f"prefilter: unknown keys {sorted(unknown)}; expected omega, zeta, order")
-        if not isinstance(self.uncertainty, dict):
-            raise InvalidInputError(f"uncertainty: expected a dict of multipliers on {UNCERTAINTY_KEYS}, got {type(self.uncertainty).__name__}")
-        truth = load_vehicle(self.vehicle)
-        design = load_vehicle(self.design_vehicle) if self.design_vehicle is not None else truth
-        x0, u0 = self.initial_condition()
-        o = self.controller_options
-        for key in ("observer_step", "law_step"):
-            if getattr(o, key) not in ("implicit", "explicit"):
-                raise InvalidInputError(f"controller_options.{key}: expected 'implicit' or 'explicit', got {getattr(o, key)!r}")
-        if o.elevator_lift not in ("filtered", "removed"):
-            raise InvalidInputError(f"controller_options.elevator_lift: expected 'filtered' or 'removed', got {o.elevator_lift!r}")
-        limits = None
-        if o.limits is not None:
-            if not isinstance(o.limits, dict) or set(o.limits) != {"phi_c", "delta_e"}:
-                raise InvalidInputError("controller_options.limits: expected None or {'phi_c': (lo, hi), 'delta_e': (lo, hi)}, "
-                                        f"got {o.limits!r}")
-            limits = {}
-            for k in ("phi_c", "delta_e"):
-                lo, hi = vector(o.limits[k], 2, f"controller_options.limits.{k}")
-                if not lo < hi:
-                    raise InvalidInputError(f"controller_options.limits.{k}: needs lo < hi, got ({lo}, {hi})")
-                limits[k] = (float(lo), float(hi))
-        unc = uncertainty_array(self.uncertainty)
-        dt = number(self.dt, "dt", positive=True)
-        duration = number(self.duration, "duration", positive=True)
-        if not isinstance(self.record_every, (int, np.integer)) or self.record_every < 1:
-            raise InvalidInputError(f"record_every: must be an integer >= 1, got {self.record_every!r}")
-        order = self.prefilter.get("order", 2)
-        if order not in (2, 4):
-            raise InvalidInputError(f"prefilter.order: must be 2 or 4, got {order!r}")
-        return {
-            "truth": truth._native,
-            "design": design._native,
-            "uncertainty": tuple(unc),
-            "initial_state": tuple(x0),
-            "initial_inputs": tuple(u0),
-            "truth_scale": (number(self.mass_scale, "mass_scale", positive=True),
-                            number(self.inertia_scale, "inertia_scale", positive=True)),
-            "command": (float(x0[0]) + number(self.dV, "dV"), float(x0[4]) + number(self.dh, "dh")),
-            "prefilter": {
-                "omega": number(self.prefilter.get("omega", 0.06), "prefilter.omega", positive=True),
-                "zeta": number(self.prefilter.get("zeta", 0.95), "prefilter.zeta", positive=True),
-                "order": int(order),
-            },
-            "controller": {
-                "kind": self.controller,
-                "lambda": (number(o.lambda_V, "controller_options.lambda_V", positive=True),
-                           number(o.lambda_h, "controller_options.lambda_h", positive=True)),
-                "gains_V": tuple(vector(o.gains_V, 3, "controller_options.gains_V")),
-                "gains_h": tuple(vector(o.gains_h, 4, "controller_options.gains_h")),
-                "p": number(o.p, "controller_options.p"),
-                "smdo_L": number(o.smdo_L, "controller_options.smdo_L", positive=True),
-                "smdo_lambda": tuple(vector(o.smdo_lambda, 3, "controller_options.smdo_lambda")),
-                "observer_step": o.observer_step,
-                "law_step": o.law_step,
-                "lift": o.elevator_lift,
-                "lift_tau": number(o.lift_tau, "controller_options.lift_tau", positive=True),
-                "smc_lambda": tuple(vector(o.smc_lambda, 2, "controller_options.smc_lambda")),
-                "smc_k": tuple(vector(o.smc_k, 2, "controller_options.smc_k")),
-                "smc_boundary": tuple(vector(o.smc_boundary, 2, "controller_options.smc_boundary")),
-                "limits": limits,
-            },
-            "sim": {
-                "dt": dt,
-                "duration": duration,
-                "record_every": int(self.record_every),
-                "tracking_from": number(self.tracking_from, "tracking_from"),
-                "chatter_from": number(self.chatter_from, "chatter_from"),
-                "final_window": number(self.final_window, "final_window", minimum=0.0),
-                "settle_eps": number(self.settle_eps, "settle_eps", positive=True),
-                "highpass_hz": number(self.highpass_hz, "highpass_hz", positive=True),
-            },
-        }
+
+def _plain(v: Any) -> Any:
+    """Plain Python data (lists, dicts, floats) from NumPy arrays and scalars and tuples."""
+    if isinstance(v, np.ndarray):
+        return v.tolist()
+    if isinstance(v, np.generic):
+        return v.item()
+    if isinstance(v, (list, tuple)):
+        return [_plain(x) for x in v]
+    if isinstance(v, dict):
+        return {k: _plain(x) for k, x in v.items()}
+    return v

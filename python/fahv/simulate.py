@@ -17,9 +17,9 @@ def simulate(scenario: Scenario) -> SimulationResult:
     data up to that point; invalid settings raise `InvalidInputError`.
     """
     if not isinstance(scenario, Scenario):
-        raise InvalidInputError(f"scenario: expected a fahv Scenario, got {type(scenario).__name__}")
-    native = scenario.to_native()
+        raise InvalidInputError(f"scenario: expected a fahv Scenario, got {type(scenario).__name__}", field="scenario")
+    spec, truth, design = scenario.native_args()
     t0 = time.perf_counter()
-    out = _core.simulate(native)
-    k_ec = native["truth"].parameters()["k_ec"]
+    out = _core.simulate(spec, truth, design)
+    k_ec = truth.parameters()["k_ec"]
     return SimulationResult.from_native(out, scenario, time.perf_counter() - t0, k_ec)

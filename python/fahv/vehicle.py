@@ -81,20 +81,20 @@ def vehicle(name_or_path: Union[str, os.PathLike, Vehicle]) -> Vehicle:
         return name_or_path
     if not isinstance(name_or_path, (str, os.PathLike)):
         raise InvalidInputError(
-            f"vehicle: expected a vehicle name, a path to a vehicle file or a fahv.Vehicle, got {type(name_or_path).__name__}"
-        )
+            f"vehicle: expected a vehicle name, a path to a vehicle file or a fahv.Vehicle, got {type(name_or_path).__name__}",
+            field="vehicle")
     s = os.fspath(name_or_path)
     if not isinstance(s, str):
-        raise InvalidInputError(f"vehicle: expected a str path, got {type(s).__name__}")
+        raise InvalidInputError(f"vehicle: expected a str path, got {type(s).__name__}", field="vehicle")
     path = Path(s)
     if not (s.endswith(".toml") or path.exists()):
         path = VEHICLE_DIR / f"{s}.toml"
         if not path.exists() or s in _NOT_VEHICLES:
-            raise UnknownNameError(f"vehicle: unknown vehicle {s!r}; shipped vehicles are {vehicles()}")
+            raise UnknownNameError(f"vehicle: unknown vehicle {s!r}; shipped vehicles are {vehicles()}", field="vehicle")
     try:
         text = path.read_text(encoding="utf-8")
     except OSError as e:
-        raise VehicleFileError(f"{path}: cannot read ({e.strerror})") from None
+        raise VehicleFileError(f"{path}: cannot read ({e.strerror})", file=str(path)) from None
     except UnicodeDecodeError as e:
-        raise VehicleFileError(f"{path}: not UTF-8 text ({e.reason} at byte {e.start})") from None
+        raise VehicleFileError(f"{path}: not UTF-8 text ({e.reason} at byte {e.start})", file=str(path)) from None
     return Vehicle.from_toml(text, str(path))

@@ -3,7 +3,7 @@
 //! baselines with sign and saturation reaching laws. All share one design-model evaluation.
 
 use crate::discretization::Discretization;
-use crate::error::{Error, Result};
+use crate::error::{check_positive, invalid, Error, Result};
 use crate::hosm::{implicit_controls, HongLaw, HongState};
 use crate::iolin::{design_state, io_linearization_with, ElevatorLift, IoLinearization};
 use crate::num::{MulAdd, Unfused};
@@ -60,7 +60,9 @@ impl Default for SmcGains {
     }
 }
 
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// Position limits (lo, hi) of the inputs; delta_e in rad.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Limits {
     pub phi_c: [f64; 2],
     pub delta_e: [f64; 2],
@@ -85,21 +87,9 @@ pub struct ControllerConfig {
 }
 
 impl Default for ControllerConfig {
-    /// The paper's gains (§4) with p = -0.1 and fahv's lambda = 0.5.
+    /// The paper's law with the gains of `schema::ControllerOptions::default()`.
     fn default() -> Self {
-        ControllerConfig {
-            kind: ControllerKind::HosmSmdo,
-            lambda: [0.5, 0.5],
-            gains_v: [0.5, 0.5, 5.0],
-            gains_h: [0.2, 0.3, 0.5, 7.0],
-            p: -0.1,
-            smdo: SmdoGains::paper(),
-            observer_step: Discretization::Implicit,
-            law_step: Discretization::Implicit,
-            lift: LiftTreatment::FilteredCommand { tau: 1.0 },
-            smc: SmcGains::default(),
-            limits: None,
-        }
+        crate::schema::ControllerOptions::default().config(ControllerKind::HosmSmdo)
     }
 }
 
@@ -246,25 +236,12 @@ impl Controller for Law {
 
 /// Build the configured law; `de0` seeds the frozen elevator deflection (the initial trim).
 pub fn build(cfg: &ControllerConfig, design: &Vehicle, de0: f64) -> Result<Law> {
-    let invalid = |f: &str, m: String| Error::Invalid { field: f.to_string(), message: m };
-    for (k, l) in cfg.lambda.iter().enumerate() {
-        if !(l.is_finite() && *l > 0.0) {
-            return Err(invalid(["controller.lambda_V", "controller.lambda_h"][k], format!("must be > 0, got {l}")));
-        }
-    }
-    if let LiftTreatment::FilteredCommand { tau } = cfg.lift {
-        if !(tau.is_finite() && tau > 0.0) {
-            return Err(invalid("controller.lift_tau", format!("must be > 0, got {tau}")));
-        }
-    }
+    check_config(cfg)?;
     let base = DesignLoop { design: design.clone(), lift: cfg.lift, frozen_de: de0, limits: cfg.limits };
     Ok(match cfg.kind {
         ControllerKind::HosmSmdo | ControllerKind::Hosm => {
-            let law_v = HongLaw::new(&cfg.gains_v, cfg.p).map_err(|m| invalid("controller.gains_V", m))?;
-            let law_h = HongLaw::new(&cfg.gains_h, cfg.p).map_err(|m| invalid("controller.gains_h", m))?;
-            if !(cfg.smdo.lipschitz > 0.0 && cfg.smdo.lambda.iter().all(|l| *l > 0.0)) {
-                return Err(invalid("controller.smdo", "L and lambda must be > 0".into()));
-            }
+            let law_v = HongLaw::new(&cfg.gains_v, cfg.p).map_err(|m| invalid("controller_options.gains_V", m))?;
+            let law_h = HongLaw::new(&cfg.gains_h, cfg.p).map_err(|m| invalid("controller_options.gains_h", m))?;
             Law::Hosm(HosmController {
                 base,
                 lambda: cfg.lambda,
@@ -280,9 +257,6 @@ pub fn build(cfg: &ControllerConfig, design: &Vehicle, de0: f64) -> Result<Law> 
         }
         ControllerKind::SmcSign | ControllerKind::SmcSat => {
             let g = cfg.smc;
-            if g.lambda.iter().chain(&g.k).chain(&g.boundary).any(|x| !(x.is_finite() && *x > 0.0)) {
-                return Err(invalid("controller.smc", format!("lambda, k and boundary must be > 0, got {g:?}")));
-            }
             Law::Smc(SmcController {
                 base,
                 lambda: g.lambda,
@@ -292,6 +266,36 @@ pub fn build(cfg: &ControllerConfig, design: &Vehicle, de0: f64) -> Result<Law> 
             })
         }
     })
+}
+
+/// The gains' checks that need no law built: all in `controller_options`' field names.
+fn check_config(cfg: &ControllerConfig) -> Result<()> {
+    let positive = |field: &str, values: &[f64]| -> Result<()> {
+        for v in values {
+            check_positive(&format!("controller_options.{field}"), *v)?;
+        }
+        Ok(())
+    };
+    positive("lambda_V", &cfg.lambda[..1])?;
+    positive("lambda_h", &cfg.lambda[1..])?;
+    if let LiftTreatment::FilteredCommand { tau } = cfg.lift {
+        positive("lift_tau", &[tau])?;
+    }
+    positive("smdo_L", &[cfg.smdo.lipschitz])?;
+    positive("smdo_lambda", &cfg.smdo.lambda)?;
+    positive("smc_lambda", &cfg.smc.lambda)?;
+    positive("smc_k", &cfg.smc.k)?;
+    positive("smc_boundary", &cfg.smc.boundary)?;
+    if let Some(l) = cfg.limits {
+        for (field, [lo, hi]) in
+            [("controller_options.limits.phi_c", l.phi_c), ("controller_options.limits.delta_e", l.delta_e)]
+        {
+            if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+                return Err(invalid(field, format!("needs finite lo < hi, got ({lo}, {hi})")));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Paper chains z_1 = (s1, s1', s1''), z_2 = (s2, .., s2''') from the errors (eqs 5-6, 12).

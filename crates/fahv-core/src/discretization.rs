@@ -5,7 +5,8 @@
 /// Hong's law) at the state the sample leads to, which removes the period-2 chattering that
 /// their unbounded gain near zero causes at a fixed step (Acary & Brogliato 2010;
 /// Polyakov, Efimov & Brogliato 2019; docs/paper-deviations.md D22).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Discretization {
     Explicit,
     Implicit,

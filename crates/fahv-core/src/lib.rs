@@ -11,8 +11,10 @@ pub mod linearize;
 pub mod num;
 pub mod plant;
 pub mod reference;
+pub mod schema;
 pub mod sim;
 pub mod smdo;
+pub mod tomlfile;
 pub mod trim;
 pub mod vehicle;
 

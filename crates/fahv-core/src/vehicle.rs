@@ -2,6 +2,8 @@
 
 use serde::Deserialize;
 
+use crate::tomlfile::Document;
+
 use crate::error::{invalid, Error, Result};
 
 /// Confidence tags a coefficient may carry (docs/model-provenance.md).
@@ -154,17 +156,20 @@ pub struct Vehicle {
 impl Vehicle {
     /// Parse a vehicle file. `file` only names the source in error messages.
     pub fn from_toml_str(text: &str, file: &str) -> Result<Vehicle> {
-        let parse_err = |message: String| Error::Parse { file: file.to_string(), message };
-        let f: VehicleFile = toml::from_str(text).map_err(|e| parse_err(e.to_string()))?;
+        let doc = Document::parse(text, file)?;
+        let parse_err = |field: &str, message: String| Error::Parse {
+            at: doc.locate(field),
+            field: Some(field.to_string()),
+            message,
+        };
+        let f: VehicleFile = doc.deserialize(doc.root.clone(), "")?;
         if f.schema != 1 {
-            return Err(parse_err(format!("key `schema`: unsupported schema version {}", f.schema)));
+            return Err(parse_err("schema", format!("unsupported schema version {}", f.schema)));
         }
         let thrust_scales_with_qbar = match f.thrust_law.as_str() {
             "parker" => false,
             "qbar" => true,
-            other => {
-                return Err(parse_err(format!("key `thrust_law`: expected \"parker\" or \"qbar\", got {other:?}")))
-            }
+            other => return Err(parse_err("thrust_law", format!("expected \"parker\" or \"qbar\", got {other:?}"))),
         };
         let sections: [(&str, Vec<(&str, &str)>); 11] = [
             ("mass", f.mass.tags()),
@@ -182,9 +187,10 @@ impl Vehicle {
         for (section, tags) in &sections {
             for (key, tag) in tags {
                 if !TAGS.contains(tag) {
-                    return Err(parse_err(format!(
-                        "key `{section}.{key}.tag`: unknown confidence tag {tag:?} (expected one of {TAGS:?})"
-                    )));
+                    return Err(parse_err(
+                        &format!("{section}.{key}.tag"),
+                        format!("unknown confidence tag {tag:?} (expected one of {TAGS:?})"),
+                    ));
                 }
             }
         }
@@ -243,7 +249,7 @@ impl Vehicle {
             },
         };
         v.validate().map_err(|e| match e {
-            Error::Invalid { field, message } => parse_err(format!("key `{field}`: {message}")),
+            Error::Invalid { field, message, .. } => parse_err(&field, message),
             other => other,
         })?;
         Ok(v)

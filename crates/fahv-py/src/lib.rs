@@ -10,35 +10,81 @@ use pyo3::exceptions::PyKeyboardInterrupt;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-use fahv_core::control::{ControllerConfig, ControllerKind, LiftTreatment, Limits, SmcGains};
-use fahv_core::discretization::Discretization;
+use fahv_core::control::ControllerKind;
 use fahv_core::iolin::{decoupling_matrix, io_linearization, ElevatorLift};
-use fahv_core::reference::{Prefilter, PrefilterOrder};
-use fahv_core::sim::{Metrics, Outcome, Scenario, SimConfig, Trace};
+use fahv_core::schema::{ScenarioDocument, ScenarioSpec};
+use fahv_core::sim::{Metrics, Outcome, Scenario, Trace};
 use fahv_core::smdo::{Smdo, SmdoGains};
+use fahv_core::tomlfile::strip_index;
 use fahv_core::{hosm::HongLaw, plant, Error, Uncertainty, Vehicle, NU, NX};
 
-/// Raise the `fahv.errors` class that matches a core error.
+/// Which kind of file a parse error came from (it picks the Python class).
+#[derive(Clone, Copy)]
+enum FileKind {
+    Vehicle,
+    Scenario,
+}
+
+/// Raise the `fahv.errors` class that matches a core error, with its structured fields.
 fn to_py(e: Error) -> PyErr {
-    let (class, msg) = match &e {
-        Error::Parse { .. } => ("VehicleFileError", e.to_string()),
-        Error::Invalid { .. } => ("InvalidInputError", e.to_string()),
-        Error::Trim { .. } => ("TrimError", e.to_string()),
-        Error::Domain { .. } => ("DomainError", e.to_string()),
-        Error::Singular { .. } => ("SingularMatrixError", e.to_string()),
+    to_py_in(e, FileKind::Vehicle)
+}
+
+fn to_py_in(e: Error, kind: FileKind) -> PyErr {
+    let class = match (&e, kind) {
+        (Error::Parse { .. }, FileKind::Vehicle) => "VehicleFileError",
+        (Error::Parse { .. }, FileKind::Scenario) => "ScenarioFileError",
+        (Error::Invalid { at: Some(_), .. }, _) => "ScenarioValueError",
+        (Error::Invalid { .. }, _) => "InvalidInputError",
+        (Error::UnknownName { .. }, _) => "UnknownNameError",
+        (Error::Trim { .. }, _) => "TrimError",
+        (Error::Domain { .. }, _) => "DomainError",
+        (Error::Singular { .. }, _) => "SingularMatrixError",
     };
-    raise(class, msg)
+    let at = match &e {
+        Error::Parse { at, .. } => Some(at.clone()),
+        Error::Invalid { at, .. } => at.clone(),
+        _ => None,
+    };
+    let attrs = ErrorAttrs {
+        field: e.field().map(str::to_string),
+        file: at.as_ref().map(|a| a.file.clone()),
+        line: at.as_ref().and_then(|a| a.line),
+        column: at.as_ref().and_then(|a| a.column),
+    };
+    raise_with(class, e.to_string(), attrs)
+}
+
+/// The attributes every `fahv.FahvError` carries.
+#[derive(Default)]
+struct ErrorAttrs {
+    field: Option<String>,
+    file: Option<String>,
+    line: Option<usize>,
+    column: Option<usize>,
 }
 
 fn raise(class: &str, msg: String) -> PyErr {
-    Python::attach(|py| match py.import("fahv.errors").and_then(|m| m.getattr(class)) {
-        Ok(cls) => PyErr::from_value(cls.call1((msg,)).unwrap_or_else(|e| e.into_value(py).into_bound(py).into_any())),
-        Err(e) => e,
+    raise_with(class, msg, ErrorAttrs::default())
+}
+
+fn raise_with(class: &str, msg: String, attrs: ErrorAttrs) -> PyErr {
+    Python::attach(|py| {
+        let make = || -> PyResult<PyErr> {
+            let cls = py.import("fahv.errors")?.getattr(class)?;
+            let kw = PyDict::new(py);
+            kw.set_item("field", attrs.field)?;
+            kw.set_item("file", attrs.file)?;
+            kw.set_item("line", attrs.line)?;
+            kw.set_item("column", attrs.column)?;
+            Ok(PyErr::from_value(cls.call((msg,), Some(&kw))?))
+        };
+        make().unwrap_or_else(|e| e)
     })
 }
 
 fn invalid(field: &str, msg: impl Into<String>) -> PyErr {
-    raise("InvalidInputError", format!("{field}: {}", msg.into()))
+    to_py(fahv_core::error::invalid(field, msg))
 }
 
 /// Run `f`, turning a Rust panic into a `fahv.errors.InternalError` instead of a crash.
@@ -386,156 +432,81 @@ fn smdo_rate(zeta: [f64; 3], s: f64, a: f64, u: f64, lipschitz: f64, lambdas: (f
     })
 }
 
-// ---- scenario dicts --------------------------------------------------------------------
+// ---- scenarios ---------------------------------------------------------------------------
 
-fn item<'py, T: for<'a> FromPyObject<'a, 'py>>(d: &Bound<'py, PyDict>, key: &str, ctx: &str) -> PyResult<T> {
-    let field = if ctx.is_empty() { key.to_string() } else { format!("{ctx}.{key}") };
-    let v = d.get_item(key)?.ok_or_else(|| invalid(&field, "missing"))?;
-    v.extract::<T>().map_err(|_| {
-        invalid(
-            &field,
-            format!(
-                "has the wrong type or length ({}: {})",
-                describe(&v),
-                v.repr().map(|r| r.to_string()).unwrap_or_default().chars().take(80).collect::<String>()
-            ),
-        )
+/// A scenario spec from the plain dict `fahv.Scenario.to_spec()` gives; a wrong type or an
+/// unknown key names the field's path.
+fn spec_from(obj: &Bound<'_, PyAny>) -> PyResult<ScenarioSpec> {
+    if !obj.is_instance_of::<PyDict>() {
+        return Err(invalid("scenario", format!("must be a dict (Scenario.to_spec()), got {}", describe(obj))));
+    }
+    let mut de = pythonize::Depythonizer::from_object(obj);
+    serde_path_to_error::deserialize(&mut de).map_err(|e| {
+        let path = e.path().to_string();
+        let field = if path == "." { "scenario".to_string() } else { strip_index(&path) };
+        let at = if path == field { String::new() } else { format!(" at {path}") };
+        invalid(&field, format!("wrong type or key{at} ({})", e.inner()))
     })
 }
 
-fn sub<'py>(d: &Bound<'py, PyDict>, key: &str) -> PyResult<Bound<'py, PyDict>> {
-    let v = d.get_item(key)?.ok_or_else(|| invalid(key, "missing"))?;
-    v.cast_into::<PyDict>().map_err(|_| invalid(key, "must be a dict"))
-}
-
-fn vehicle_of(d: &Bound<'_, PyDict>, key: &str) -> PyResult<Vehicle> {
-    let v = d.get_item(key)?.ok_or_else(|| invalid(key, "missing"))?;
-    let pv = v.cast::<PyVehicle>().map_err(|_| invalid(key, "must be a fahv._core.Vehicle"))?;
-    Ok(pv.get().inner.clone())
-}
-
-fn scenario_from(d: &Bound<'_, PyDict>) -> PyResult<Scenario> {
-    let c = sub(d, "controller")?;
-    let kind_name: String = item(&c, "kind", "controller")?;
-    let kind = ControllerKind::from_name(&kind_name).ok_or_else(|| {
-        invalid(
-            "controller.kind",
-            format!("unknown controller {kind_name:?}; expected one of {:?}", ControllerKind::NAMES),
-        )
-    })?;
-    let lift_name: String = item(&c, "lift", "controller")?;
-    let lift = match lift_name.as_str() {
-        "removed" => LiftTreatment::Removed,
-        "filtered" => LiftTreatment::FilteredCommand { tau: item(&c, "lift_tau", "controller")? },
-        other => {
-            return Err(invalid("controller.lift", format!("expected \"removed\" or \"filtered\", got {other:?}")))
-        }
-    };
-    let step = |key: &str| -> PyResult<Discretization> {
-        let name: String = item(&c, key, "controller")?;
-        Discretization::from_name(&name).ok_or_else(|| {
-            invalid(&format!("controller.{key}"), format!("expected one of {:?}, got {name:?}", Discretization::NAMES))
-        })
-    };
-    let (observer_step, law_step) = (step("observer_step")?, step("law_step")?);
-    let limits = match c.get_item("limits")? {
-        Some(l) if !l.is_none() => {
-            let l = l.cast_into::<PyDict>().map_err(|_| invalid("controller.limits", "must be a dict or None"))?;
-            let lim = Limits {
-                phi_c: item(&l, "phi_c", "controller.limits")?,
-                delta_e: item(&l, "delta_e", "controller.limits")?,
-            };
-            for (k, [lo, hi]) in [("controller.limits.phi_c", lim.phi_c), ("controller.limits.delta_e", lim.delta_e)] {
-                if !(lo.is_finite() && hi.is_finite() && lo < hi) {
-                    return Err(invalid(k, format!("needs finite lo < hi, got ({lo}, {hi})")));
-                }
-            }
-            Some(lim)
-        }
+/// The core scenario of (spec, truth, design) arguments.
+fn resolved(
+    spec: &Bound<'_, PyAny>,
+    truth: &Bound<'_, PyAny>,
+    design: Option<&Bound<'_, PyAny>>,
+) -> PyResult<Scenario> {
+    let spec = spec_from(spec)?;
+    let truth = vehicle_arg(truth)?;
+    let design = match design {
+        Some(d) if !d.is_none() => Some(vehicle_arg(d)?),
         _ => None,
     };
-    let controller = ControllerConfig {
-        kind,
-        lambda: item(&c, "lambda", "controller")?,
-        gains_v: item(&c, "gains_V", "controller")?,
-        gains_h: item(&c, "gains_h", "controller")?,
-        p: item(&c, "p", "controller")?,
-        smdo: SmdoGains {
-            lipschitz: item(&c, "smdo_L", "controller")?,
-            lambda: item(&c, "smdo_lambda", "controller")?,
-        },
-        observer_step,
-        law_step,
-        lift,
-        smc: SmcGains {
-            lambda: item(&c, "smc_lambda", "controller")?,
-            k: item(&c, "smc_k", "controller")?,
-            boundary: item(&c, "smc_boundary", "controller")?,
-        },
-        limits,
-    };
-    let p = sub(d, "prefilter")?;
-    let order: u32 = item(&p, "order", "prefilter")?;
-    let order = match order {
-        2 => PrefilterOrder::Second,
-        4 => PrefilterOrder::Fourth,
-        o => return Err(invalid("prefilter.order", format!("must be 2 or 4, got {o}"))),
-    };
-    let prefilter = Prefilter { omega: item(&p, "omega", "prefilter")?, zeta: item(&p, "zeta", "prefilter")?, order };
-    let s = sub(d, "sim")?;
-    let record_every: i64 = item(&s, "record_every", "sim")?;
-    if record_every < 1 {
-        return Err(invalid("record_every", format!("must be >= 1, got {record_every}")));
-    }
-    let sim = SimConfig {
-        dt: item(&s, "dt", "sim")?,
-        duration: item(&s, "duration", "sim")?,
-        record_every: record_every as usize,
-        tracking_from: item(&s, "tracking_from", "sim")?,
-        chatter_from: item(&s, "chatter_from", "sim")?,
-        final_window: item(&s, "final_window", "sim")?,
-        settle_eps: item(&s, "settle_eps", "sim")?,
-        highpass_hz: item(&s, "highpass_hz", "sim")?,
-    };
-    for (k, v) in [
-        ("sim.tracking_from", sim.tracking_from),
-        ("sim.chatter_from", sim.chatter_from),
-        ("sim.final_window", sim.final_window),
-        ("sim.settle_eps", sim.settle_eps),
-        ("sim.highpass_hz", sim.highpass_hz),
-    ] {
-        if !v.is_finite() {
-            return Err(invalid(k, format!("must be finite, got {v}")));
-        }
-    }
-    if sim.final_window < 0.0 {
-        return Err(invalid("sim.final_window", format!("must be >= 0, got {}", sim.final_window)));
-    }
-    for (k, v) in [("sim.settle_eps", sim.settle_eps), ("sim.highpass_hz", sim.highpass_hz)] {
-        if v <= 0.0 {
-            return Err(invalid(k, format!("must be > 0, got {v}")));
-        }
-    }
-    let mut truth = vehicle_of(d, "truth")?;
-    // Mass and inertia dispersions of the truth plant (Monte-Carlo), default 1.
-    if let Some(sc) = d.get_item("truth_scale")? {
-        let [m, iyy]: [f64; 2] = sc.extract().map_err(|_| invalid("truth_scale", "must be (mass, inertia) factors"))?;
-        if !(m.is_finite() && m > 0.0 && iyy.is_finite() && iyy > 0.0) {
-            return Err(invalid("truth_scale", format!("factors must be finite and > 0, got ({m}, {iyy})")));
-        }
-        truth.m *= m;
-        truth.iyy *= iyy;
-    }
-    Ok(Scenario {
-        truth,
-        design: vehicle_of(d, "design")?,
-        uncertainty: Uncertainty::from_array(item(d, "uncertainty", "")?),
-        x0: item(d, "initial_state", "")?,
-        u0: item(d, "initial_inputs", "")?,
-        command: item(d, "command", "")?,
-        prefilter,
-        controller,
-        sim,
+    spec.resolve(&truth.inner, design.map(|d| &d.inner)).map_err(to_py)
+}
+
+/// The defaults of every scenario field (what `fahv.Scenario()` starts from).
+#[pyfunction]
+fn scenario_defaults(py: Python<'_>) -> PyResult<Bound<'_, PyAny>> {
+    pythonize::pythonize(py, &ScenarioSpec::default()).map_err(|e| raise("InternalError", e.to_string()))
+}
+
+/// The complete spec (every field, defaults filled in) of a partial one; wrong types and
+/// unknown keys raise `InvalidInputError` naming the field.
+#[pyfunction]
+fn normalize_scenario<'py>(py: Python<'py>, spec: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    guard(|| pythonize::pythonize(py, &spec_from(spec)?).map_err(|e| raise("InternalError", e.to_string())))
+}
+
+/// Check a scenario as a run would and return its initial (state, inputs).
+#[pyfunction]
+#[pyo3(signature = (spec, truth, design=None))]
+fn resolve_scenario<'py>(
+    py: Python<'py>,
+    spec: &Bound<'py, PyAny>,
+    truth: &Bound<'py, PyAny>,
+    design: Option<&Bound<'py, PyAny>>,
+) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
+    guard(|| {
+        let sc = resolved(spec, truth, design)?;
+        Ok((PyArray1::from_slice(py, &sc.x0), PyArray1::from_slice(py, &sc.u0)))
+    })
+}
+
+/// Parse a scenario file: {"scenario": spec, "description", "montecarlo", "compare"}.
+#[pyfunction]
+fn parse_scenario_file<'py>(py: Python<'py>, text: &str, file: &str) -> PyResult<Bound<'py, PyAny>> {
+    guard(|| {
+        let doc = ScenarioDocument::from_toml_str(text, file).map_err(|e| to_py_in(e, FileKind::Scenario))?;
+        pythonize::pythonize(py, &doc).map_err(|e| raise("InternalError", e.to_string()))
+    })
+}
+
+/// (line, column) where a scenario file gives `field`, or Nones.
+#[pyfunction]
+fn locate_field(text: &str, file: &str, field: &str) -> PyResult<(Option<usize>, Option<usize>)> {
+    guard(|| {
+        let at = fahv_core::schema::locate_field(text, file, field).map_err(|e| to_py_in(e, FileKind::Scenario))?;
+        Ok((at.line, at.column))
     })
 }
 
@@ -605,13 +576,18 @@ fn run_detached(py: Python<'_>, scenarios: Vec<Scenario>, workers: usize) -> PyR
     Ok(results)
 }
 
+/// Run one scenario: `spec` from `fahv.Scenario.to_spec()`, the truth vehicle and the design
+/// model (None: the nominal truth).
 #[pyfunction]
-fn simulate<'py>(py: Python<'py>, scenario: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
+#[pyo3(signature = (spec, truth, design=None))]
+fn simulate<'py>(
+    py: Python<'py>,
+    spec: &Bound<'py, PyAny>,
+    truth: &Bound<'py, PyAny>,
+    design: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
     guard(|| {
-        let scenario = scenario.cast::<PyDict>().map_err(|_| {
-            invalid("scenario", format!("must be a dict (Scenario.to_native()), got {}", describe(scenario)))
-        })?;
-        let sc = scenario_from(scenario)?;
+        let sc = resolved(spec, truth, design)?;
         let mut out = run_detached(py, vec![sc], 1)?;
         let o = out.pop().expect("one result").map_err(to_py)?;
         if o.interrupted {
@@ -621,9 +597,9 @@ fn simulate<'py>(py: Python<'py>, scenario: &Bound<'py, PyAny>) -> PyResult<Boun
     })
 }
 
-/// Run a batch; returns one dict per scenario, or an exception instance where the
-/// scenario was rejected. Ctrl-C raises KeyboardInterrupt (results of the batch are lost;
-/// callers keep batches small).
+/// Run a batch of (spec, truth, design) triples; returns one dict per run, or an exception
+/// instance where the scenario was rejected. Ctrl-C raises KeyboardInterrupt (results of the
+/// batch are lost; callers keep batches small).
 #[pyfunction]
 fn simulate_many<'py>(
     py: Python<'py>,
@@ -637,37 +613,43 @@ fn simulate_many<'py>(
         if workers < 0 {
             return Err(invalid("workers", format!("must be >= 0 (0 means 1), got {workers}")));
         }
+        let expected =
+            || invalid("scenarios", format!("expected a list of (spec, truth, design), got {}", describe(scenarios)));
         if scenarios.is_instance_of::<pyo3::types::PyString>() || scenarios.is_instance_of::<PyDict>() {
-            return Err(invalid("scenarios", format!("expected a list of dicts, got {}", describe(scenarios))));
+            return Err(expected());
         }
-        let items: Vec<Bound<'py, PyAny>> = scenarios
-            .try_iter()
-            .and_then(|it| it.collect::<PyResult<Vec<_>>>())
-            .map_err(|_| invalid("scenarios", format!("expected a list of dicts, got {}", describe(scenarios))))?;
-        let scs: Vec<Scenario> =
-            items
-                .iter()
-                .enumerate()
-                .map(|(i, s)| {
-                    scenario_from(s.cast::<PyDict>().map_err(|_| {
-                        invalid(&format!("scenarios[{i}]"), format!("must be a dict, got {}", describe(s)))
-                    })?)
-                })
-                .collect::<PyResult<_>>()?;
-        // More threads than scenarios only costs thread start-up (and a huge count would
-        // try to start that many threads).
-        let workers = (workers.max(1) as usize).min(scs.len().max(1));
-        let results = run_detached(py, scs, workers)?;
-        let out = PyList::empty(py);
-        for r in results {
-            match r {
-                Ok(o) => {
-                    if o.interrupted {
-                        return Err(PyKeyboardInterrupt::new_err("simulation interrupted"));
-                    }
-                    out.append(outcome_dict(py, o)?)?
+        let items: Vec<Bound<'py, PyAny>> =
+            scenarios.try_iter().and_then(|it| it.collect::<PyResult<Vec<_>>>()).map_err(|_| expected())?;
+        // A rejected scenario is that run's result, not the batch's failure.
+        let mut slots: Vec<Result<usize, PyErr>> = Vec::with_capacity(items.len());
+        let mut scs = Vec::new();
+        for (i, item) in items.iter().enumerate() {
+            let triple: (Bound<'py, PyAny>, Bound<'py, PyAny>, Option<Bound<'py, PyAny>>) =
+                item.extract().map_err(|_| {
+                    invalid(
+                        &format!("scenarios[{i}]"),
+                        format!("expected (spec, truth, design), got {}", describe(item)),
+                    )
+                })?;
+            match resolved(&triple.0, &triple.1, triple.2.as_ref()) {
+                Ok(sc) => {
+                    slots.push(Ok(scs.len()));
+                    scs.push(sc);
                 }
-                Err(e) => out.append(to_py(e).into_value(py))?,
+                Err(e) => slots.push(Err(e)),
+            }
+        }
+        // More threads than scenarios only costs thread start-up.
+        let workers = (workers.max(1) as usize).min(scs.len().max(1));
+        let mut results: Vec<Option<fahv_core::Result<Outcome>>> =
+            run_detached(py, scs, workers)?.into_iter().map(Some).collect();
+        let out = PyList::empty(py);
+        for slot in slots {
+            match slot.map(|k| results[k].take().expect("each result once")) {
+                Ok(Ok(o)) if o.interrupted => return Err(PyKeyboardInterrupt::new_err("simulation interrupted")),
+                Ok(Ok(o)) => out.append(outcome_dict(py, o)?)?,
+                Ok(Err(e)) => out.append(to_py(e).into_value(py))?,
+                Err(e) => out.append(e.into_value(py))?,
             }
         }
         Ok(out)
@@ -692,6 +674,11 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         wrap_pyfunction!(decoupling, m)?,
         wrap_pyfunction!(hong_virtual_controls, m)?,
         wrap_pyfunction!(smdo_rate, m)?,
+        wrap_pyfunction!(scenario_defaults, m)?,
+        wrap_pyfunction!(normalize_scenario, m)?,
+        wrap_pyfunction!(resolve_scenario, m)?,
+        wrap_pyfunction!(parse_scenario_file, m)?,
+        wrap_pyfunction!(locate_field, m)?,
         wrap_pyfunction!(simulate, m)?,
         wrap_pyfunction!(simulate_many, m)?,
     ] {

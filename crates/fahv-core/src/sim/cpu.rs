@@ -1,0 +1,59 @@
+//! Which step loop the processor runs: the baseline one, or the one compiled for x86-64-v3
+//! (AVX2 and FMA), chosen once per process.
+
+use super::{simulate_loop, Outcome, Scenario};
+use crate::error::Result;
+use crate::num::Unfused;
+
+/// Run one closed-loop simulation. `should_stop` is polled every few thousand steps (Ctrl-C).
+///
+/// On x86-64 processors with AVX2 and FMA (x86-64-v3) the step loop runs as compiled for
+/// them, with the hot path's polynomial and dot-product kernels in fused multiply-adds
+/// (`num::Fused`); else as compiled for the baseline, unfused. Each loop is deterministic;
+/// the two differ by the roundings the fused operations save, which the closed loop carries
+/// along: on a 60-s Case 1 the states and inputs agree to 1.2e-11 of their range and the
+/// observer's estimate to 4e-10 (tested). `FAHV_CPU=baseline` forces the baseline loop.
+pub fn simulate(sc: &Scenario, should_stop: &dyn Fn() -> bool) -> Result<Outcome> {
+    #[cfg(target_arch = "x86_64")]
+    if v3() {
+        // SAFETY: the processor has the features `simulate_v3` is compiled for.
+        return unsafe { simulate_v3(sc, should_stop) };
+    }
+    simulate_loop::<Unfused>(sc, should_stop)
+}
+
+/// The step loop this process runs: "x86-64-v3" or "baseline".
+pub fn cpu_path() -> &'static str {
+    #[cfg(target_arch = "x86_64")]
+    if v3() {
+        return "x86-64-v3";
+    }
+    "baseline"
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx,avx2,bmi1,bmi2,fma,lzcnt,movbe,popcnt,f16c")]
+unsafe fn simulate_v3(sc: &Scenario, should_stop: &dyn Fn() -> bool) -> Result<Outcome> {
+    simulate_loop::<crate::num::Fused>(sc, should_stop)
+}
+
+/// True when the x86-64-v3 loop runs: the processor has its features and `FAHV_CPU` is
+/// not `baseline`.
+#[cfg(target_arch = "x86_64")]
+pub fn v3() -> bool {
+    use std::sync::OnceLock;
+    static V3: OnceLock<bool> = OnceLock::new();
+    *V3.get_or_init(|| {
+        // The features `simulate_v3` is compiled for.
+        std::env::var("FAHV_CPU").map_or(true, |v| v != "baseline")
+            && is_x86_feature_detected!("avx")
+            && is_x86_feature_detected!("avx2")
+            && is_x86_feature_detected!("bmi1")
+            && is_x86_feature_detected!("bmi2")
+            && is_x86_feature_detected!("fma")
+            && is_x86_feature_detected!("lzcnt")
+            && is_x86_feature_detected!("movbe")
+            && is_x86_feature_detected!("popcnt")
+            && is_x86_feature_detected!("f16c")
+    })
+}

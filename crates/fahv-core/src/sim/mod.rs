@@ -1,0 +1,115 @@
+//! Closed-loop simulation: fixed-step RK4 for the truth plant, the reference filters and the
+//! error integrals; the controller and observer as a sampled law with zero-order hold.
+//! Deterministic; no heap allocation inside the step loop (buffers are reserved up front).
+
+mod cpu;
+mod integrate;
+mod metrics;
+mod scenario;
+mod trace;
+
+pub use cpu::{cpu_path, simulate};
+pub use metrics::Metrics;
+pub use scenario::{Scenario, SimConfig};
+pub use trace::{Record, Trace};
+
+use crate::control::{build, ControlOutput};
+use crate::error::Result;
+use crate::num::MulAdd;
+use crate::plant::NX;
+use integrate::{Loop, NA};
+use metrics::MetricsAccumulator;
+
+#[derive(Clone, Debug)]
+pub struct Outcome {
+    pub record: Record,
+    pub metrics: Metrics,
+    pub success: bool,
+    pub message: String,
+    /// Time reached (the stop time when the run failed).
+    pub t_end: f64,
+    pub steps: usize,
+    pub interrupted: bool,
+}
+
+/// The step loop: sample, control, record, integrate, until the end, a failure or a stop.
+#[inline(always)]
+fn simulate_loop<M: MulAdd>(sc: &Scenario, should_stop: &dyn Fn() -> bool) -> Result<Outcome> {
+    let steps = sc.steps()?;
+    let cfg = &sc.sim;
+    let dt = cfg.dt;
+    let mut ctrl = build(&sc.controller, &sc.design, sc.u0[1])?;
+    let lp = Loop::new(sc);
+    let mut a = lp.initial_state();
+    // Exactly the samples of a complete run: every record_every-th step and the last.
+    let mut rec = Record::with_capacity(steps / cfg.record_every + 1 + usize::from(steps % cfg.record_every != 0));
+    let mut metrics = MetricsAccumulator::new(cfg, sc.sim.duration);
+    if let Some(why) = lp.domain_violation(&sc.x0) {
+        // Nothing to integrate: keep the initial sample so the result is not empty.
+        rec.push(0.0, &sc.x0, &lp.measure(&a), &ControlOutput { u: sc.u0, ..Default::default() });
+        let message = format!("started outside the model's domain at t = 0 s: {why}");
+        let metrics = metrics.initial();
+        return Ok(Outcome { record: rec, metrics, success: false, message, t_end: 0.0, steps: 0, interrupted: false });
+    }
+    let (mut success, mut message, mut interrupted) = (true, String::from("completed"), false);
+    let (mut k_buf, mut next) = ([[0.0; NA]; 4], [0.0; NA]);
+    let mut k = 0usize;
+    loop {
+        let t = k as f64 * dt;
+        let m = lp.measure(&a);
+        let out = match ctrl.update::<M>(&m, dt) {
+            Ok(o) => o,
+            Err(e) => {
+                success = false;
+                message = format!("controller failed at t = {t} s: {e}");
+                break;
+            }
+        };
+        let x: [f64; NX] = a[..NX].try_into().unwrap();
+        metrics.observe(t, &x, &m, &out);
+        if k % cfg.record_every == 0 || k == steps {
+            rec.push(t, &x, &m, &out);
+        }
+        if k == steps {
+            break;
+        }
+        if k % 4096 == 0 && should_stop() {
+            success = false;
+            interrupted = true;
+            message = format!("interrupted at t = {t} s");
+            break;
+        }
+        lp.rk4::<M>(&a, &out.u, dt, &mut k_buf, &mut next);
+        let xn: &[f64; NX] = next[..NX].try_into().unwrap();
+        if let Some(why) = if lp.in_domain(xn) { None } else { lp.domain_violation(xn) } {
+            success = false;
+            message = format!("left the model's domain at t = {:.3} s: {why}", t + dt);
+            // Keep the last good sample in the record.
+            if rec.time.last() != Some(&t) {
+                rec.push(t, &x, &m, &out);
+            }
+            break;
+        }
+        a = next;
+        k += 1;
+    }
+    let t = k as f64 * dt;
+    Ok(Outcome { record: rec, metrics: metrics.finish(t), success, message, t_end: t, steps: k, interrupted })
+}
+
+/// Run many scenarios on `workers` threads; results come back in input order, each one
+/// identical to a serial run.
+pub fn simulate_many(
+    scenarios: &[Scenario],
+    workers: usize,
+    should_stop: &(dyn Fn() -> bool + Sync),
+) -> Vec<Result<Outcome>> {
+    use rayon::prelude::*;
+    let run = || scenarios.par_iter().map(|s| simulate(s, should_stop)).collect();
+    // More threads than runs (or than any machine has cores) only costs memory and time.
+    let threads = workers.clamp(1, scenarios.len().clamp(1, 512));
+    match rayon::ThreadPoolBuilder::new().num_threads(threads).build() {
+        Ok(pool) => pool.install(run),
+        Err(_) => scenarios.iter().map(|s| simulate(s, should_stop)).collect(),
+    }
+}
