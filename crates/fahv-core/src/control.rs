@@ -260,8 +260,14 @@ pub fn build(cfg: &ControllerConfig, design: &Vehicle, de0: f64) -> Result<Law> 
     let base = DesignLoop { design: design.clone(), lift: cfg.lift, frozen_de: de0, limits: cfg.limits };
     Ok(match cfg.kind {
         ControllerKind::HosmSmdo | ControllerKind::Hosm => {
-            let law_v = HongLaw::new(&cfg.gains_v, cfg.p).map_err(|m| invalid("controller.gains_V", m))?;
-            let law_h = HongLaw::new(&cfg.gains_h, cfg.p).map_err(|m| invalid("controller.gains_h", m))?;
+            let law_v = HongLaw::new(&cfg.gains_v, cfg.p).map_err(|e| match e {
+                Error::Invalid { message, .. } => invalid("controller.gains_V", message),
+                e => e,
+            })?;
+            let law_h = HongLaw::new(&cfg.gains_h, cfg.p).map_err(|e| match e {
+                Error::Invalid { message, .. } => invalid("controller.gains_h", message),
+                e => e,
+            })?;
             if !(cfg.smdo.lipschitz > 0.0 && cfg.smdo.lambda.iter().all(|l| *l > 0.0)) {
                 return Err(invalid("controller.smdo", "L and lambda must be > 0".into()));
             }

@@ -5,6 +5,7 @@ use fahv_core::discretization::Discretization;
 use fahv_core::hosm::{implicit_controls, spow, HongLaw, HongState};
 use fahv_core::num::Unfused;
 use fahv_core::smdo::{Smdo, SmdoGains};
+use fahv_core::Error;
 use proptest::prelude::*;
 
 /// Any finite f64, with zero, subnormals, tiny and huge magnitudes over-represented.
@@ -111,7 +112,10 @@ proptest! {
                 prop_assert!(p < 0.0 && 1.0 + l.r as f64 * p > 0.0);
                 prop_assert!(g.iter().all(|v| v.is_finite() && *v > 0.0));
             }
-            Err(m) => prop_assert!(!m.is_empty()),
+            Err(Error::Invalid { field, message }) => {
+                prop_assert!((field == "gains" || field == "p") && !message.is_empty(), "{field}: {message}")
+            }
+            Err(e) => prop_assert!(false, "not an invalid-input error: {e}"),
         }
     }
 

@@ -7,7 +7,7 @@ use proptest::prelude::*;
 
 const FILE: &str = "fuzz.toml";
 
-fn check(text: &str) -> Result<Vehicle, String> {
+fn check(text: &str) -> fahv_core::Result<Vehicle> {
     match Vehicle::from_toml_str(text, FILE) {
         Ok(v) => {
             assert!(v.validate().is_ok(), "parsed a vehicle that fails validate()");
@@ -17,7 +17,7 @@ fn check(text: &str) -> Result<Vehicle, String> {
             assert!(matches!(e, Error::Parse { .. }), "not a parse error: {e:?}");
             let msg = e.to_string();
             assert!(msg.starts_with(FILE), "message does not name the file: {msg}");
-            Err(msg)
+            Err(e)
         }
     }
 }
@@ -107,7 +107,7 @@ proptest! {
         let r = check(&text);
         let lower = new.to_ascii_lowercase();
         if lower.contains("nan") || lower.contains("inf") || lower == "1e400" {
-            let msg = r.as_ref().err().cloned().unwrap_or_default();
+            let msg = r.as_ref().err().map(ToString::to_string).unwrap_or_default();
             prop_assert!(r.is_err(), "non-finite {new} accepted");
             // The message names the key that was replaced.
             let line = PARKER2007_TOML[..a].lines().last().unwrap_or("");

@@ -359,7 +359,7 @@ fn hong_virtual_controls<'py>(
     p: f64,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     guard(|| {
-        let law = HongLaw::new(&gains, p).map_err(|m| invalid("gains", m))?;
+        let law = HongLaw::new(&gains, p).map_err(to_py)?;
         if z.len() != law.r {
             return Err(invalid("z", format!("expected {} elements, got {}", law.r, z.len())));
         }

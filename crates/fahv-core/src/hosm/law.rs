@@ -11,6 +11,7 @@
 //! evaluation of the top level that the sampled controller uses (D22) is `implicit.rs`.
 
 use super::implicit::ImplicitSeries;
+use crate::error::{invalid, Result};
 
 /// |x|^k sign(x), continuous for k > 0 and exactly 0 at 0.
 #[inline(always)]
@@ -68,17 +69,18 @@ pub struct HongLaw {
 
 impl HongLaw {
     /// The law with the canonical equal-degree choice beta_k = (2 + p)/q_{k+1} - 1
-    /// (docs/paper-deviations.md D11).
-    pub fn new(gains: &[f64], p: f64) -> Result<HongLaw, String> {
+    /// (docs/paper-deviations.md D11). Rejects a chain of length outside 1..=4 or gains that
+    /// are not finite and positive (field "gains"), and p outside (-1/r, 0) (field "p").
+    pub fn new(gains: &[f64], p: f64) -> Result<HongLaw> {
         let r = gains.len();
         if !(1..=4).contains(&r) {
-            return Err(format!("chain length must be 1..=4, got {r}"));
+            return Err(invalid("gains", format!("chain length must be 1..=4, got {r}")));
         }
         if !(p < 0.0 && 1.0 + r as f64 * p > 0.0) {
-            return Err(format!("p must lie in (-1/{r}, 0) for finite-time stability, got {p}"));
+            return Err(invalid("p", format!("p must lie in (-1/{r}, 0) for finite-time stability, got {p}")));
         }
         if gains.iter().any(|l| !(l.is_finite() && *l > 0.0)) {
-            return Err(format!("gains must be finite and > 0, got {gains:?}"));
+            return Err(invalid("gains", format!("gains must be finite and > 0, got {gains:?}")));
         }
         let q = |k: usize| 1.0 + (k as f64 - 1.0) * p; // q_k, 1-based
         let mut beta = [0.0; 4];
@@ -205,6 +207,21 @@ mod tests {
         }
         assert!(HongLaw::new(&[1.0; 4], 0.1).is_err());
         assert!(HongLaw::new(&[1.0; 4], -0.3).is_err());
+    }
+
+    /// Bad parameters are invalid inputs that name their field: "gains" or "p".
+    #[test]
+    fn bad_parameters_name_their_field() {
+        let field = |g: &[f64], p: f64| match HongLaw::new(g, p) {
+            Err(crate::Error::Invalid { field, .. }) => field,
+            other => panic!("{other:?}"),
+        };
+        assert_eq!(field(&[], -0.1), "gains");
+        assert_eq!(field(&[1.0; 5], -0.1), "gains");
+        assert_eq!(field(&[1.0, f64::NAN], -0.1), "gains");
+        assert_eq!(field(&[1.0, 0.0, 1.0], -0.1), "gains");
+        assert_eq!(field(&[1.0; 4], 0.1), "p");
+        assert_eq!(field(&[1.0; 4], -0.3), "p");
     }
 
     /// Homogeneity (controller.md §2.5): the settling time of the dilated initial condition
