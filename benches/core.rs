@@ -2,7 +2,7 @@
 //! design model's input-output linearization (single-pass and generic), one controller
 //! update, one closed-loop RK4 step, and a whole Case 1 run. Sample sizes and measurement
 //! times are small so the whole suite takes well under a minute; instruction counts that do
-//! not depend on machine load come from `benches/callgrind.sh`.
+//! not depend on machine load come from `benches/instructions.py`.
 
 use std::hint::black_box;
 use std::time::Duration;

@@ -250,7 +250,9 @@ pub fn derivatives_with<M: MulAdd, T: Scalar>(
 mod tests {
     use super::*;
 
-    /// Derivatives against the formulas of fahv-model.md §1.1 evaluated by hand, term by term.
+    /// Derivatives against the paper's eq (1), the fuel actuator (docs/paper-deviations.md D3)
+    /// and the modes, with Parker et al. (2007)'s curve fits (docs/model-provenance.md; thrust
+    /// law D2), evaluated by hand, term by term.
     #[test]
     fn derivatives_match_hand_evaluation() {
         let v = Vehicle::parker2007();

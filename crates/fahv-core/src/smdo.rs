@@ -1,6 +1,7 @@
-//! Sliding-mode disturbance observer (paper eqs 26-28, n = 2, with A_i in its input as in
-//! controller.md §3.2): a Levant differentiator of the top chain state S with the known part
-//! of its rate fed forward, so that zeta_1 estimates the unknown part Delta.
+//! Sliding-mode disturbance observer (paper eqs 26-28, n = 2, with A_i in its input:
+//! docs/paper-deviations.md D13): a Levant (2003) differentiator of the top chain state S
+//! with the known part of its rate fed forward, so that zeta_1 estimates the unknown part
+//! Delta.
 
 use crate::discretization::Discretization;
 use crate::hosm::spow;
@@ -30,7 +31,8 @@ pub struct Smdo {
     pub gains: SmdoGains,
     pub z: [f64; 3],
     /// Explicit: Euler from the interval's start. Implicit: implicit Euler with the
-    /// set-valued sign, taken when the interval's end sample arrives.
+    /// set-valued sign (Acary & Brogliato 2010), taken when the interval's end sample
+    /// arrives (docs/paper-deviations.md D22).
     pub method: Discretization,
     /// lambda_0 L^(1/3), lambda_1 L^(1/2), lambda_2 L, computed once.
     k: [f64; 3],
@@ -41,7 +43,7 @@ pub struct Smdo {
 }
 
 impl Smdo {
-    /// Started at zeta_0 = S(0), zeta_1 = zeta_2 = 0 (controller.md §3.4).
+    /// Started at zeta_0 = S(0), zeta_1 = zeta_2 = 0 (docs/paper-deviations.md D14).
     pub fn new(gains: SmdoGains, s0: f64) -> Self {
         Smdo::at(gains, [s0, 0.0, 0.0])
     }
@@ -167,7 +169,7 @@ fn positive_cubic_root(a: f64, b: f64, c: f64) -> f64 {
 mod tests {
     use super::*;
 
-    /// controller.md §3.2 test vector.
+    /// Reference value of the observer's rate for the paper's gains, to 10 digits.
     #[test]
     fn test_vector() {
         let o = Smdo::at(SmdoGains::paper(), [0.5, 0.1, -0.2]);

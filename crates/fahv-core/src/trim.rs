@@ -106,7 +106,8 @@ pub fn trim(v: &Vehicle, vel: f64, h: f64, unc: &Uncertainty) -> Result<Trim> {
 mod tests {
     use super::*;
 
-    /// fahv-model.md §3.2 (independent fsolve of the same equations).
+    /// Level-flight trims of parker2007 from an independent fsolve of the same equations
+    /// (docs/paper-deviations.md D1 quotes the Case 1 rows).
     #[test]
     fn parker_trims_match_reference_table() {
         let v = Vehicle::parker2007();

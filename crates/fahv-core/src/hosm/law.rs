@@ -165,7 +165,8 @@ mod tests {
         }
     }
 
-    /// controller.md §2.4 test vectors.
+    /// Reference values of the law for the paper's gains at p = -0.1, to 10 digits (the test
+    /// vectors docs/paper-deviations.md D11 was checked against).
     #[test]
     fn test_vectors() {
         let v = HongLaw::new(&[0.5, 0.5, 5.0], -0.1).unwrap();
@@ -224,7 +225,7 @@ mod tests {
         assert_eq!(field(&[1.0; 4], -0.3), "p");
     }
 
-    /// Homogeneity (controller.md §2.5): the settling time of the dilated initial condition
+    /// Homogeneity (Bhat & Bernstein 2005): the settling time of the dilated initial condition
     /// (eps^q_k z0_k) is eps^{-p} times the original.
     #[test]
     fn settling_time_scales_with_the_dilation() {
