@@ -115,6 +115,7 @@ impl Coupling {
 /// once per run); `M` evaluates the density's exponential.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
+#[allow(clippy::needless_range_loop)] // i is the mode: it indexes every per-mode array
 pub fn forces<M: MulAdd, T: Scalar>(
     v: &Vehicle,
     c: Coupling,
@@ -313,8 +314,8 @@ mod tests {
                 0.3 + 0.2 * unif(),
                 0.1 * unif(),
             ]);
-            for i in 7..NX {
-                x[i] = 0.5 * unif();
+            for xi in &mut x[7..] {
+                *xi = 0.5 * unif();
             }
             let u = [0.3 + 0.2 * unif(), 0.2 * unif()];
             let want = derivatives_with::<Unfused, f64>(&v, full, &x, &u, &Uncertainty::default());

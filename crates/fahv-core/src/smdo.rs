@@ -82,8 +82,8 @@ impl Smdo {
     #[inline(always)]
     pub fn step(&mut self, s: f64, a: f64, u: f64, dt: f64) {
         let r = self.rate(s, a, u);
-        for i in 0..3 {
-            self.z[i] += dt * r[i];
+        for (z, r) in self.z.iter_mut().zip(r) {
+            *z += dt * r;
         }
     }
 
@@ -142,6 +142,7 @@ impl Smdo {
 /// above: each term alone bounds y, and the cubic is convex on y > 0, so the iterates
 /// decrease monotonically to the root; it stops when they stop decreasing.
 #[inline(always)]
+#[allow(clippy::neg_cmp_op_on_partial_ord)] // a NaN stops the iteration too
 fn positive_cubic_root(a: f64, b: f64, c: f64) -> f64 {
     let mut y = c.cbrt();
     if a > 0.0 {

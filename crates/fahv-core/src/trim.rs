@@ -84,7 +84,7 @@ pub fn trim(v: &Vehicle, vel: f64, h: f64, unc: &Uncertainty) -> Result<Trim> {
     let res = dx.iter().fold(0.0f64, |a, b| a.max(b.abs()));
     let alpha = y[0];
     let env = &v.envelope;
-    if !(res <= 1e-8) {
+    if res.is_nan() || res > 1e-8 {
         return Err(Error::Trim {
             message: format!("no level-flight trim found at V = {vel} ft/s, h = {h} ft (Newton stalled after {iterations} iterations)"),
             residual: res,

@@ -41,7 +41,7 @@ fn value_spans() -> Vec<(usize, usize)> {
         let start = from + i + "value = ".len();
         let rest = &t[start..];
         if !rest.starts_with('[') {
-            let len = rest.find(|c: char| c == ',' || c == ' ').unwrap_or(rest.len());
+            let len = rest.find([',', ' ']).unwrap_or(rest.len());
             out.push((start, start + len));
         }
         from = start;

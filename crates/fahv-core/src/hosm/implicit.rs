@@ -43,8 +43,8 @@ impl HongLaw {
     fn exact_top_inputs(&self, z: &[f64]) -> (f64, f64, f64) {
         let top = self.r - 1;
         let mut prev = (0.0f64, f64::NEG_INFINITY);
-        for k in 0..top {
-            let (wk, ln_wk, _, _) = self.level(k, z[k], prev);
+        for (k, &zk) in z[..top].iter().enumerate() {
+            let (wk, ln_wk, _, _) = self.level(k, zk, prev);
             prev = (wk, ln_wk);
         }
         let (explicit, _, zb, c) = self.level(top, z[top], prev);
@@ -91,6 +91,7 @@ pub struct HongState {
 /// [w_(k+1)]^beta_(k+1) = -gains_k^beta_(k+1) [d_k]^(outer_k beta_(k+1)), and the control is
 /// the implicit solution of the top level (see [`TopSolve`]).
 #[inline(always)]
+#[allow(clippy::needless_range_loop)] // k is the level: it indexes every per-level array
 pub fn implicit_controls<M: MulAdd, const N: usize>(
     laws: [&HongLaw; N],
     states: [&mut HongState; N],
@@ -132,7 +133,7 @@ pub fn implicit_controls<M: MulAdd, const N: usize>(
         if !(explicit.is_finite() && c.is_finite() && zbt.is_finite()) && z[..=top_k].iter().all(|v| !v.is_nan()) {
             (explicit, zbt, c) = law.exact_top_inputs(z);
         }
-        top[j] = Some(TopSolve::new(law, states[j].top, states[j].roots, z[top_k], explicit, zbt, c, dt));
+        top[j] = Some(TopSolve::new(law, states[j], z[top_k], explicit, zbt, c, dt));
     }
     for _ in 0..60 {
         let mut all_done = true;
@@ -186,16 +187,8 @@ struct TopSolve<'a> {
 
 impl<'a> TopSolve<'a> {
     #[inline(always)]
-    fn new(
-        law: &'a HongLaw,
-        cache: PowerNear,
-        roots: [f64; 2],
-        zr: f64,
-        explicit: f64,
-        zb: f64,
-        c: f64,
-        dt: f64,
-    ) -> Self {
+    fn new(law: &'a HongLaw, state: &HongState, zr: f64, explicit: f64, zb: f64, c: f64, dt: f64) -> Self {
+        let (cache, roots) = (state.top, state.roots);
         let top = law.r - 1;
         let (b, e, g) = (law.beta[top], law.outer[top], law.gains[top]);
         let u_e = -explicit / g;

@@ -33,8 +33,8 @@ impl<const N: usize> Add for Dual<N> {
     #[inline(always)]
     fn add(self, o: Self) -> Self {
         let mut d = self.d;
-        for i in 0..N {
-            d[i] += o.d[i];
+        for (x, y) in d.iter_mut().zip(&o.d) {
+            *x += y;
         }
         Dual { v: self.v + o.v, d }
     }
@@ -44,8 +44,8 @@ impl<const N: usize> Sub for Dual<N> {
     #[inline(always)]
     fn sub(self, o: Self) -> Self {
         let mut d = self.d;
-        for i in 0..N {
-            d[i] -= o.d[i];
+        for (x, y) in d.iter_mut().zip(&o.d) {
+            *x -= y;
         }
         Dual { v: self.v - o.v, d }
     }
@@ -54,9 +54,9 @@ impl<const N: usize> Mul for Dual<N> {
     type Output = Self;
     #[inline(always)]
     fn mul(self, o: Self) -> Self {
-        let mut d = [0.0; N];
-        for i in 0..N {
-            d[i] = self.d[i] * o.v + self.v * o.d[i];
+        let mut d = self.d;
+        for (x, y) in d.iter_mut().zip(&o.d) {
+            *x = *x * o.v + self.v * y;
         }
         Dual { v: self.v * o.v, d }
     }
@@ -66,9 +66,9 @@ impl<const N: usize> Div for Dual<N> {
     #[inline(always)]
     fn div(self, o: Self) -> Self {
         let q = self.v / o.v;
-        let mut d = [0.0; N];
-        for i in 0..N {
-            d[i] = (self.d[i] - q * o.d[i]) / o.v;
+        let mut d = self.d;
+        for (x, y) in d.iter_mut().zip(&o.d) {
+            *x = (*x - q * y) / o.v;
         }
         Dual { v: q, d }
     }

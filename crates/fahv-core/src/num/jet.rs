@@ -16,8 +16,8 @@ impl<const N: usize> Add for Jet<N> {
     #[inline(always)]
     fn add(self, o: Self) -> Self {
         let mut c = self.c;
-        for k in 0..N {
-            c[k] += o.c[k];
+        for (x, y) in c.iter_mut().zip(&o.c) {
+            *x += y;
         }
         Jet { c }
     }
@@ -27,8 +27,8 @@ impl<const N: usize> Sub for Jet<N> {
     #[inline(always)]
     fn sub(self, o: Self) -> Self {
         let mut c = self.c;
-        for k in 0..N {
-            c[k] -= o.c[k];
+        for (x, y) in c.iter_mut().zip(&o.c) {
+            *x -= y;
         }
         Jet { c }
     }
@@ -38,12 +38,12 @@ impl<const N: usize> Mul for Jet<N> {
     #[inline(always)]
     fn mul(self, o: Self) -> Self {
         let mut c = [0.0; N];
-        for k in 0..N {
+        for (k, ck) in c.iter_mut().enumerate() {
             let mut s = 0.0;
             for i in 0..=k {
                 s += self.c[i] * o.c[k - i];
             }
-            c[k] = s;
+            *ck = s;
         }
         Jet { c }
     }
@@ -155,8 +155,8 @@ mod tests {
         let t: Jet<5> = t_series(0.0, 1.0);
         let e = t.exp();
         let fact = [1.0, 1.0, 2.0, 6.0, 24.0];
-        for k in 0..5 {
-            assert!((e.c[k] - 1.0 / fact[k]).abs() < 1e-15);
+        for (ek, f) in e.c.iter().zip(fact) {
+            assert!((ek - 1.0 / f).abs() < 1e-15);
         }
         let (s, c) = t.sin_cos();
         assert_eq!(s.c, [0.0, 1.0, 0.0, -1.0 / 6.0, 0.0]);
