@@ -203,7 +203,7 @@ CORE_CASES = [
     ("simulate_many str", lambda: _core.simulate_many("abc", 1), "scenarios"),
     ("simulate_many workers < 0", lambda: _core.simulate_many([], -1), "workers"),
     ("simulate_many workers text", lambda: _core.simulate_many([], "2"), "workers"),
-    ("hong p", lambda: _core.hong_virtual_controls([0.0] * 3, [0.5, 0.5, 5.0], 0.1), "gains: p must lie"),
+    ("hong p", lambda: _core.hong_virtual_controls([0.0] * 3, [0.5, 0.5, 5.0], 0.1), "p: p must lie"),
     ("hong length", lambda: _core.hong_virtual_controls([0.0] * 2, [0.5, 0.5, 5.0], -0.1), "z: expected 3 elements"),
     ("hong NaN", lambda: _core.hong_virtual_controls([NAN, 0.0, 0.0], [0.5, 0.5, 5.0], -0.1), "z: element 0"),
     ("smdo NaN", lambda: _core.smdo_rate([NAN, 0.0, 0.0], 0.0, 0.0, 0.0), "zeta: element 0"),

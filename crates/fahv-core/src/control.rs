@@ -164,6 +164,8 @@ impl DesignLoop {
         let [[a, b], [c, d]] = io.b;
         let det = a * d - b * c;
         let scale = (a.abs() + b.abs()) * (c.abs() + d.abs());
+        // Written negated so that a NaN determinant or scale also counts as singular.
+        #[allow(clippy::neg_cmp_op_on_partial_ord)]
         if !(det.abs() > 1e-12 * scale) || !det.is_finite() {
             return Err(Error::Singular { message: format!("decoupling matrix B is singular (det {det:.3e})") });
         }
@@ -240,8 +242,8 @@ pub fn build(cfg: &ControllerConfig, design: &Vehicle, de0: f64) -> Result<Law> 
     let base = DesignLoop { design: design.clone(), lift: cfg.lift, frozen_de: de0, limits: cfg.limits };
     Ok(match cfg.kind {
         ControllerKind::HosmSmdo | ControllerKind::Hosm => {
-            let law_v = HongLaw::new(&cfg.gains_v, cfg.p).map_err(|m| invalid("controller_options.gains_V", m))?;
-            let law_h = HongLaw::new(&cfg.gains_h, cfg.p).map_err(|m| invalid("controller_options.gains_h", m))?;
+            let law_v = hong_law(&cfg.gains_v, cfg.p, "gains_V")?;
+            let law_h = hong_law(&cfg.gains_h, cfg.p, "gains_h")?;
             Law::Hosm(HosmController {
                 base,
                 lambda: cfg.lambda,
@@ -265,6 +267,14 @@ pub fn build(cfg: &ControllerConfig, design: &Vehicle, de0: f64) -> Result<Law> 
                 saturate: cfg.kind == ControllerKind::SmcSat,
             })
         }
+    })
+}
+
+/// Hong's law of one chain; its errors named by the `controller_options` field at fault.
+fn hong_law(gains: &[f64], p: f64, gains_field: &str) -> Result<HongLaw> {
+    HongLaw::new(gains, p).map_err(|e| match e.field() {
+        Some("p") => e.for_field("controller_options.p"),
+        _ => e.for_field(&format!("controller_options.{gains_field}")),
     })
 }
 

@@ -84,7 +84,7 @@ pub fn trim(v: &Vehicle, vel: f64, h: f64, unc: &Uncertainty) -> Result<Trim> {
     let res = dx.iter().fold(0.0f64, |a, b| a.max(b.abs()));
     let alpha = y[0];
     let env = &v.envelope;
-    if !(res <= 1e-8) {
+    if res.is_nan() || res > 1e-8 {
         return Err(Error::Trim {
             message: format!("no level-flight trim found at V = {vel} ft/s, h = {h} ft (Newton stalled after {iterations} iterations)"),
             residual: res,
@@ -106,7 +106,8 @@ pub fn trim(v: &Vehicle, vel: f64, h: f64, unc: &Uncertainty) -> Result<Trim> {
 mod tests {
     use super::*;
 
-    /// fahv-model.md §3.2 (independent fsolve of the same equations).
+    /// Level-flight trims of parker2007 from an independent fsolve of the same equations
+    /// (docs/paper-deviations.md D1 quotes the Case 1 rows).
     #[test]
     fn parker_trims_match_reference_table() {
         let v = Vehicle::parker2007();

@@ -18,6 +18,8 @@ use fahv_core::smdo::{Smdo, SmdoGains};
 use fahv_core::tomlfile::strip_index;
 use fahv_core::{hosm::HongLaw, plant, Error, Uncertainty, Vehicle, NU, NX};
 
+type Vector<'py> = Bound<'py, PyArray1<f64>>;
+
 /// Which kind of file a parse error came from (it picks the Python class).
 #[derive(Clone, Copy)]
 enum FileKind {
@@ -302,7 +304,7 @@ fn trim<'py>(
     v: &Bound<'py, PyAny>,
     h: &Bound<'py, PyAny>,
     uncertainty: Option<&Bound<'py, PyAny>>,
-) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, f64, usize)> {
+) -> PyResult<(Vector<'py>, Vector<'py>, f64, usize)> {
     guard(|| {
         let vehicle = vehicle_arg(vehicle)?;
         let (v, h) = (num(v, "V")?, num(h, "h")?);
@@ -405,7 +407,7 @@ fn hong_virtual_controls<'py>(
     p: f64,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     guard(|| {
-        let law = HongLaw::new(&gains, p).map_err(|m| invalid("gains", m))?;
+        let law = HongLaw::new(&gains, p).map_err(to_py)?;
         if z.len() != law.r {
             return Err(invalid("z", format!("expected {} elements, got {}", law.r, z.len())));
         }
@@ -485,7 +487,7 @@ fn resolve_scenario<'py>(
     spec: &Bound<'py, PyAny>,
     truth: &Bound<'py, PyAny>,
     design: Option<&Bound<'py, PyAny>>,
-) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
+) -> PyResult<(Vector<'py>, Vector<'py>)> {
     guard(|| {
         let sc = resolved(spec, truth, design)?;
         Ok((PyArray1::from_slice(py, &sc.x0), PyArray1::from_slice(py, &sc.u0)))

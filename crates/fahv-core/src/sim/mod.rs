@@ -67,13 +67,13 @@ fn simulate_loop<M: MulAdd>(sc: &Scenario, should_stop: &dyn Fn() -> bool) -> Re
         };
         let x: [f64; NX] = a[..NX].try_into().unwrap();
         metrics.observe(t, &x, &m, &out);
-        if k % cfg.record_every == 0 || k == steps {
+        if k.is_multiple_of(cfg.record_every) || k == steps {
             rec.push(t, &x, &m, &out);
         }
         if k == steps {
             break;
         }
-        if k % 4096 == 0 && should_stop() {
+        if k.is_multiple_of(4096) && should_stop() {
             success = false;
             interrupted = true;
             message = format!("interrupted at t = {t} s");
