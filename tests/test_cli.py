@@ -21,7 +21,7 @@ def run(capsys, *argv):
     return rc, out.out, out.err
 
 
-@pytest.mark.parametrize("cmd", [[]] + [[c] for c in COMMANDS], ids=["fahv"] + COMMANDS)
+@pytest.mark.parametrize("cmd", [[]] + [[c] for c in COMMANDS], ids=["fahv", *COMMANDS])
 def test_help_everywhere(capsys, cmd):
     rc, out, _ = run(capsys, *cmd, "--help")
     assert rc == 0

@@ -78,7 +78,9 @@ def test_doc_tables_are_the_generated_ones(runs):
     for name, body in blocks.items():
         if name == "cases" and other_loop:
             continue
-        assert F.doc_block(name) == body, f"docs/physics-model.md block {name!r} is stale: run python tools/fit_derived.py --no-fit --write-doc"
+        assert F.doc_block(name) == body, (
+            f"docs/physics-model.md block {name!r} is stale: run python tools/fit_derived.py --no-fit --write-doc"
+        )
     if other_loop:
         pytest.skip(f"the cases table was generated on another step loop ({F.doc_block('cases').splitlines()[-1]})")
 

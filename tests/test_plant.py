@@ -77,7 +77,7 @@ def test_malformed_vehicle_files_name_file_and_key(tmp_path):
     with pytest.raises(fahv.VehicleFileError, match=r"mass\.Iyy"):
         fahv.vehicle(bad)
     bad.write_text("this is [not toml")
-    with pytest.raises(fahv.VehicleFileError, match="bad.toml"):
+    with pytest.raises(fahv.VehicleFileError, match=r"bad\.toml"):
         fahv.vehicle(bad)
     with pytest.raises(fahv.UnknownNameError, match="parker2007"):
         fahv.vehicle("no-such-vehicle")

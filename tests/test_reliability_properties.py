@@ -61,7 +61,7 @@ def outcome(call):
 @given(x=state_like(), u=state_like())
 def test_plant_derivatives_and_forces_never_raise_foreign_errors(x, u):
     for fn in (PLANT.derivatives, PLANT.forces):
-        r = outcome(lambda: fn(x, u))
+        r = outcome(lambda fn=fn: fn(x, u))
         if isinstance(r, fahv.FahvError):
             assert isinstance(r, fahv.InvalidInputError)
             assert "state" in str(r) or "inputs" in str(r)

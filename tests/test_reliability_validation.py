@@ -40,7 +40,8 @@ PUBLIC_CASES = [
     ("inputs long", lambda: PLANT.derivatives(X, [0.1, 0.0, 0.0]), InvalidInputError, "inputs: expected shape (2,)"),
     ("inputs NaN", lambda: PLANT.forces(X, [NAN, 0.0]), InvalidInputError, "inputs: element 0"),
     ("uncertainty <= 0", lambda: fahv.Plant("parker2007", uncertainty={"C_L": 0.0}), InvalidInputError, "uncertainty"),
-    ("uncertainty key", lambda: fahv.Plant("parker2007", uncertainty={"CL": 1.0}), InvalidInputError, "uncertainty: unknown keys"),
+    ("uncertainty key", lambda: fahv.Plant("parker2007", uncertainty={"CL": 1.0}), InvalidInputError,
+     "uncertainty: unknown keys"),
     ("uncertainty length", lambda: fahv.Plant("parker2007", uncertainty=[1.0] * 3), InvalidInputError, "uncertainty"),
     ("uncertainty NaN", lambda: fahv.linearize("parker2007", X, U, uncertainty=[1, 1, NAN, 1]), InvalidInputError, "uncertainty"),
     ("vehicle unknown", lambda: fahv.Plant("nope"), UnknownNameError, "vehicle: unknown vehicle 'nope'"),
@@ -61,9 +62,12 @@ PUBLIC_CASES = [
     ("linearize NaN", lambda: fahv.linearize("parker2007", X, [0.1, NAN]), InvalidInputError, "inputs: element 1"),
     ("iolin short", lambda: fahv.io_linearization("parker2007", X[:4]), InvalidInputError, "state"),
     ("iolin NaN", lambda: fahv.io_linearization("parker2007", with_(X, 4, NAN)), InvalidInputError, "state: element 4"),
-    ("iolin delta_e NaN", lambda: fahv.io_linearization("parker2007", X, frozen_delta_e=NAN), InvalidInputError, "frozen_delta_e"),
-    ("iolin delta_e text", lambda: fahv.io_linearization("parker2007", X, frozen_delta_e="up"), InvalidInputError, "frozen_delta_e"),
-    ("output_derivatives u", lambda: fahv.io_linearization("parker2007", X).output_derivatives([1.0]), InvalidInputError, "u: expected shape (2,)"),
+    ("iolin delta_e NaN", lambda: fahv.io_linearization("parker2007", X, frozen_delta_e=NAN), InvalidInputError,
+     "frozen_delta_e"),
+    ("iolin delta_e text", lambda: fahv.io_linearization("parker2007", X, frozen_delta_e="up"), InvalidInputError,
+     "frozen_delta_e"),
+    ("output_derivatives u", lambda: fahv.io_linearization("parker2007", X).output_derivatives([1.0]), InvalidInputError,
+     "u: expected shape (2,)"),
     ("scenario not a Scenario", lambda: fahv.simulate("case1"), InvalidInputError, "scenario"),
     ("scenario name", lambda: fahv.scenarios.get("case9"), UnknownNameError, "scenario: unknown scenario 'case9'"),
 ]
@@ -291,14 +295,18 @@ PARKER_TEXT = fahv.vehicle("parker2007").text
         ("not TOML", lambda t: "this is [not toml", ":1:"),
         ("empty", lambda t: "", "schema"),
         ("missing key", lambda t: t.replace("Iyy = {", "Izz = {"), "Izz"),
-        ("NaN coefficient", lambda t: t.replace("CM_0      = { value = 0.18979", "CM_0      = { value = nan", 1) if "CM_0      = { value = 0.18979" in t else t.replace("value = 0.18979", "value = nan", 1), "CM_0"),
+        ("NaN coefficient",
+         lambda t: (t.replace("CM_0      = { value = 0.18979", "CM_0      = { value = nan", 1)
+                    if "CM_0      = { value = 0.18979" in t else t.replace("value = 0.18979", "value = nan", 1)),
+         "CM_0"),
         ("negative mass", lambda t: t.replace("m   = { value = 300.0", "m   = { value = -300.0"), "mass.m"),
         ("text for a number", lambda t: t.replace("value = 17.0,", 'value = "17",', 1), "S"),
         ("unknown tag", lambda t: t.replace('tag = "V3"', 'tag = "ZZ"', 1), ".tag"),
         ("thrust law", lambda t: t.replace('thrust_law = "parker"', 'thrust_law = "rocket"'), "thrust_law"),
         ("schema", lambda t: t.replace("schema = 1", "schema = 7"), "schema"),
         ("unknown key", lambda t: t.replace("[mass]\n", "[mass]\nmystery = 1\n"), "mystery"),
-        ("envelope inverted", lambda t: t.replace("V_min", "V_tmp").replace("V_max", "V_min").replace("V_tmp", "V_max"), "envelope.V"),
+        ("envelope inverted",
+         lambda t: t.replace("V_min", "V_tmp").replace("V_max", "V_min").replace("V_tmp", "V_max"), "envelope.V"),
     ],
 )
 def test_malformed_vehicle_files_name_file_and_key(tmp_path, label, mutate, key):
@@ -317,7 +325,7 @@ def test_malformed_vehicle_files_name_file_and_key(tmp_path, label, mutate, key)
 def test_vehicle_file_that_is_not_utf8(tmp_path):
     path = tmp_path / "latin1.toml"
     path.write_bytes(PARKER_TEXT.encode("utf-8").replace(b"# Rigid", b"# Rigid \xff\xfe"))
-    with pytest.raises(VehicleFileError, match="latin1.toml: not UTF-8"):
+    with pytest.raises(VehicleFileError, match=r"latin1\.toml: not UTF-8"):
         fahv.vehicle(path)
 
 

@@ -91,7 +91,8 @@ def test_actuator_limits_clamp_and_count_saturation():
     wide = fahv.simulate(sc.copy(controller_options=fahv.ControllerOptions(limits={"phi_c": (0.0, 1.2), "delta_e": (-0.5, 0.5)})))
     np.testing.assert_array_equal(wide.inputs, free.inputs)  # limits that never bind change nothing
     assert wide.metrics["saturation_events"] == 0
-    tight = fahv.simulate(sc.copy(controller_options=fahv.ControllerOptions(limits={"phi_c": (0.0, 0.35), "delta_e": (-0.5, 0.5)})))
+    tight_limits = {"phi_c": (0.0, 0.35), "delta_e": (-0.5, 0.5)}
+    tight = fahv.simulate(sc.copy(controller_options=fahv.ControllerOptions(limits=tight_limits)))
     assert tight.success, tight.message
     assert tight.inputs[0].max() <= 0.35 and tight.metrics["max_abs_phi_c"] <= 0.35
     assert tight.metrics["saturation_events"] > 0

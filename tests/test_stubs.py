@@ -1,5 +1,7 @@
 """The hand-written stub of fahv._core names exactly what the native module exports, and the
-native test-vector entry points agree with controller.md."""
+native test-vector entry points reproduce reference values of Hong's law (paper eq 18, with the
+exponents of docs/paper-deviations.md D10-D11) and of the observer's rate (eq 26 with A_i in
+its input, D13), the same ones the core crate's unit tests check."""
 
 import ast
 from pathlib import Path

@@ -1,10 +1,14 @@
-"""Trim against fahv-model.md §3.2; linearization against finite differences."""
+"""Level-flight trims of parker2007 against an independent solve; linearization against
+finite differences."""
 
 import fahv
 import numpy as np
 import pytest
 
-# (V, h, alpha deg, phi, delta_e deg) from the reference sheet's independent fsolve.
+# (V, h, alpha deg, phi, delta_e deg) from an independent fsolve of T cos(alpha) = D,
+# L + T sin(alpha) = m g, M = 0 for the rigid Parker set (m = 300, g = 32.17, C_M^0 = +0.18979):
+# the linearization point of source [B] (docs/model-provenance.md), the paper's Case 1 start and
+# end (Table 1), and Mach 8 at 85 kft.
 TABLE = [
     (7702.0808, 85000, 1.644, 0.268, 12.54),
     (7710.0, 85000, 1.639, 0.268, 12.53),

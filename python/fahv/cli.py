@@ -17,6 +17,7 @@ file, no trim); 130 interrupted (Ctrl-C).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import sys
 from collections.abc import Sequence
@@ -388,10 +389,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         print(f"fahv {args.command}: error: {e}", file=sys.stderr)
         return EXIT_USAGE
     except BrokenPipeError:  # `fahv ... | head`: the reader went away
-        try:
-            sys.stdout = open(__import__("os").devnull, "w")
-        except OSError:
-            pass
+        with contextlib.suppress(OSError):
+            sys.stdout = open(__import__("os").devnull, "w")  # noqa: SIM115  must outlive this block as sys.stdout
         return EXIT_OK
     except (KeyboardInterrupt, CampaignInterrupted):
         print("fahv: interrupted", file=sys.stderr)

@@ -51,7 +51,7 @@ class Comparison:
         return pd.DataFrame(self.table)
 
     def markdown_table(self) -> str:
-        head = ["controller", "dt [s]"] + list(TABLE_METRICS)
+        head = ["controller", "dt [s]", *TABLE_METRICS]
         lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
         for row in self.table:
             cells = [row["controller"], f"{row['dt']:g}"] + [f"{row[k]:.3g}" for k in TABLE_METRICS]
@@ -76,7 +76,8 @@ def compare(scenario: Scenario, controllers: Sequence[str] = ("hosm_smdo", "hosm
     about every step), while a continuous law's total variation converges."""
     for c in controllers:
         if c not in CONTROLLERS:
-            raise UnknownNameError(f"controllers: unknown controller {c!r}; expected from {list(CONTROLLERS)}", field="controllers")
+            raise UnknownNameError(f"controllers: unknown controller {c!r}; expected from {list(CONTROLLERS)}",
+                                   field="controllers")
     dts = tuple(dts) if dts is not None else (scenario.dt, scenario.dt / 2)
     results: dict[tuple, SimulationResult] = {}
     for dt in dts:

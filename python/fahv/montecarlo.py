@@ -196,7 +196,8 @@ class Campaign:
             vals = np.array([r["metrics"][k] for r in ok])
             ax.hist(vals[np.isfinite(vals)], bins=20)
             ax.set_title(k, fontsize=9)
-            ax.set_xlabel(k + (" [ft/s]" if k.endswith("_V") or "_V_" in k else " [ft]" if k.endswith("_h") or "_h_" in k else ""))
+            unit = " [ft/s]" if k.endswith("_V") or "_V_" in k else " [ft]" if k.endswith("_h") or "_h_" in k else ""
+            ax.set_xlabel(k + unit)
             ax.set_ylabel("runs")
             ax.grid(True, alpha=0.3)
         fig.suptitle("Tracking metrics over the campaign")

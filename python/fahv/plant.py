@@ -31,7 +31,8 @@ def uncertainty_array(unc: Uncertainty) -> Optional[np.ndarray]:
     if isinstance(unc, Mapping):
         unknown = set(unc) - set(UNCERTAINTY_KEYS)
         if unknown:
-            raise InvalidInputError(f"uncertainty: unknown keys {sorted(unknown)}; expected {UNCERTAINTY_KEYS}", field="uncertainty")
+            raise InvalidInputError(f"uncertainty: unknown keys {sorted(unknown)}; expected {UNCERTAINTY_KEYS}",
+                                    field="uncertainty")
         unc = [unc.get(k, 1.0) for k in UNCERTAINTY_KEYS]
     arr = vector(unc, 4, "uncertainty")
     if np.any(arr <= 0):

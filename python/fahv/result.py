@@ -55,7 +55,8 @@ class SimulationResult:
         name = getattr(self.scenario, "name", "?")
         return (f"<SimulationResult {name}: {'ok' if self.success else 'FAILED'} ({self.message}), "
                 f"{self.time.size} samples to t = {self.t_end:g} s, "
-                f"max |e_V| after {getattr(self.scenario, 'tracking_from', '?')} s = {m.get('max_abs_err_V_after', np.nan):.3g} ft/s, "
+                f"max |e_V| after {getattr(self.scenario, 'tracking_from', '?')} s = "
+                f"{m.get('max_abs_err_V_after', np.nan):.3g} ft/s, "
                 f"max |e_h| = {m.get('max_abs_err_h_after', np.nan):.3g} ft>")
 
     def signal(self, name: str) -> np.ndarray:

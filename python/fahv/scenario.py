@@ -68,7 +68,7 @@ class Scenario:
     name: str = _default(_DEFAULTS, "name")
     vehicle: Union[str, Vehicle] = _default(_DEFAULTS, "vehicle")
     #: The controller's design model; None means the nominal `vehicle`.
-    design_vehicle: Union[None, str, Vehicle] = _default(_DEFAULTS, "design_vehicle")
+    design_vehicle: Union[str, Vehicle, None] = _default(_DEFAULTS, "design_vehicle")
     #: Initial level-flight trim point (ft/s, ft) of the nominal plant.
     V0: float = _default(_DEFAULTS, "V0")
     h0: float = _default(_DEFAULTS, "h0")

@@ -33,4 +33,5 @@ def get(name: str, vehicle: Union[str, Vehicle] = "parker2007") -> Scenario:
     try:
         return CASES[name](vehicle)
     except KeyError:
-        raise UnknownNameError(f"scenario: unknown scenario {name!r}; expected one of {sorted(CASES)}", field="scenario") from None
+        raise UnknownNameError(f"scenario: unknown scenario {name!r}; expected one of {sorted(CASES)}",
+                               field="scenario") from None

@@ -6,7 +6,7 @@ use crate::discretization::Discretization;
 use crate::error::{check_positive, invalid, Error, Result};
 use crate::hosm::{implicit_controls, HongLaw, HongState};
 use crate::iolin::{design_state, io_linearization_with, ElevatorLift, IoLinearization};
-use crate::num::{MulAdd, Unfused};
+use crate::num::MulAdd;
 use crate::plant::{ix, NX};
 use crate::smdo::{Smdo, SmdoGains};
 use crate::vehicle::Vehicle;
@@ -119,11 +119,6 @@ pub struct ControlOutput {
     pub saturated: bool,
 }
 
-/// A sampled tracking law.
-pub trait Controller: Send {
-    fn update(&mut self, m: &Measurement, dt: f64) -> Result<ControlOutput>;
-}
-
 /// Output errors and their derivatives from the design model: e, e', e'', e''' (h only).
 struct Errors {
     v: [f64; 3],
@@ -202,7 +197,8 @@ pub struct HosmController {
     use_observer: bool,
 }
 
-/// Traditional sliding-mode control on the same linearization (controller.md §6).
+/// Traditional sliding-mode control on the same linearization: a non-adaptive version of
+/// Xu, Mirmirani & Ioannou (2004), the paper's [2] (docs/paper-deviations.md D19).
 pub struct SmcController {
     base: DesignLoop,
     lambda: [f64; 2],
@@ -227,12 +223,6 @@ impl Law {
             Law::Hosm(c) => c.update::<M>(m, dt),
             Law::Smc(c) => c.update::<M>(m, dt),
         }
-    }
-}
-
-impl Controller for Law {
-    fn update(&mut self, m: &Measurement, dt: f64) -> Result<ControlOutput> {
-        Law::update::<Unfused>(self, m, dt)
     }
 }
 

@@ -83,8 +83,10 @@ mod tests {
     use super::*;
 
     #[test]
-    fn second_order_jump_values_match_the_reference_sheet() {
-        // controller.md §5: V_d''(0+) = omega^2 dV = 0.36, h_d''(0+) = 7.2, h_d'''(0+) = -0.821.
+    fn second_order_prefilter_jumps_at_the_step_match_closed_form() {
+        // The paper's prefilter (omega_f = 0.06, zeta_f = 0.95) on its 100 ft/s and 2000 ft steps
+        // (docs/paper-deviations.md D17): y''(0+) = omega^2 dr and y'''(0+) = -2 zeta omega y''(0+),
+        // so V_d''(0+) = 0.36, h_d''(0+) = 7.2, h_d'''(0+) = -0.821.
         let f = Prefilter::default();
         let v = f.output(&f.rest(0.0), 100.0);
         assert!((v[2] - 0.36).abs() < 1e-15);
