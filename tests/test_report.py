@@ -29,7 +29,7 @@ def reproduced(tmp_path_factory):
 def test_reproduce_writes_every_figure_and_report(reproduced):
     rc, out = reproduced
     assert rc == 0
-    for key, (name, _) in report.FIGURES.items():
+    for name, _ in report.FIGURES.values():
         png = (out / name).read_bytes()
         assert png[:8] == b"\x89PNG\r\n\x1a\n", name
         assert len(png) > 15_000, f"{name} looks empty ({len(png)} bytes)"
@@ -63,7 +63,7 @@ def test_report_numbers_come_from_the_runs(reproduced):
 def test_report_contents(reproduced):
     _, out = reproduced
     md = (out / "report.md").read_text()
-    for name, caption in report.FIGURES.values():
+    for name, _caption in report.FIGURES.values():
         assert f"]({name})" in md
     for title in ("## Case 1", "## Case 2", "## Case 3", "## Model provenance", "## Deviations from the paper"):
         assert title in md
@@ -148,22 +148,28 @@ def test_html_renders_in_headless_chromium_with_every_figure(reproduced, tmp_pat
 
 def test_markdown_to_html_basics():
     h = report.markdown_to_html("# T\n\npara `a|b` **bold**\n\n- one\n  cont\n- two\n\n| a | b |\n|---|---|\n| x \\| y | `z` |\n")
+    flat = re.sub(r">\s+<", "><", h)  # markdown-it puts a newline between block tags
     assert '<h1 id="t">T</h1>' in h
     assert "<code>a|b</code>" in h and "<strong>bold</strong>" in h
-    assert "<li>one cont</li><li>two</li>" in h
-    assert "<td>x | y</td><td><code>z</code></td>" in h
+    assert "<li>one\ncont</li><li>two</li>" in flat
+    assert '<div class="table"><table>' in flat
+    assert "<td>x | y</td><td><code>z</code></td>" in flat
     assert "<img" not in report.markdown_to_html("a <img src=x> b")  # raw HTML is escaped
+    assert "hidden" not in report.markdown_to_html("<!-- hidden -->\n\ntext")  # comments are dropped
+    fig = report.markdown_to_html("![cap](f.png)\n\n*cap*", {"f.png": "data:image/png;base64,AAAA"})
+    assert '<figure><img src="data:image/png;base64,AAAA" alt="cap"' in fig
+    assert '<h2 id="a-b-1">' in report.markdown_to_html("## A b\n\n## A `b`\n")  # unique anchors
 
 
 def test_packaged_deviations_copy_is_in_sync():
     packaged = (ROOT / "python" / "fahv" / "data" / "paper-deviations.md").read_text()
     assert packaged == (ROOT / "docs" / "paper-deviations.md").read_text(), (
         "python/fahv/data/paper-deviations.md (shipped in the wheel for the report) differs from "
-        "docs/paper-deviations.md; run: python -m fahv.report --write-deviations python/fahv/data/paper-deviations.md")
+        "docs/paper-deviations.md; run: PYTHONPATH=python python tools/write_generated_docs.py")
 
 
 def test_model_provenance_doc_is_generated_from_the_vehicle_files():
     assert (ROOT / "docs" / "model-provenance.md").read_text() == report.provenance_document() + "\n", (
-        "docs/model-provenance.md is stale; run: python -m fahv.report --write-provenance docs/model-provenance.md")
+        "docs/model-provenance.md is stale; run: PYTHONPATH=python python tools/write_generated_docs.py")
     used = {c.tag for v in fahv.vehicles() for c in fahv.vehicle(v).coefficients()}
     assert used <= set(report.TAGS), used - set(report.TAGS)

@@ -1,0 +1,38 @@
+"""The report's figures: file names, captions and the plot that makes each one."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Callable
+
+if TYPE_CHECKING:
+    from .runner import Reproduction
+
+#: key -> (PNG file name, caption).
+FIGURES = {
+    "fig2a": ("fig2a_tracking.png", "Fig. 2(a) - Case 1: velocity and altitude tracking, control inputs phi_c and delta_e"),
+    "fig2b": ("fig2b_flight_states.png",
+              "Fig. 2(b) - Case 1: angle of attack, pitch rate, canard deflection, flight-path angle"),
+    "fig3": ("fig3_elastic.png", "Fig. 3 - Case 1: the six flexible states"),
+    "fig4": ("fig4_sliding.png", "Fig. 4 - Case 1: sliding variables s1, s2 and their derivatives"),
+    "fig5": ("fig5_montecarlo.png", "Fig. 5 - Case 2: Monte-Carlo envelopes under the eq (4) uncertainty"),
+    "fig5_hist": ("fig5_histograms.png", "Case 2: distribution of the tracking metrics over the runs"),
+    "fig6e": ("fig6e_comparison.png", "Fig. 6(e) - Case 3: traditional SMC next to continuous HOSM + SMDO"),
+    "fig6f": ("fig6f_smc_flight_states.png", "Fig. 6(f) - Case 3: other flight states under the traditional SMC"),
+}
+
+
+def figures(rep: Reproduction) -> dict[str, Callable]:
+    """FIGURES key -> a function that draws that figure (a matplotlib Figure)."""
+    cmp = rep.comparison
+    dt0 = cmp.dts[0]
+    smc = "smc_sign" if ("smc_sign", dt0) in cmp.results else cmp.controllers[0]
+    return {
+        "fig2a": rep.case1.plot,
+        "fig2b": rep.case1.plot_flight_states,
+        "fig3": rep.case1.plot_elastic,
+        "fig4": rep.case1.plot_sliding,
+        "fig5": rep.campaign.plot,
+        "fig5_hist": rep.campaign.plot_histograms,
+        "fig6e": cmp.plot,
+        "fig6f": cmp.results[(smc, dt0)].plot_flight_states,
+    }

@@ -1,0 +1,61 @@
+"""Writes a reproduction to a folder: the figures (PNG), report.md, the self-contained
+report.html and metrics.json."""
+
+from __future__ import annotations
+
+import base64
+import json
+import os
+import sys
+from pathlib import Path
+from typing import Optional, Union
+
+from .figures import FIGURES, figures
+from .render import html_document, markdown
+from .runner import Progress, Reproduction, _stderr_progress, run
+
+TITLE = "fahv reproduction of Wang et al. (2014)"
+
+
+def _save(fig, path: Path, dpi: int) -> None:
+    import matplotlib.pyplot as plt
+
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+
+
+def write(rep: Reproduction, out: Union[str, os.PathLike], dpi: int = 110,
+          progress: Progress = _stderr_progress) -> dict:
+    """Write the figures (PNG), report.md, report.html and metrics.json into `out`.
+    Returns name -> path of everything written."""
+    import matplotlib
+
+    if "matplotlib.pyplot" not in sys.modules:
+        matplotlib.use("Agg")
+    say = progress or (lambda msg: None)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    written: dict = {}
+    for key, make in figures(rep).items():
+        name = FIGURES[key][0]
+        _save(make(), out / name, dpi)
+        written[key] = out / name
+    say(f"wrote {len(written)} figures to {out}")
+    md = markdown(rep, {k: FIGURES[k][0] for k in written})
+    (out / "report.md").write_text(md, encoding="utf-8")
+    images = {p.name: "data:image/png;base64," + base64.b64encode(p.read_bytes()).decode("ascii")
+              for p in written.values()}
+    (out / "report.html").write_text(html_document(md, images, TITLE), encoding="utf-8")
+    (out / "metrics.json").write_text(json.dumps(rep.metrics(), indent=2), encoding="utf-8")
+    written.update({"report.md": out / "report.md", "report.html": out / "report.html",
+                    "metrics.json": out / "metrics.json"})
+    say(f"wrote {out / 'report.md'} and {out / 'report.html'}")
+    return written
+
+
+def reproduce(out: Union[str, os.PathLike] = "results", runs: int = 200, vehicle: str = "parker2007", seed: int = 0,
+              duration: Optional[float] = None, workers: Optional[int] = None,
+              progress: Progress = _stderr_progress) -> tuple[Reproduction, dict]:
+    """`run` then `write`: the whole of `fahv reproduce`."""
+    rep = run(vehicle=vehicle, runs=runs, seed=seed, duration=duration, workers=workers, progress=progress)
+    return rep, write(rep, out, progress=progress)

@@ -1,0 +1,143 @@
+"""Runs the paper's three cases and keeps what they produced (`Reproduction`)."""
+
+from __future__ import annotations
+
+import datetime
+import sys
+import time
+from dataclasses import dataclass, field
+from typing import Any, Callable, Optional
+
+import numpy as np
+
+from .._json import jsonable
+from ._text import CASE2_METRICS
+from .claims import PAPER_TABLE1, claims
+
+Progress = Optional[Callable[[str], None]]
+
+
+def _stderr_progress(msg: str) -> None:
+    print(f"fahv: {msg}", file=sys.stderr, flush=True)
+
+
+@dataclass
+class Reproduction:
+    """Everything `run` computed: the results of the three cases and their wall times."""
+
+    vehicle: str
+    runs: int
+    seed: int
+    case1: Any
+    campaign: Any
+    comparison: Any
+    timings: dict = field(default_factory=dict)
+    trims: dict = field(default_factory=dict)
+    duration: Optional[float] = None
+    started: str = ""
+
+    @property
+    def success(self) -> bool:
+        """Case 1 and every comparison run finished; every Monte-Carlo run finished."""
+        return bool(self.case1.success and self.campaign.n_success == self.campaign.runs
+                    and all(r.success for r in self.comparison.results.values()))
+
+    def case2_stats(self) -> dict:
+        """min, median and max of each Case 2 metric over the runs that finished."""
+        ok = [row for row in self.campaign.summary if row.get("success")]
+        stats = {}
+        for k in CASE2_METRICS:
+            vals = np.array([row[k] for row in ok if k in row], dtype=float)
+            vals = vals[np.isfinite(vals)]
+            if vals.size:
+                stats[k] = {"min": float(vals.min()), "median": float(np.median(vals)), "max": float(vals.max())}
+        return stats
+
+    def metrics(self) -> dict:
+        """Machine-readable summary (what `fahv reproduce --json` prints)."""
+        from .. import __version__
+
+        summary = [dict(row) for row in self.campaign.summary]
+        failures = [{"run": r["run"], "message": r.get("message")} for r in summary if not r.get("success")]
+        return jsonable({
+            "fahv_version": __version__,
+            "vehicle": self.vehicle,
+            "success": self.success,
+            "timings_s": self.timings,
+            "trims": self.trims,
+            "claims": claims(self),
+            "case1": {"success": self.case1.success, "message": self.case1.message, "metrics": self.case1.metrics},
+            "case2": {"runs": self.campaign.runs, "n_success": self.campaign.n_success, "seed": self.seed,
+                      "stats": self.case2_stats(), "worst": self.campaign.worst(), "summary": summary,
+                      "failures": failures},
+            "case3": {"dts": list(self.comparison.dts), "controllers": list(self.comparison.controllers),
+                      "table": self.comparison.table},
+        })
+
+
+def _trims(vehicle: str) -> dict:
+    """The vehicle's trims at the paper's Table 1 points."""
+    import fahv
+
+    trims = {}
+    for label, point in PAPER_TABLE1.items():
+        V, h = point["V"], point["h"]
+        t = fahv.trim(vehicle, V=V, h=h)
+        trims[label] = {"V": V, "h": h, "alpha_deg": float(np.degrees(t.alpha)), "phi": t.phi,
+                        "delta_e_deg": float(np.degrees(t.delta_e))}
+    return trims
+
+
+def _throttled(say: Callable[[str], None], runs: int, t0: float) -> Callable[..., None]:
+    """A Monte-Carlo progress callback that reports at most every 2 s (and at the end)."""
+    last = [0.0]
+
+    def progress(done, total=None, *rest):
+        now = time.perf_counter()
+        if now - last[0] >= 2.0 or (total is not None and done >= total):
+            last[0] = now
+            tot = total if total is not None else runs
+            say(f"case 2: {done}/{tot} runs ({now - t0:.0f} s)")
+
+    return progress
+
+
+def run(vehicle: str = "parker2007", runs: int = 200, seed: int = 0, duration: Optional[float] = None,
+        workers: Optional[int] = None, progress: Progress = _stderr_progress) -> Reproduction:
+    """Run Case 1, the Case 2 Monte-Carlo (`runs` runs) and the Case 3 comparison (4 controllers
+    at dt and dt/2). `duration` shortens every case (for tests); None keeps the paper's 300 s."""
+    import fahv
+
+    say = progress or (lambda msg: None)
+    started = datetime.datetime.now(datetime.timezone.utc).replace(microsecond=0).isoformat()
+    timings = {}
+
+    def prepare(sc):
+        if duration is not None:
+            sc.duration = float(duration)
+        return sc
+
+    trims = _trims(vehicle)
+
+    sc1 = prepare(fahv.scenarios.case1(vehicle))
+    say(f"case 1: {sc1.controller}, {sc1.duration:g} s at dt = {sc1.dt:g} s ...")
+    t0 = time.perf_counter()
+    case1 = fahv.simulate(sc1)
+    timings["case1"] = time.perf_counter() - t0
+    say(f"case 1: {'ok' if case1.success else 'FAILED: ' + case1.message} ({timings['case1']:.1f} s)")
+
+    sc2 = prepare(fahv.scenarios.case2(vehicle))
+    say(f"case 2: Monte-Carlo, {runs} runs of {sc2.duration:g} s (seed {seed}) ...")
+    t0 = time.perf_counter()
+    campaign = fahv.monte_carlo(sc2, runs=runs, seed=seed, workers=workers, progress=_throttled(say, runs, t0))
+    timings["case2"] = time.perf_counter() - t0
+    say(f"case 2: {campaign.n_success}/{campaign.runs} runs succeeded ({timings['case2']:.1f} s)")
+
+    sc3 = prepare(fahv.scenarios.case3(vehicle))
+    say(f"case 3: 4 controllers at dt = {sc3.dt:g} and {sc3.dt / 2:g} s ...")
+    t0 = time.perf_counter()
+    comparison = fahv.compare(sc3)
+    timings["case3"] = time.perf_counter() - t0
+    failed = [f"{c} at dt = {dt:g}" for (c, dt), r in comparison.results.items() if not r.success]
+    say(f"case 3: {'all runs ok' if not failed else 'FAILED: ' + ', '.join(failed)} ({timings['case3']:.1f} s)")
+    return Reproduction(vehicle, runs, seed, case1, campaign, comparison, timings, trims, duration, started)
