@@ -48,6 +48,48 @@ class Evaluation:
     plates: dict              # name -> (x, z, Fx, Fz)
 
 
+@dataclass
+class _Motion:
+    """The elastic deflection and the local velocity of the state being evaluated."""
+
+    v: Vehicle
+    Q: float
+    eta: np.ndarray
+    eta_dot: np.ndarray
+
+    def w(self, x):
+        """Deflection w(x) = sum phi_i(x) eta_i."""
+        return self.eta @ self.v.modes.phi(x)
+
+    def wp(self, x):
+        """Beam slope w'(x)."""
+        return self.eta @ self.v.modes.dphi(x)
+
+    def wdot(self, x):
+        return self.eta_dot @ self.v.modes.phi(x)
+
+    def vel(self, x, z):
+        """Velocity (x, z) of the point (x, z) from the pitch rate and the elastic motion."""
+        v = self.v
+        return self.Q * (z - v.z_cg), -self.Q * (x - v.x_cg) + float(self.wdot([x])[0])
+
+    def deform(self, xs, zs):
+        """The outline points (xs, zs) moved by the deflection."""
+        xs = np.asarray(xs, float)
+        return np.column_stack([xs, np.asarray(zs, float) + self.w(xs)])
+
+
+@dataclass
+class _EngineGeometry:
+    """The deformed points of the inlet and nozzle that the scramjet model needs."""
+
+    nose: np.ndarray
+    ramp_end: np.ndarray
+    lip: np.ndarray
+    r_exit: np.ndarray
+    top: np.ndarray           # top of the entrance plane
+
+
 class TruthModel:
     def __init__(self, vehicle: Vehicle | None = None):
         self.v = vehicle if vehicle is not None else load_vehicle()
@@ -62,84 +104,90 @@ class TruthModel:
     def evaluate(self, V, h, alpha, Q=0.0, phi=0.0, de=0.0, dc=0.0,
                  eta=(0.0, 0.0, 0.0), eta_dot=(0.0, 0.0, 0.0)) -> Evaluation:
         v = self.v
-        g, R = v.gamma, v.R
-        eta = np.asarray(eta, float)
-        eta_dot = np.asarray(eta_dot, float)
+        motion = _Motion(v, Q, np.asarray(eta, float), np.asarray(eta_dot, float))
         atm = gd.atmosphere(h)
         M_inf = V / atm.a
         qbar = 0.5 * atm.rho * V * V
         free = FlowState(M_inf, atm.p, atm.T)
-        cg = np.array([v.x_cg, v.z_cg])
-        modes = v.modes
-        n = v.n_seg
-
-        def w(x):
-            return self.deflection(x, eta)
-
-        def wp(x):
-            return self.slope(x, eta)
-
-        def wdot(x):
-            return np.asarray(eta_dot) @ modes.phi(x)
-
-        def vel(x, z):
-            return Q * (z - v.z_cg), -Q * (x - v.x_cg) + float(wdot([x])[0])
-
-        def deform(xs, zs):
-            xs = np.asarray(xs, float)
-            return np.column_stack([xs, np.asarray(zs, float) + w(xs)])
-
-        kw = dict(g=g, R=R, vel=vel, piston_order=v.piston_order, viscous=v.viscous,
+        kw = dict(g=v.gamma, R=v.R, vel=motion.vel, piston_order=v.piston_order, viscous=v.viscous,
                   T_wall=v.T_wall)
+
+        geo = self._engine_geometry(motion)
+        surfaces = self._forward_surfaces(motion, geo, free, alpha, kw)
+        eng = scramjet(V, M_inf, atm.p, atm.T, alpha, phi, geo.nose, geo.ramp_end, geo.lip,
+                       float(motion.wp([v.x_exit])[0]), geo.r_exit, np.array([v.x_cg, v.z_cg]), v,
+                       psi_inlet=float(motion.wp([v.x_inlet])[0]))
+        surfaces["aftbody"] = self._aftbody(motion, eng, atm, free, alpha, kw)
+        plates = self._control_surfaces(motion, free, alpha, de, dc)
+
+        Fx, Fz, Mc, N = self._totals(surfaces, plates, eng)
+        T = -(eng.Fx + surfaces["aftbody"].Fx.sum())
+        ax, az = Fx + T, Fz            # non-thrust force (T acts along -x)
+        ca, sa = math.cos(alpha), math.sin(alpha)
+        D = ax * ca + az * sa
+        L = -ax * sa + az * ca
+        return Evaluation(L=L, D=D, T=T, M=Mc, N=N, qbar=qbar, mach=M_inf, Fx=Fx, Fz=Fz,
+                          engine=eng, surfaces=surfaces, plates=plates)
+
+    # ------------------------------------------------------------------ pieces of evaluate
+    def _engine_geometry(self, m: _Motion) -> _EngineGeometry:
+        v = self.v
+        nose = m.deform([0.0], [0.0])[0]
+        ramp_end = m.deform([v.x_inlet], [v.z_b])[0]
+        lip = m.deform([v.x_lip], [v.z_lip])[0]
+        z_mid = 0.5 * (v.z_b + v.z_cowl)
+        r_exit = m.deform([v.x_exit], [z_mid])[0]
+        return _EngineGeometry(nose, ramp_end, lip, r_exit, entrance_top(nose, ramp_end, lip))
+
+    def _forward_surfaces(self, m: _Motion, geo: _EngineGeometry, free, alpha, kw) -> dict:
+        """Loads on the upper surface, the lower forebody and the cowl's outer side."""
+        v, n = self.v, self.v.n_seg
         surfaces = {}
         # upper surface, nose -> tail
         xu = np.linspace(0.0, v.L, n + 1)
-        surfaces["upper"] = surface_loads(deform(xu, v.z_upper(xu)), "upper", free, alpha, **kw)
-
-        # engine geometry (deformed)
-        nose = deform([0.0], [0.0])[0]
-        ramp_end = deform([v.x_inlet], [v.z_b])[0]
-        lip = deform([v.x_lip], [v.z_lip])[0]
-        z_mid = 0.5 * (v.z_b + v.z_cowl)
-        r_exit = deform([v.x_exit], [z_mid])[0]
-        top = entrance_top(nose, ramp_end, lip)
-
+        surfaces["upper"] = surface_loads(m.deform(xu, v.z_upper(xu)), "upper", free, alpha, **kw)
         # lower forebody, nose -> entrance plane (the rest of the ramp is inside the duct)
-        xl = np.linspace(0.0, top[0], n + 1)
-        surfaces["forebody"] = surface_loads(deform(xl, -xl * math.tan(v.tau1l)), "lower",
+        xl = np.linspace(0.0, geo.top[0], n + 1)
+        surfaces["forebody"] = surface_loads(m.deform(xl, -xl * math.tan(v.tau1l)), "lower",
                                              free, alpha, **kw)
         # cowl outer surface (lower side), lip -> exit, in the undisturbed stream
         xc = np.linspace(v.x_lip, v.x_exit, 4)
-        surfaces["cowl"] = surface_loads(deform(xc, np.full(4, v.z_cowl)), "lower", free, alpha,
+        surfaces["cowl"] = surface_loads(m.deform(xc, np.full(4, v.z_cowl)), "lower", free, alpha,
                                          x_run0=v.x_lip, **kw)
+        return surfaces
 
-        eng = scramjet(V, M_inf, atm.p, atm.T, alpha, phi, nose, ramp_end, lip,
-                       float(wp([v.x_exit])[0]), r_exit, cg, v,
-                       psi_inlet=float(wp([v.x_inlet])[0]))
+    def _aftbody(self, m: _Motion, eng, atm, free, alpha, kw):
+        """The aftbody (external nozzle): Chavez-Schmidt decay from the exit pressure to
+        p_inf at the tail."""
+        v = self.v
         ste = eng.stations["e"]
-
-        # aftbody: Chavez-Schmidt decay from the exit pressure to p_inf at the tail
-        xa = np.linspace(v.x_exit, v.L, n + 1)
-        pa = deform(xa, v.z_lower(xa))
+        xa = np.linspace(v.x_exit, v.L, v.n_seg + 1)
+        pa = m.deform(xa, v.z_lower(xa))
         s_mid = (0.5 * (xa[1:] + xa[:-1]) - v.x_exit) / v.L_a
         p_aft = chavez_schmidt_pressure(s_mid, ste.p, atm.p)
-        surfaces["aftbody"] = surface_loads(pa, "lower", free, alpha, pressures=p_aft,
-                                            a_local=math.sqrt(g * R * ste.T), **kw)
+        return surface_loads(pa, "lower", free, alpha, pressures=p_aft,
+                             a_local=math.sqrt(v.gamma * v.R * ste.T), **kw)
 
-        # control surfaces
+    def _control_surfaces(self, m: _Motion, free, alpha, de, dc) -> dict:
+        """Elevator and canard as flat plates: name -> (x, z, Fx, Fz)."""
+        v = self.v
         plates = {}
         for name, xp, zp, c, dlt in (("elevator", v.x_elev, v.z_elev, v.c_elev, de),
                                      ("canard", v.x_canard, v.z_canard, v.c_canard, dc)):
             if c <= 0.0:
                 continue
-            psi = -dlt + float(wp([xp])[0])
-            vz = vel(xp, zp)[1]
-            fx, fz, _, _ = flat_plate(free, alpha, psi, c, g, R, vn_up=vz,
+            psi = -dlt + float(m.wp([xp])[0])
+            vz = m.vel(xp, zp)[1]
+            fx, fz, _, _ = flat_plate(free, alpha, psi, c, v.gamma, v.R, vn_up=vz,
                                       piston_order=v.piston_order, viscous=v.viscous,
                                       T_wall=v.T_wall)
-            plates[name] = (xp, zp + float(w([xp])[0]), fx, fz)
+            plates[name] = (xp, zp + float(m.w([xp])[0]), fx, fz)
+        return plates
 
-        # ---- totals
+    def _totals(self, surfaces: dict, plates: dict, eng):
+        """Body-axis force (Fx, Fz), moment about the c.g. and generalized forces N of all loads."""
+        v = self.v
+
         def mom(x, z, fx, fz):
             return (z - v.z_cg) * fx - (x - v.x_cg) * fz
 
@@ -162,12 +210,5 @@ class TruthModel:
         Mc += eng.M_cg
         point.append((eng.r_a[0], eng.F_a[1]))
         point.append((eng.r_e[0], eng.F_e[1]))
-        N = generalized_forces(modes, np.concatenate(xs_load), np.concatenate(fz_load), point)
-
-        T = -(eng.Fx + surfaces["aftbody"].Fx.sum())
-        ax, az = Fx + T, Fz            # non-thrust force (T acts along -x)
-        ca, sa = math.cos(alpha), math.sin(alpha)
-        D = ax * ca + az * sa
-        L = -ax * sa + az * ca
-        return Evaluation(L=L, D=D, T=T, M=Mc, N=N, qbar=qbar, mach=M_inf, Fx=Fx, Fz=Fz,
-                          engine=eng, surfaces=surfaces, plates=plates)
+        N = generalized_forces(v.modes, np.concatenate(xs_load), np.concatenate(fz_load), point)
+        return Fx, Fz, Mc, N
