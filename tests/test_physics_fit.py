@@ -3,16 +3,13 @@
 import math
 from pathlib import Path
 
+import fahv
 import numpy as np
 import pytest
 import tomllib
 from _support import load_fit_script
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-
-
 F = load_fit_script()
 DERIVED = ROOT / "python" / "fahv" / "vehicles" / "fahv-derived.toml"
 PARKER = ROOT / "python" / "fahv" / "vehicles" / "parker2007.toml"
@@ -67,8 +64,9 @@ def test_schema_matches_parker2007():
 
 
 def test_fit_reproduces_the_physics_model_at_fresh_points(refit):
+    # fahv's plant on the fitted file, canard locked (dc = 0, as in model.evaluate's default)
     _, r = refit
-    c = F._coeffs(tomllib.loads(DERIVED.read_text()))
+    locked = F.variant(F.CANARD_LOCKED, "fahv-derived-kec0")
     P = F.load_physics()
     model = P.TruthModel()
     rng = np.random.default_rng(12345)
@@ -78,8 +76,8 @@ def test_fit_reproduces_the_physics_model_at_fresh_points(refit):
         V = rng.uniform(7.3, 8.7) * P.gasdynamics.atmosphere(h).a
         a, de, phi = math.radians(rng.uniform(-1, 5)), math.radians(rng.uniform(-5, 15)), rng.uniform(0.1, 0.4)
         e = model.evaluate(V, h, a, phi=phi, de=de)
-        L, D, T, M, N = F.forces(c, V, h, a, de, phi)
-        errs.append(((L - e.L) / (e.qbar * 17.0), (T - e.T)))
+        f = F.curve_fit_forces(locked, V, h, a, de, phi)
+        errs.append(((f["L"] - e.L) / (e.qbar * 17.0), (f["T"] - e.T)))
     errs = np.array(errs)
     # fresh-point errors are of the size of the reported residuals (not grossly larger)
     assert np.sqrt(np.mean(errs[:, 0] ** 2)) < 2.0 * r["fit"]["lift"][0]
@@ -87,29 +85,26 @@ def test_fit_reproduces_the_physics_model_at_fresh_points(refit):
 
 
 def test_derived_model_physics_signs_and_short_period():
-    c = F._coeffs(tomllib.loads(DERIVED.read_text()))
+    c = F.coefficients(DERIVED)
     assert c["CL_alpha"] > 0 and c["CL_de"] > 0 and c["CM_de"] < 0
     assert c["CM_alpha"] > 0                       # statically unstable, like Parker 2007
     assert c["CT_phi"][3] > 0                      # thrust rises with fuel
     assert 15.0 < c["omega"][0] < 30.0             # first bending mode in the ~20 rad/s class
-    V = 8.0 * F.load_physics().gasdynamics.atmosphere(85000.0).a
-    x, eta, res = F.trim(c, V, 85000.0, flexible=False)
-    assert np.max(np.abs(res)) < 1e-9
-    A, B = F.rigid_linearization(c, V, 85000.0, *x)
-    ev = np.linalg.eigvals(A)
-    assert np.max(ev.real) > 0.5                   # unstable real short-period pole
-    z = F.siso_zeros(A, B, np.array([0, 0, 1.0, 0, 0]))
-    assert np.max(z.real) > 0.5                    # non-minimum-phase elevator-to-altitude zero
+    # rigid, elevator only (the canard hides the tail-lift zero: docs/physics-model.md 4.4)
+    rigid_locked = F.variant({**F.RIGID_OVERRIDES, **F.CANARD_LOCKED}, "fahv-derived-rigid-kec0")
+    t = fahv.trim(rigid_locked, F.v_mach8(), 85000.0)
+    assert t.residual < 1e-9
+    lin = fahv.linearize(rigid_locked, t.state, t.inputs)
+    assert F.short_period(lin)[1] > 0.5            # unstable real short-period pole
+    assert np.max(F.real_zeros(lin)) > 0.5         # non-minimum-phase elevator-to-altitude zero
 
 
-def test_validation_helpers_reproduce_the_parker_trim():
-    # fahv-model.md §3.2: rigid Parker set at 7846.4 ft/s, 85 kft: alpha 1.554, phi 0.270, de 12.33
-    c = F._coeffs(tomllib.loads(PARKER.read_text()))
-    x, _, res = F.trim(c, 7846.4, 85000.0, flexible=False)
-    assert math.degrees(x[0]) == pytest.approx(1.554, abs=2e-3)
-    assert math.degrees(x[1]) == pytest.approx(12.33, abs=1e-2)
-    assert x[2] == pytest.approx(0.270, abs=1e-3)
-    A, B = F.rigid_linearization(c, 7702.0808, 85000.0, *F.trim(c, 7702.0808, 85000.0, flexible=False)[0])
-    ev = np.sort(np.linalg.eigvals(A).real)
-    # physics-model.md §10: short period -1.76 and +1.69 1/s
-    assert ev[0] == pytest.approx(-1.76, abs=0.02) and ev[-1] == pytest.approx(1.69, abs=0.02)
+def test_short_period_of_the_rigid_parker_set():
+    # Parker et al. (2007)'s rigid set trimmed at Mach 8 of the 85 kft standard atmosphere:
+    # one stable and one unstable real short-period pole of about 1.7 1/s (the parker2007 row
+    # of docs/physics-model.md 4.4), the elevator-to-altitude zero in the right half plane.
+    t = fahv.trim("parker2007", 7702.0808, 85000.0)
+    lin = fahv.linearize("parker2007", t.state, t.inputs)
+    sp = F.short_period(lin)
+    assert sp[0] == pytest.approx(-1.76, abs=0.02) and sp[1] == pytest.approx(1.69, abs=0.02)
+    assert np.max(F.real_zeros(lin)) == pytest.approx(3.50, abs=0.02)

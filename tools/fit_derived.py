@@ -5,11 +5,14 @@ Samples fahv.physics (pure Python + numpy) over a fixed-seed random design in th
 operating envelope around Mach 7-9, 80-95 kft, fits the curve-fit form of
 python/fahv/vehicles/parker2007.toml by linear least squares (numpy.linalg.lstsq) and
 writes python/fahv/vehicles/fahv-derived.toml in the same schema, plus a [fit] table.
+The fitted vehicle is then evaluated by fahv itself (fahv.trim, fahv.linearize,
+fahv.Plant, fahv.simulate) for the validation tables of docs/physics-model.md.
 
-    python tools/fit_derived.py                 # writes the vehicle file
-    python tools/fit_derived.py --validate      # also prints the validation table
+    PYTHONPATH=python python tools/fit_derived.py                        # writes the vehicle file
+    PYTHONPATH=python python tools/fit_derived.py --no-fit --validate    # prints trims and poles
+    PYTHONPATH=python python tools/fit_derived.py --no-fit --write-doc   # the doc's tables, figures
 
-The script loads fahv.physics standalone (no compiled fahv extension needed).
+It needs the compiled fahv (the extension in python/fahv, or an installed wheel).
 """
 
 from __future__ import annotations
@@ -115,7 +118,7 @@ def fit(model, d, n_choked, seed=SEED):
     # thrust: both laws; qbar law T/qbar = sum_k (CT_phi[k] phi + CT[k]) alpha^k + CT_eta.eta
     basis = np.column_stack([phi * a ** 3, phi * a ** 2, phi * a, phi,
                              a ** 3, a ** 2, a, one, eta])
-    ctq, rms_q, r2_q = _lstsq(basis, d["T"] / q)
+    ctq, _rms_T_over_q, r2_q = _lstsq(basis, d["T"] / q)
     Tq = q * (basis @ ctq)
     ctp, rms_p, r2_p = _lstsq(basis, d["T"])
     rms_q_lbf = float(np.sqrt(np.mean((d["T"] - Tq) ** 2)))
@@ -124,9 +127,8 @@ def fit(model, d, n_choked, seed=SEED):
     res["thrust_law"] = law
     res["thrust"] = dict(CT_phi=list(ct[0:4]), CT=list(ct[4:8]), CT_eta=list(ct[8:11]))
     T_fit = Tq if law == "qbar" else basis @ ctp
-    res["fit"]["thrust"] = (rms_q_lbf if law == "qbar" else rms_p,
-                            1.0 - float(np.sum((d["T"] - T_fit) ** 2)) / float(np.sum((d["T"] - d["T"].mean()) ** 2)),
-                            "T [lbf/ft]")
+    r2_T = 1.0 - float(np.sum((d["T"] - T_fit) ** 2)) / float(np.sum((d["T"] - d["T"].mean()) ** 2))
+    res["fit"]["thrust"] = (rms_q_lbf if law == "qbar" else rms_p, r2_T, "T [lbf/ft]")
     res["fit_thrust_alt"] = {"qbar_rms_lbf": rms_q_lbf, "qbar_r2_T_over_q": r2_q,
                              "parker_rms_lbf": rms_p, "parker_r2": r2_p}
 
@@ -134,10 +136,11 @@ def fit(model, d, n_choked, seed=SEED):
     Am = np.column_stack([a * a, a, one, de, dc, eta])
     y = d["M"] / (q * S * c)
     cm_j, rms_j, r2_j = _lstsq(np.column_stack([Am, d["T"] / (q * S * c)]), y)
-    cm_g, rms_g, r2_g = _lstsq(Am, y - v.z_T * d["T"] / (q * S * c))
+    cm_g, rms_g, _r2_g = _lstsq(Am, y - v.z_T * d["T"] / (q * S * c))
     res["z_T_geometric"] = v.z_T
+    resid_g = y - v.z_T * d["T"] / (q * S * c) - Am @ cm_g
     res["moment_alt"] = {"geometric_zT_rms": rms_g, "joint_rms": rms_j,
-                         "geometric_zT_r2_total": 1 - np.sum((y - v.z_T * d["T"] / (q * S * c) - Am @ cm_g) ** 2) / np.sum((y - y.mean()) ** 2),
+                         "geometric_zT_r2_total": 1 - np.sum(resid_g ** 2) / np.sum((y - y.mean()) ** 2),
                          "joint_r2_total": r2_j}
     use_joint = rms_j < rms_g
     cm = cm_j if use_joint else cm_g
@@ -145,8 +148,8 @@ def fit(model, d, n_choked, seed=SEED):
     res["z_T_fitted"] = use_joint
     res["moment"] = dict(CM_alpha2=cm[0], CM_alpha=cm[1], CM_0=cm[2], CM_de=cm[3],
                          CM_dc=cm[4], CM_eta=list(cm[5:8]))
-    res["fit"]["moment"] = (min(rms_j, rms_g), r2_j if use_joint else res["moment_alt"]["geometric_zT_r2_total"],
-                            "C_M total (M/(qbar S cbar))")
+    r2_m = r2_j if use_joint else res["moment_alt"]["geometric_zT_r2_total"]
+    res["fit"]["moment"] = (min(rms_j, rms_g), r2_m, "C_M total (M/(qbar S cbar))")
 
     modes = {k: [] for k in ("N_alpha2", "N_alpha", "N_de", "N_dc", "N_0")}
     modes["N_eta"] = []
@@ -214,31 +217,43 @@ def to_toml(r) -> str:
     w("")
     w("schema = 1")
     w('name = "fahv-derived"')
-    w('description = "Flexible curve fit (3 elastic modes, canard) least-squares fitted to the fahv.physics shock-expansion / scramjet / free-free-beam model."')
+    w('description = "Flexible curve fit (3 elastic modes, canard) least-squares fitted to the fahv.physics '
+      'shock-expansion / scramjet / free-free-beam model."')
+    alt = r["fit_thrust_alt"]
     law_reason = ("T = qbar*(sum_k (CT_phi[k]*phi + CT[k])*alpha^k + CT_eta.eta): thrust scales with "
-                  "qbar across the sampled 80-95 kft band; RMS %.1f lbf/ft vs %.1f for the unscaled "
-                  "Parker law" % (r["fit_thrust_alt"]["qbar_rms_lbf"], r["fit_thrust_alt"]["parker_rms_lbf"]))
+                  f"qbar across the sampled 80-95 kft band; RMS {alt['qbar_rms_lbf']:.1f} lbf/ft vs "
+                  f"{alt['parker_rms_lbf']:.1f} for the unscaled Parker law")
     w(f'thrust_law = "{r["thrust_law"]}"   # {law_reason}')
     w("")
     m = r["mass"]
     w("[mass]")
-    w("m   = " + _entry(m["m"], "slug/ft", "V3", "[A] ModelParams.m, [B], [C] (the rigid vehicle's 300 slug/ft); the fahv.physics mass distribution is built to this total"))
-    w("Iyy = " + _entry(m["Iyy"], "slug ft^2/ft", "F", "pitch inertia of the chosen fahv.physics mass distribution (bolender-physics.toml [structure]: shell + two hydrogen tanks + engine, c.g. at 55 ft); the read 5e5 would need > 45 % of the mass at the two extreme ends"))
+    w("m   = " + _entry(m["m"], "slug/ft", "V3",
+                        "[A] ModelParams.m, [B], [C] (the rigid vehicle's 300 slug/ft); "
+                        "the fahv.physics mass distribution is built to this total"))
+    w("Iyy = " + _entry(m["Iyy"], "slug ft^2/ft", "F",
+                        "pitch inertia of the chosen fahv.physics mass distribution (bolender-physics.toml "
+                        "[structure]: shell + two hydrogen tanks + engine, c.g. at 55 ft); the read 5e5 would "
+                        "need > 45 % of the mass at the two extreme ends"))
     w("g   = " + _entry(m["g"], "ft/s^2", "V", "[C] HFVParams.m (as parker2007.toml)"))
     w("")
     w("[geometry]")
     w("S    = " + _entry(r["geometry"]["S"], "ft^2/ft", "V3", "[A], [B], [C] (reference area of the fit)"))
     w("cbar = " + _entry(r["geometry"]["cbar"], "ft", "V3", "[A], [B], [C]"))
     if r["z_T_fitted"]:
-        w("z_T  = " + _entry(r["z_T"], "ft", "C", src + "; effective thrust moment arm fitted jointly with C_M (geometric engine-axis offset %.3f ft; the exhaust's aftbody lift moment depends on phi and is carried by z_T*T)" % r["z_T_geometric"]))
+        w("z_T  = " + _entry(r["z_T"], "ft", "C",
+                             src + "; effective thrust moment arm fitted jointly with C_M (geometric engine-axis "
+                             f"offset {r['z_T_geometric']:.3f} ft; the exhaust's aftbody lift moment depends on phi "
+                             "and is carried by z_T*T)"))
     else:
-        w("z_T  = " + _entry(r["z_T"], "ft", "C", "engine mid-height line below the fahv.physics c.g. (computed from bolender-physics.toml)"))
+        w("z_T  = " + _entry(r["z_T"], "ft", "C",
+                             "engine mid-height line below the fahv.physics c.g. (computed from bolender-physics.toml)"))
     w("")
     at = r["atmosphere"]
     w("[atmosphere]")
-    w("rho0 = " + _entry(at["rho0"], "slug/ft^3", "C", "exponential fit of US-1976 density over 80-95 kft (tools/fit_derived.py)"))
+    atm_src = "exponential fit of US-1976 density over 80-95 kft (tools/fit_derived.py)"
+    w("rho0 = " + _entry(at["rho0"], "slug/ft^3", "C", atm_src))
     w("h0   = " + _entry(at["h0"], "ft", "C", "reference altitude of the exponential fit"))
-    w("hs   = " + _entry(at["hs"], "ft", "C", "exponential fit of US-1976 density over 80-95 kft (tools/fit_derived.py)"))
+    w("hs   = " + _entry(at["hs"], "ft", "C", atm_src))
     units = {"CL_alpha": "1/rad", "CL_de": "1/rad", "CL_dc": "1/rad", "CL_0": "-", "CL_eta": "1/(ft slug^0.5)",
              "CD_alpha2": "1/rad^2", "CD_alpha": "1/rad", "CD_de2": "1/rad^2", "CD_de": "1/rad",
              "CD_dc2": "1/rad^2", "CD_dc": "1/rad", "CD_0": "-", "CD_eta": "1/(ft slug^0.5)",
@@ -251,7 +266,8 @@ def to_toml(r) -> str:
             w(f"{k} = " + _entry(r[sec][k], units[k], "C", src))
     w("")
     w("[thrust]")
-    w("# Coefficients of alpha^3, alpha^2, alpha^1, alpha^0." + (" Thrust law qbar: T = qbar*(...), so units are ft^2/rad^k." if r["thrust_law"] == "qbar" else ""))
+    qbar_law = " Thrust law qbar: T = qbar*(...), so units are ft^2/rad^k."
+    w("# Coefficients of alpha^3, alpha^2, alpha^1, alpha^0." + (qbar_law if r["thrust_law"] == "qbar" else ""))
     tu = "ft^2/rad^k" if r["thrust_law"] == "qbar" else "lbf/ft/rad^k"
     tue = "ft^2/(ft slug^0.5)" if r["thrust_law"] == "qbar" else "lbf/ft/(ft slug^0.5)"
     w("CT_phi = " + _entry(r["thrust"]["CT_phi"], tu, "C", src))
@@ -259,18 +275,23 @@ def to_toml(r) -> str:
     w("CT_eta = " + _entry(r["thrust"]["CT_eta"], tue, "C", src))
     w("")
     w("[canard]")
-    w("k_ec = " + _entry(r["canard"]["k_ec"], "-", "C", "-CL_de/CL_dc of this fit (elevator-canard interconnect with no net lift)"))
+    w("k_ec = " + _entry(r["canard"]["k_ec"], "-", "C",
+                         "-CL_de/CL_dc of this fit (elevator-canard interconnect with no net lift)"))
     w("")
     w("[actuator]")
     for k in ("zeta_n", "omega_n"):
         e = parker["actuator"][k]
-        w(f"{k} = " + _entry(e["value"], e["units"], e["tag"], e["source"] + " (copied from parker2007.toml; not part of the physics model)"))
+        w(f"{k} = " + _entry(e["value"], e["units"], e["tag"],
+                             e["source"] + " (copied from parker2007.toml; not part of the physics model)"))
     w("")
     w("[modes]")
     w("# eta_i'' = -2 zeta omega_i eta_i' - omega_i^2 eta_i + N_i,")
     w("# N_i = qbar * (N_alpha2 alpha^2 + N_alpha alpha + N_de de + N_dc dc + N_0 + sum_j N_eta[i][j] eta_j)")
-    w("omega    = " + _entry(r["omega"], "rad/s", "C", "free-free Euler-Bernoulli FE beam of fahv.physics (bolender-physics.toml [structure], EI chosen for omega_1 ~ 21.9 rad/s)"))
-    w("zeta     = " + _entry(r["zeta"], "-", "R", "Bolender-Doman family as recalled (bolender-physics.toml [structure].zeta); unverified"))
+    w("omega    = " + _entry(r["omega"], "rad/s", "C",
+                             "free-free Euler-Bernoulli FE beam of fahv.physics (bolender-physics.toml [structure], "
+                             "EI chosen for omega_1 ~ 21.9 rad/s)"))
+    w("zeta     = " + _entry(r["zeta"], "-", "R",
+                             "Bolender-Doman family as recalled (bolender-physics.toml [structure].zeta); unverified"))
     mu = {"N_alpha2": "slug^0.5/(ft^2 rad^2) per psf", "N_alpha": "per psf per rad", "N_de": "per psf per rad",
           "N_dc": "per psf per rad", "N_0": "per psf"}
     for k in ("N_alpha2", "N_alpha", "N_de", "N_dc", "N_0"):
@@ -281,7 +302,8 @@ def to_toml(r) -> str:
     w("# The sampled ranges of the fit (Mach 7-9 at 80-95 kft).")
     envu = {"V_min": "ft/s", "V_max": "ft/s", "h_min": "ft", "h_max": "ft", "alpha_min": "rad", "alpha_max": "rad"}
     for k in parker["envelope"]:
-        w(f"{k} = " + _entry(r["envelope"][k], envu[k], "C", f"range sampled by tools/fit_derived.py ({r['n']} samples)"))
+        w(f"{k} = " + _entry(r["envelope"][k], envu[k], "C",
+                             f"range sampled by tools/fit_derived.py ({r['n']} samples)"))
     w("")
     w("[fit]")
     w("# Least-squares quality per coefficient group (on the fitted quantity named in `of`),")
@@ -292,148 +314,23 @@ def to_toml(r) -> str:
     w('design = "Latin hypercube, numpy.random.default_rng(seed)"')
     for gname, (rms, r2, of) in r["fit"].items():
         w(f"{gname} = {{ rms = {_fmt(rms)}, r2 = {_fmt(r2)}, of = {_fmt(of)} }}")
-    alt = r["fit_thrust_alt"]
-    w(f"thrust_alternatives = {{ qbar_rms_lbf = {_fmt(alt['qbar_rms_lbf'])}, parker_rms_lbf = {_fmt(alt['parker_rms_lbf'])} }}")
+    w(f"thrust_alternatives = {{ qbar_rms_lbf = {_fmt(alt['qbar_rms_lbf'])}, "
+      f"parker_rms_lbf = {_fmt(alt['parker_rms_lbf'])} }}")
     ma = r["moment_alt"]
-    w(f"moment_alternatives = {{ geometric_zT = {_fmt(r['z_T_geometric'])}, geometric_zT_rms = {_fmt(ma['geometric_zT_rms'])}, joint_zT_rms = {_fmt(ma['joint_rms'])} }}")
+    w(f"moment_alternatives = {{ geometric_zT = {_fmt(r['z_T_geometric'])}, "
+      f"geometric_zT_rms = {_fmt(ma['geometric_zT_rms'])}, joint_zT_rms = {_fmt(ma['joint_rms'])} }}")
     w("envelope = { " + ", ".join(f"{k} = {_fmt(list(vv))}" for k, vv in ENVELOPE.items()) + " }")
     return "\n".join(L) + "\n"
 
 
-# ----------------------------------------------------------------------------- validation
-
-def _coeffs(doc):
-    """Flatten a vehicle-file dict (parker2007 schema) to name -> value (radians)."""
-    out = {"thrust_law": doc["thrust_law"]}
-    for sec in ("mass", "geometry", "atmosphere", "lift", "drag", "moment", "thrust", "modes"):
-        for k, e in doc[sec].items():
-            out[k] = np.array(e["value"]) if isinstance(e["value"], list) else e["value"]
-    return out
-
-
-def forces(c, V, h, alpha, de, phi, dc=0.0, eta=np.zeros(3)):
-    rho = c["rho0"] * math.exp(-(h - c["h0"]) / c["hs"])
-    q = 0.5 * rho * V * V
-    S, cb = c["S"], c["cbar"]
-    CL = c["CL_alpha"] * alpha + c["CL_de"] * de + c["CL_dc"] * dc + c["CL_0"] + c["CL_eta"] @ eta
-    CD = (c["CD_alpha2"] * alpha ** 2 + c["CD_alpha"] * alpha + c["CD_de2"] * de ** 2 + c["CD_de"] * de
-          + c["CD_dc2"] * dc ** 2 + c["CD_dc"] * dc + c["CD_0"] + c["CD_eta"] @ eta)
-    CM = (c["CM_alpha2"] * alpha ** 2 + c["CM_alpha"] * alpha + c["CM_0"] + c["CM_de"] * de
-          + c["CM_dc"] * dc + c["CM_eta"] @ eta)
-    pw = np.array([alpha ** 3, alpha ** 2, alpha, 1.0])
-    Tc = (c["CT_phi"] * phi + c["CT"]) @ pw + c["CT_eta"] @ eta
-    T = q * Tc if c["thrust_law"] == "qbar" else Tc
-    L, D = q * S * CL, q * S * CD
-    M = c["z_T"] * T + q * S * cb * CM
-    N = q * (c["N_alpha2"] * alpha ** 2 + c["N_alpha"] * alpha + c["N_de"] * de + c["N_dc"] * dc
-             + c["N_0"] + np.asarray(c["N_eta"]) @ eta)
-    return L, D, T, M, N
-
-
-def static_eta(c, V, h, alpha, de, phi):
-    """Static elastic deflection: omega_i^2 eta_i = N_i(eta) (linear in eta)."""
-    om2 = np.diag(np.asarray(c["omega"]) ** 2)
-    rho = c["rho0"] * math.exp(-(h - c["h0"]) / c["hs"])
-    q = 0.5 * rho * V * V
-    N0 = forces(c, V, h, alpha, de, phi)[4]
-    return np.linalg.solve(om2 - q * np.asarray(c["N_eta"]), N0)
-
-
-def trim(c, V, h, flexible=True, x0=(0.03, 0.2, 0.3)):
-    """Level-flight trim (alpha, de, phi) of the curve-fit model by Newton (FD Jacobian).
-
-    NOTE: numpy cross-check with the canard LOCKED (dc = 0); the plant gangs dc = k_ec*de.
-    The doc's tables come from the Rust plant (trim_table / linear_table below)."""
-    g, m = c["g"], c["m"]
-
-    def res(x):
-        a, de, phi = x
-        eta = static_eta(c, V, h, a, de, phi) if flexible else np.zeros(3)
-        L, D, T, M, _ = forces(c, V, h, a, de, phi, eta=eta)
-        return np.array([(T * math.cos(a) - D) / 1e3, (L + T * math.sin(a) - m * g) / 1e3, M / 1e4])
-
-    x = np.array(x0, float)
-    for _ in range(50):
-        f = res(x)
-        J = np.empty((3, 3))
-        for j in range(3):
-            dx = np.zeros(3)
-            dx[j] = 1e-6
-            J[:, j] = (res(x + dx) - res(x - dx)) / 2e-6
-        step = np.linalg.solve(J, f)
-        x = x - step
-        if np.max(np.abs(step)) < 1e-12:
-            break
-    eta = static_eta(c, V, h, *x) if flexible else np.zeros(3)
-    return x, eta, res(x)
-
-
-def rigid_linearization(c, V, h, a, de, phi):
-    """Jacobian of the rigid curve-fit EOM, states (V, gamma, h, alpha, Q), input de."""
-    g, m, I = c["g"], c["m"], c["Iyy"]
-
-    def f(x, u):
-        Vv, gam, hh, al, Q = x
-        L, D, T, M, _ = forces(c, Vv, hh, al, u, phi)
-        gd_ = (L + T * math.sin(al)) / (m * Vv) - g * math.cos(gam) / Vv
-        return np.array([(T * math.cos(al) - D) / m - g * math.sin(gam), gd_,
-                         Vv * math.sin(gam), Q - gd_, M / I])
-
-    x0 = np.array([V, 0.0, h, a, 0.0])
-    hx = np.array([1e-2, 1e-7, 1e-2, 1e-7, 1e-7])
-    A = np.empty((5, 5))
-    for j in range(5):
-        dx = np.zeros(5)
-        dx[j] = hx[j]
-        A[:, j] = (f(x0 + dx, de) - f(x0 - dx, de)) / (2 * hx[j])
-    B = (f(x0, de + 1e-7) - f(x0, de - 1e-7)) / 2e-7
-    return A, B
-
-
-def siso_zeros(A, B, C):
-    """Transmission zeros of C (sI - A)^-1 B: roots of det(sI - A) G(s), by exact
-    polynomial interpolation (DFT on a circle) of the numerator (degree < n)."""
-    n = A.shape[0]
-    r = 3.0
-    s = r * np.exp(2j * np.pi * np.arange(n) / n)
-    num = np.array([np.linalg.det(si * np.eye(n) - A) * (C @ np.linalg.solve(si * np.eye(n) - A, B))
-                    for si in s])
-    coef = np.fft.fft(num) / n / r ** np.arange(n)        # coefficients of s^0..s^(n-1)
-    coef = np.real_if_close(coef, tol=1e6)
-    coef = np.real(coef)
-    while len(coef) > 1 and abs(coef[-1]) < 1e-12 * np.max(np.abs(coef)):
-        coef = coef[:-1]
-    return np.roots(coef[::-1])
-
-
-def validate(derived_path=OUT):
-    der = _coeffs(tomllib.loads(Path(derived_path).read_text()))
-    par = _coeffs(tomllib.loads((VEH_DIR / "parker2007.toml").read_text()))
-    lines = []
-    P = load_physics()
-    V8 = 8.0 * P.gasdynamics.atmosphere(85000.0).a
-    for name, c in (("parker2007", par), ("fahv-derived", der)):
-        for flex in ((False, True) if name == "fahv-derived" else (False,)):
-            x, eta, r = trim(c, V8, 85000.0, flexible=flex)
-            a, de, phi = x
-            L, D, T, M, _ = forces(c, V8, 85000.0, a, de, phi, eta=eta)
-            A, B = rigid_linearization(c, V8, 85000.0, a, de, phi)
-            ev = np.linalg.eigvals(A)
-            zh = siso_zeros(A, B, np.array([0, 0, 1.0, 0, 0]))
-            zg = siso_zeros(A, B, np.array([0, 1.0, 0, 0, 0]))
-            lines.append(dict(model=name + (" (flexible trim)" if flex else ""), alpha=math.degrees(a),
-                              de=math.degrees(de), phi=phi, eta=eta, LD=L / D, L=L, D=D, T=T,
-                              resid=float(np.max(np.abs(r))), eig=ev, zeros_h=zh, zeros_gamma=zg))
-    return lines
-
-
-# ----------------------------------------------------------------------------- report
+# ----------------------------------------------------------------------------- the fitted vehicle in fahv
 #
-# The validation tables and the Cases table of docs/physics-model.md are generated here from
-# the Rust plant (fahv.trim, fahv.linearize, fahv.simulate), whose equations are the
-# reference semantics of a vehicle file (canard ganged as dc = k_ec*de in lift, drag, moment
-# and N_i; N_i = qbar*(...); M = z_T*T + qbar*S*cbar*C_M; thrust law of the file).
-# tests/test_derived_cases.py checks that the doc's blocks equal this output.
+# The curve-fit vehicle is evaluated by fahv itself: fahv.Plant (forces), fahv.trim and
+# fahv.linearize, whose equations are the reference semantics of a vehicle file (canard ganged
+# as dc = k_ec*de in lift, drag, moment and N_i; N_i = qbar*(...); M = z_T*T + qbar*S*cbar*C_M;
+# thrust law of the file). A canard-locked (k_ec = 0) or rigid version of a vehicle is a
+# variant of its file. The validation tables and the Cases table of docs/physics-model.md are
+# generated from them; tests/test_derived_cases.py checks that the doc's blocks equal this output.
 
 DOC = ROOT / "docs" / "physics-model.md"
 FIG_DIR = ROOT / "docs" / "figures"
@@ -443,32 +340,68 @@ CASE_KEYS = ("max_abs_err_V_after", "max_abs_err_h_after", "final_abs_err_V", "f
 BOUNDS = {"max_abs_err_V_after": 0.05, "max_abs_err_h_after": 1.0,
           "final_abs_err_V": 1e-3, "final_abs_err_h": 1e-2}        # issue 4 (HOSM issue)
 _ZERO3 = [0.0, 0.0, 0.0]
+#: Coefficient overrides that remove every elastic coupling (the controller's design model).
 RIGID_OVERRIDES = {**{k: _ZERO3 for k in ("CL_eta", "CD_eta", "CM_eta", "CT_eta", "N_alpha2",
                                          "N_alpha", "N_de", "N_dc", "N_0")},
                    "N_eta": [_ZERO3, _ZERO3, _ZERO3]}
+#: ... and the canard locked at dc = 0 (k_ec = 0).
+CANARD_LOCKED = {"k_ec": 0.0}
 
 
 def v_mach8():
+    """Mach 8 at 85 kft in the US-1976 atmosphere of fahv.physics (the vehicle files have no
+    speed of sound)."""
     return 8.0 * load_physics().gasdynamics.atmosphere(H8).a
 
 
+def coefficients(vehicle=OUT) -> dict:
+    """name -> value (lists as arrays) of every coefficient of a vehicle (name, path or
+    fahv.Vehicle), as fahv reads them."""
+    import fahv
+
+    return {c.key: np.array(c.value) if isinstance(c.value, list) else c.value
+            for c in fahv.vehicle(vehicle).coefficients()}
+
+
 def variant(overrides, name, path=OUT):
-    """A fahv.Vehicle from the vehicle file with some coefficient values replaced."""
+    """A fahv.Vehicle from a vehicle file with some coefficient values replaced."""
     import re
 
     import fahv
-    s = Path(path).read_text().replace('name = "fahv-derived"', f'name = "{name}"')
+
+    s = re.sub(r'^name = ".*"$', f'name = "{name}"', Path(path).read_text(), count=1, flags=re.M)
     for k, val in overrides.items():
-        pat = re.compile(rf"^({re.escape(k)}\s*=\s*\{{ value = )(.*?)(, units)", re.M)
-        if len(pat.findall(s)) != 1:
+        pat = re.compile(rf"^{re.escape(k)}\s*=\s*\{{ value = (.*?), units", re.M)
+        found = list(pat.finditer(s))
+        if len(found) != 1:
             raise KeyError(k)
-        s = pat.sub(lambda m: m.group(1) + _fmt(val) + m.group(3), s)
+        s = s[:found[0].start(1)] + _fmt(val) + s[found[0].end(1):]
     return fahv.Vehicle.from_toml(s, f"<{name}>")
+
+
+def state(V, h, alpha, phi, eta=(0.0, 0.0, 0.0)) -> np.ndarray:
+    """The plant's 13-state vector at rest (gamma = Q = 0, no rates) for V, h, alpha, phi, eta."""
+    x = np.zeros(13)
+    x[[0, 2, 4, 5]] = V, alpha, h, phi
+    x[[7, 9, 11]] = eta
+    return x
+
+
+def curve_fit_forces(vehicle, V, h, alpha, de, phi, eta=(0.0, 0.0, 0.0)) -> dict:
+    """L, D, T, M, N1..N3, qbar of a vehicle file (fahv.Plant.forces)."""
+    import fahv
+
+    return fahv.Plant(vehicle).forces(state(V, h, alpha, phi, eta), [phi, de])
 
 
 def truth_trim(V, h, k_ec, x0=(0.05, 0.1, 0.3)):
     """Rigid level-flight trim of the fahv.physics truth model itself, canard ganged
-    dc = k_ec*de like the plant; Newton with a central-difference Jacobian."""
+    dc = k_ec*de like the plant.
+
+    fahv.trim does not apply here: it trims a curve-fit vehicle file in the Rust core, and
+    fahv.physics is the first-principles model the file was fitted to. So this is its own
+    Newton iteration, with a central-difference Jacobian, on the same level-flight equations
+    (T cos(alpha) = D, L + T sin(alpha) = m g, M = 0)."""
     P = load_physics()
     model = P.TruthModel()
     m = model.v.mass
@@ -509,6 +442,15 @@ def real_zeros(lin, inp=1, out=1, limit=1e3):
     return np.sort(z.real)
 
 
+def short_period(lin):
+    """The stable and the unstable real short-period pole (smallest and largest real eigenvalue)."""
+    ev = lin.eigenvalues
+    real = np.sort(ev[np.abs(ev.imag) < 1e-9].real)
+    return real[0], real[-1]
+
+
+# ----------------------------------------------------------------------------- doc tables
+
 def _g(x, d=3):
     return f"{x:.{d}g}"
 
@@ -522,29 +464,29 @@ def _zeros_text(z):
 
 def trim_rows():
     """(label, fahv.Vehicle or name, V, h) of the trim/linearization tables."""
-    der = tomllib.loads(OUT.read_text())
     V8 = v_mach8()
-    return der, [
+    return [
         ("parker2007 (rigid)", "parker2007", V8, H8),
         ("**fahv-derived** (canard ganged, flexible: the plant)", "fahv-derived", V8, H8),
         ("fahv-derived at the Case 1 start", "fahv-derived", 7710.0, 85000.0),
         ("fahv-derived at the Case 1 end", "fahv-derived", 7810.0, 87000.0),
-        ("fahv-derived, elastic couplings removed (design model)", variant(RIGID_OVERRIDES, "fahv-derived-rigid"), V8, H8),
-        ("fahv-derived, canard locked (k_ec = 0)", variant({"k_ec": 0.0}, "fahv-derived-kec0"), V8, H8),
+        ("fahv-derived, elastic couplings removed (design model)", variant(RIGID_OVERRIDES, "fahv-derived-rigid"),
+         V8, H8),
+        ("fahv-derived, canard locked (k_ec = 0)", variant(CANARD_LOCKED, "fahv-derived-kec0"), V8, H8),
     ]
 
 
 def trim_table():
+    """The trim table (fahv.trim of each row, and the truth model's own trim) and the trims."""
     import fahv
-    der, rows = trim_rows()
-    k_ec = der["canard"]["k_ec"]["value"]
+
     out = ["| model | V (ft/s), h (ft) | α (deg) | Φ | δe (deg) | δc (deg) | η (ft·slug^½) | L/D |",
            "|---|---|---|---|---|---|---|---|"]
     lins = []
-    for label, veh, V, h in rows:
+    for label, veh, V, h in trim_rows():
         t = fahv.trim(veh, V, h)
-        vv = fahv.vehicle(veh) if isinstance(veh, str) else veh
-        kk = float(tomllib.loads(vv.text)["canard"]["k_ec"]["value"])
+        vv = fahv.vehicle(veh)
+        kk = vv.parameters()["k_ec"]
         f = fahv.Plant(vv).forces(t.state, t.inputs)
         eta = t.eta
         etas = "–" if not np.any(eta) else "(" + ", ".join(f"{e:.3f}" for e in eta) + ")"
@@ -552,7 +494,8 @@ def trim_table():
                    f"{math.degrees(t.delta_e):.2f} | {math.degrees(kk * t.delta_e):.2f} | {etas} | "
                    f"{f['L'] / f['D']:.2f} |")
         lins.append((label, veh, t))
-    x, e, r = truth_trim(v_mach8(), H8, k_ec)
+    k_ec = fahv.vehicle(OUT).parameters()["k_ec"]
+    x, e, _ = truth_trim(v_mach8(), H8, k_ec)
     out.append(f"| fahv.physics truth model itself, rigid, δc = k_ec δe (numpy Newton) | {v_mach8():.1f}, {H8:.0f} | "
                f"{math.degrees(x[0]):.3f} | {x[2]:.3f} | {math.degrees(x[1]):.2f} | "
                f"{math.degrees(k_ec * x[1]):.2f} | – | {e.L / e.D:.2f} |")
@@ -560,7 +503,9 @@ def trim_table():
 
 
 def linear_table(lins):
+    """Short period, first elastic mode and zeros (fahv.linearize at each trim but Case 1's)."""
     import fahv
+
     out = ["| model (at the trim above) | short-period poles (1/s) | first elastic mode (1/s) | δe → h real zeros (1/s) |",
            "|---|---|---|---|"]
     for label, veh, t in lins:
@@ -568,8 +513,7 @@ def linear_table(lins):
             continue
         lin = fahv.linearize(veh, t.state, t.inputs)
         ev = lin.eigenvalues
-        real = np.sort(ev[np.abs(ev.imag) < 1e-9].real)
-        sp = [real[0], real[-1]]
+        sp = short_period(lin)
         el = ev[(np.abs(ev.imag) > 15) & (np.abs(ev.imag) < 40)]
         el = el[el.imag > 0]
         elt = f"{el[0].real:.3f} ± {el[0].imag:.2f}j" if el.size else "–"
@@ -661,9 +605,10 @@ def fit_table():
 
 
 def coeff_table():
-    der = _coeffs(tomllib.loads(OUT.read_text()))
-    par = _coeffs(tomllib.loads((VEH_DIR / "parker2007.toml").read_text()))
-    q = 0.5 * der["rho0"] * math.exp(-(H8 - der["h0"]) / der["hs"]) * v_mach8() ** 2
+    """Parker 2007's rigid coefficients next to the fitted ones; thrust at Mach 8, 85 kft."""
+    der = coefficients(OUT)
+    par = coefficients(VEH_DIR / "parker2007.toml")
+    q = curve_fit_forces(OUT, v_mach8(), H8, 0.0, 0.0, 0.0)["qbar"]   # the file's exponential atmosphere
     out = ["| coefficient | Parker 2007 | fahv-derived | difference |", "|---|---|---|---|"]
 
     def pct(a, b):
@@ -672,13 +617,14 @@ def coeff_table():
               "CD_dc2", "CD_dc", "CD_0", "CM_alpha2", "CM_alpha", "CM_0", "CM_de", "CM_dc"):
         a, b = float(par[k]), float(der[k])
         out.append(f"| {k} | {_g(a, 5) if a else '0 (no canard)'} | {_g(b, 5)} | {pct(a, b)} |")
-    out.append(f"| k_ec | 0 (no canard) | {_g(float(tomllib.loads(OUT.read_text())['canard']['k_ec']['value']), 4)} | – |")
+    out.append(f"| k_ec | 0 (no canard) | {_g(float(der['k_ec']), 4)} | – |")
     out.append(f"| z_T (ft) | {_g(par['z_T'], 3)} | {_g(der['z_T'], 4)} | {pct(par['z_T'], der['z_T'])} |")
     names = ("a^3", "a^2", "a", "1")
     for j in range(4):
         for lab, key in (("phi*", "CT_phi"), ("", "CT")):
             a, b = float(par[key][j]), float(der[key][j]) * q
-            out.append(f"| thrust {lab}{names[j]} (lbf/ft at q̄ = {q:.0f} psf) | {_g(a, 5)} | {_g(b, 5)} | {pct(a, b)} |")
+            out.append(f"| thrust {lab}{names[j]} (lbf/ft at q̄ = {q:.0f} psf) | {_g(a, 5)} | {_g(b, 5)} | "
+                       f"{pct(a, b)} |")
     return "\n".join(out)
 
 
@@ -704,10 +650,10 @@ def doc_block(name, text=None):
 def write_doc(blocks):
     s = DOC.read_text()
     for name, body in blocks.items():
-        rx = _block_re(name)
-        if not rx.search(s):
+        m = _block_re(name).search(s)
+        if not m:
             raise KeyError(f"no generated block {name!r} in {DOC}")
-        s = rx.sub(lambda m: m.group(1) + body + m.group(3), s)
+        s = s[:m.start(2)] + body + s[m.end(2):]
     DOC.write_text(s)
 
 
@@ -726,10 +672,11 @@ def main(argv=None):
     ap.add_argument("--n", type=int, default=N_SAMPLES)
     ap.add_argument("--seed", type=int, default=SEED)
     ap.add_argument("--out", type=Path, default=OUT)
-    ap.add_argument("--validate", action="store_true", help="print trim/eigenvalue/zero checks")
-    ap.add_argument("--no-fit", action="store_true", help="only validate the existing file")
-    ap.add_argument("--tables", action="store_true",
-                    help="print the generated tables of docs/physics-model.md (needs the compiled fahv)")
+    ap.add_argument("--validate", action="store_true",
+                    help="print the trim and linearization tables (fahv.trim, fahv.linearize; the vehicle "
+                         "files in python/fahv/vehicles)")
+    ap.add_argument("--no-fit", action="store_true", help="do not refit: use the existing vehicle file")
+    ap.add_argument("--tables", action="store_true", help="print every generated table of docs/physics-model.md")
     ap.add_argument("--write-doc", action="store_true",
                     help="write the generated tables into docs/physics-model.md and the docs/figures/derived-*.png")
     args = ap.parse_args(argv)
@@ -751,10 +698,9 @@ def main(argv=None):
             write_doc(blocks)
             figures(res)
             print("wrote", DOC)
-    if args.validate:
-        np.set_printoptions(precision=4, suppress=True)
-        for l in validate(args.out):
-            print(l)
+    if args.validate and not (args.tables or args.write_doc):
+        trims, lins = trim_table()
+        print(f"{trims}\n\n{linear_table(lins)}")
 
 
 if __name__ == "__main__":
