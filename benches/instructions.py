@@ -85,7 +85,8 @@ def main() -> None:
     # its instructions (3.19 stops at a register-form VMOVQ); then it is not counted.
     counted = "Counted with FAHV_CPU=baseline (the loop every x86-64 processor runs) but for the last row. "
     try:
-        v3 = (count(exe, "case1", 1, outdir / "case1.v3.out", cpu="auto") - count(exe, "case1", 0, outdir / "case1.v3.0.out", cpu="auto"))
+        v3 = (count(exe, "case1", 1, outdir / "case1.v3.out", cpu="auto")
+              - count(exe, "case1", 0, outdir / "case1.v3.0.out", cpu="auto"))
         per_op["Case 1, 300 s at 1 ms (whole run), x86-64-v3 loop if available"] = v3
         print(f"Case 1 with the loop fahv picks under valgrind: {v3:,.0f} instructions")
     except (subprocess.CalledProcessError, RuntimeError):

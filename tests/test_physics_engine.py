@@ -95,7 +95,8 @@ def test_piston_theory_gives_pitch_damping_and_modal_damping():
     eq = _eval(Q=0.05)
     assert eq.M < e0.M                 # nose-up pitch rate -> nose-down (damping) moment
     for i in range(3):
-        ed = np.zeros(3); ed[i] = 1.0
+        ed = np.zeros(3)
+        ed[i] = 1.0
         assert _eval(eta_dot=ed).N[i] < e0.N[i]   # generalized force opposes modal velocity
 
 

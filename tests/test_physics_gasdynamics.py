@@ -121,10 +121,10 @@ def test_us1976_atmosphere():
     assert a.rho == pytest.approx(6.7434e-5, rel=2e-4)
     assert a.a == pytest.approx(980.95, abs=0.05)
     # sea level and the 11 km tropopause (US-76 table values)
-    T, p, rho, c = gd.atmosphere_si(0.0)
+    T, p, rho, _a = gd.atmosphere_si(0.0)
     assert (T, p, rho) == pytest.approx((288.15, 101325.0, 1.2250), rel=1e-4)
-    T, p, rho, c = gd.atmosphere_si(11019.1)   # geopotential 11 km
+    T, p, _rho, _a = gd.atmosphere_si(11019.1)   # geopotential 11 km
     assert pytest.approx(216.65, abs=0.01) == T and p == pytest.approx(22632.0, rel=2e-4)
     # 150 kft = 45.72 km: US-76 table T = 266.3 K, p ~ 140 Pa (interpolated: 45 km 149.1 Pa)
-    T, p, rho, c = gd.atmosphere_si(45000.0)
+    T, p, _rho, _a = gd.atmosphere_si(45000.0)
     assert pytest.approx(264.16, abs=0.1) == T and p == pytest.approx(149.1, rel=5e-3)

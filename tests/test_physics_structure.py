@@ -36,7 +36,8 @@ def test_mass_normalization_and_orthogonality_to_rigid_motion():
     b = _uniform(n=100)
     x = np.linspace(0, L, 4001)
     phi = b.phi(x)
-    w = np.full(x.size, x[1] - x[0]); w[0] = w[-1] = 0.5 * w[0]
+    w = np.full(x.size, x[1] - x[0])
+    w[0] = w[-1] = 0.5 * w[0]
     gram = (phi * M_LEN * w) @ phi.T
     assert gram == pytest.approx(np.eye(3), abs=1e-6)
     # free-free modes carry no net momentum or angular momentum (mean axes)

@@ -69,7 +69,7 @@ def lie_derivatives(p: dict):
     fh = lf(h3)
     Q, phid = x[3], x[6]
     b = (sp.diff(V2, phid) * g_phi, sp.diff(V2, Q) * g_q, sp.diff(h3, phid) * g_phi, sp.diff(h3, Q) * g_q)
-    return x, de_f, (V1, V2, fV, h1, h2, h3, fh) + b
+    return x, de_f, (V1, V2, fV, h1, h2, h3, fh, *b)
 
 
 def source(vehicle: str = "parker2007") -> str:

@@ -24,7 +24,8 @@ def build(s: Setup):
     rho0, h0, hs = p["rho0"], p["h0"], p["hs"]
     m, g, iyy, S, cbar, zt = p["m"], p["g"], p["Iyy"], p["S"], p["cbar"], p["z_T"]
     cla, cl0, clde, cldc = p["CL_alpha"], p["CL_0"], p["CL_de"], p["CL_dc"]
-    cda2, cda, cd0, cdde2, cdde, cddc2, cddc = (p[k] for k in ("CD_alpha2", "CD_alpha", "CD_0", "CD_de2", "CD_de", "CD_dc2", "CD_dc"))
+    cda2, cda, cd0, cdde2, cdde, cddc2, cddc = (
+        p[k] for k in ("CD_alpha2", "CD_alpha", "CD_0", "CD_de2", "CD_de", "CD_dc2", "CD_dc"))
     cma2, cma, cm0, cmde, cmdc = (p[k] for k in ("CM_alpha2", "CM_alpha", "CM_0", "CM_de", "CM_dc"))
     cl_eta, cd_eta, cm_eta, ct_eta = (np.array(p[k], dtype=np.float64) for k in ("CL_eta", "CD_eta", "CM_eta", "CT_eta"))
     ctp, ct = np.array(p["CT_phi"], dtype=np.float64), np.array(p["CT"], dtype=np.float64)
@@ -119,8 +120,10 @@ def build(s: Setup):
             if k == 0:
                 obs_v[0], obs_h[0] = zv[2], zh[3]
             else:
-                obs_v[0], obs_v[1], obs_v[2] = smdo_implicit(obs_v[0], obs_v[1], obs_v[2], zv[2], held[0], held[1], dt, c0, c1, c2)
-                obs_h[0], obs_h[1], obs_h[2] = smdo_implicit(obs_h[0], obs_h[1], obs_h[2], zh[3], held[2], held[3], dt, c0, c1, c2)
+                obs_v[0], obs_v[1], obs_v[2] = smdo_implicit(obs_v[0], obs_v[1], obs_v[2], zv[2], held[0], held[1],
+                                                             dt, c0, c1, c2)
+                obs_h[0], obs_h[1], obs_h[2] = smdo_implicit(obs_h[0], obs_h[1], obs_h[2], zh[3], held[2], held[3],
+                                                             dt, c0, c1, c2)
             nu0 = hong_implicit(zv, gains_v, beta_v, outer_v, dt, roots_v) - obs_v[1] - ar_v
             nu1 = hong_implicit(zh, gains_h, beta_h, outer_h, dt, roots_h) - obs_h[1] - ar_h
             det = b11 * b22 - b12 * b21

@@ -58,7 +58,7 @@ class Setup:
 
     @property
     def steps(self) -> int:
-        return int(round(self.duration / self.dt))
+        return round(self.duration / self.dt)
 
 
 def case1_setup(duration: float | None = None, dt: float | None = None):

@@ -370,6 +370,13 @@ class AtmosphereState:
     a: float    # ft/s
 
 
+def _pressure_ratio(dH: float, Tb: float, T: float, L: float) -> float:
+    """p / p_base at dH above the base of a layer with base temperature Tb and lapse rate L."""
+    if L == 0.0:  # isothermal layer
+        return math.exp(-_G0 * dH / (_R_SI * Tb))
+    return (Tb / T) ** (_G0 / (_R_SI * L))
+
+
 def atmosphere_si(h_m: float):
     """US-1976 (T [K], p [Pa], rho [kg/m^3], a [m/s]) at geometric altitude h_m (0-86 km)."""
     if not (-500.0 <= h_m <= 86000.0):
@@ -380,10 +387,7 @@ def atmosphere_si(h_m: float):
         i -= 1
     hb, Tb, L = _LAYERS[i]
     T = Tb + L * (H - hb)
-    if L == 0.0:
-        p = _PB[i] * math.exp(-_G0 * (H - hb) / (_R_SI * Tb))
-    else:
-        p = _PB[i] * (Tb / T) ** (_G0 / (_R_SI * L))
+    p = _PB[i] * _pressure_ratio(H - hb, Tb, T, L)
     rho = p / (_R_SI * T)
     a = math.sqrt(GAMMA * _R_SI * T)
     return T, p, rho, a
