@@ -17,7 +17,7 @@ def _eval(alpha_deg=1.5, phi=0.3, de_deg=10.0, **kw):
 
 
 def test_vehicle_file_geometry_closes_and_cowl_lip_on_design_shock():
-    # tau2 + tau1u equals the aftbody closure angle (physics-model.md §4.2)
+    # tau2 + tau1u equals the aftbody closure angle (docs/physics-model.md §1, Geometry)
     assert abs(math.degrees(VEH.closure_error)) < 0.01
     assert pytest.approx(100.0) == VEH.L
     # thrust line 8.36 ft below the c.g. (read z_T of the rigid fit)

@@ -8,8 +8,9 @@ from fahv.physics import gasdynamics as gd
 rad = math.radians
 
 
-def test_oblique_shock_check_values_physics_model_7_2():
-    # physics-model.md §7.2: M = 8, turn 7.715 deg (tau1l + alpha at alpha = 1.5153 deg)
+def test_oblique_shock_check_values_at_mach_8():
+    # theta-beta-M relation (NACA Report 1135) at M = 8, turn 7.715 deg
+    # (tau1l + alpha at alpha = 1.5153 deg), weak branch, gamma = 1.4
     s = gd.oblique_shock(8.0, rad(7.715))
     assert math.degrees(s.beta) == pytest.approx(13.288, abs=2e-3)
     assert s.p_ratio == pytest.approx(3.778, abs=2e-3)
@@ -114,7 +115,7 @@ def test_rayleigh_heat_addition_and_choking():
 
 
 def test_us1976_atmosphere():
-    # physics-model.md §3 (US-76 at 85 000 ft): T = 222.45 K, p = 2219 Pa, rho = 6.7434e-5 slug/ft3
+    # U.S. Standard Atmosphere, 1976, at 85 000 ft: T = 222.45 K, p = 2219 Pa, rho = 6.7434e-5 slug/ft3
     a = gd.atmosphere(85000.0)
     assert pytest.approx(222.45, abs=0.02) == a.T / 1.8
     assert a.p * 47.880259 == pytest.approx(2219.0, abs=1.0)

@@ -18,7 +18,8 @@ def test_free_free_uniform_frequencies_match_analytic_betaL():
     scale = math.sqrt(EI / (M_LEN * L ** 4))
     betaL = np.sqrt(b.omega / scale)
     assert betaL == pytest.approx([4.7300, 7.8532, 10.9956], abs=2e-4)
-    # physics-model.md §6.4: EI = 2.40e8 at m = 300 slug/ft gives omega_1 ~ 20 rad/s
+    # uniform free-free beam, omega_1 = 4.730^2 sqrt(EI / (m/L L^4)): EI = 2.40e8 at
+    # m = 300 slug/ft, L = 100 ft gives omega_1 ~ 20 rad/s
     assert b.omega[0] == pytest.approx(20.0, abs=0.05)
     assert b.omega[1] / b.omega[0] == pytest.approx(2.757, abs=2e-3)
     # the two rigid-body modes have (numerically) zero frequency

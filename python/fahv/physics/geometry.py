@@ -1,7 +1,7 @@
 """2-D geometry, mass and structural data of the vehicle, read from a TOML vehicle file.
 
 Nose at the origin, x aft along the body axis, z up, per foot of span.  The outline is
-the one of physics-model.md §4.2:
+the one of Wang et al. (2014) Fig. 1 (docs/physics-model.md §1, Geometry):
 
 * upper surface: straight, z = x tan(tau1u), 0 <= x <= L;
 * lower forebody (compression ramp): z = -x tan(tau1l), 0 <= x <= L_f;
