@@ -204,9 +204,8 @@ def _entry(value, units, tag, source):
     return f"{{ value = {_fmt(value)}, units = {_fmt(units)}, tag = {_fmt(tag)}, source = {_fmt(source)} }}"
 
 
-def to_toml(r) -> str:
-    src = f"fitted by tools/fit_derived.py to fahv.physics (seed {r['seed']}, {r['n']} samples)"
-    parker = tomllib.loads((VEH_DIR / "parker2007.toml").read_text())
+def _toml_head(r) -> list[str]:
+    """Header comments, name, description and thrust law."""
     L = []
     w = L.append
     w("# Curve-fit model DERIVED by fahv from its own first-principles model (fahv.physics):")
@@ -225,6 +224,13 @@ def to_toml(r) -> str:
                   f"{alt['parker_rms_lbf']:.1f} for the unscaled Parker law")
     w(f'thrust_law = "{r["thrust_law"]}"   # {law_reason}')
     w("")
+    return L
+
+
+def _toml_mass_to_moment(r, src, parker) -> list[str]:
+    """[mass], [geometry], [atmosphere], [lift], [drag], [moment]."""
+    L = []
+    w = L.append
     m = r["mass"]
     w("[mass]")
     w("m   = " + _entry(m["m"], "slug/ft", "V3",
@@ -265,6 +271,13 @@ def to_toml(r) -> str:
         for k in parker[sec]:
             w(f"{k} = " + _entry(r[sec][k], units[k], "C", src))
     w("")
+    return L
+
+
+def _toml_thrust_to_envelope(r, src, parker) -> list[str]:
+    """[thrust], [canard], [actuator], [modes], [envelope]."""
+    L = []
+    w = L.append
     w("[thrust]")
     qbar_law = " Thrust law qbar: T = qbar*(...), so units are ft^2/rad^k."
     w("# Coefficients of alpha^3, alpha^2, alpha^1, alpha^0." + (qbar_law if r["thrust_law"] == "qbar" else ""))
@@ -305,6 +318,14 @@ def to_toml(r) -> str:
         w(f"{k} = " + _entry(r["envelope"][k], envu[k], "C",
                              f"range sampled by tools/fit_derived.py ({r['n']} samples)"))
     w("")
+    return L
+
+
+def _toml_fit(r) -> list[str]:
+    """[fit]: residuals per coefficient group, the alternatives, the sampled envelope."""
+    alt = r["fit_thrust_alt"]
+    L = []
+    w = L.append
     w("[fit]")
     w("# Least-squares quality per coefficient group (on the fitted quantity named in `of`),")
     w("# and the sampled envelope (angles in deg, eta in ft slug^0.5; Q = 0, eta_dot = 0).")
@@ -320,6 +341,15 @@ def to_toml(r) -> str:
     w(f"moment_alternatives = {{ geometric_zT = {_fmt(r['z_T_geometric'])}, "
       f"geometric_zT_rms = {_fmt(ma['geometric_zT_rms'])}, joint_zT_rms = {_fmt(ma['joint_rms'])} }}")
     w("envelope = { " + ", ".join(f"{k} = {_fmt(list(vv))}" for k, vv in ENVELOPE.items()) + " }")
+    return L
+
+
+def to_toml(r) -> str:
+    """The vehicle file (parker2007.toml's schema plus a [fit] table) of a fit result."""
+    src = f"fitted by tools/fit_derived.py to fahv.physics (seed {r['seed']}, {r['n']} samples)"
+    parker = tomllib.loads((VEH_DIR / "parker2007.toml").read_text())
+    L = [*_toml_head(r), *_toml_mass_to_moment(r, src, parker), *_toml_thrust_to_envelope(r, src, parker),
+         *_toml_fit(r)]
     return "\n".join(L) + "\n"
 
 
