@@ -162,32 +162,11 @@ def campaign_memory(n_runs: int) -> dict:
     return d
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="fewer repeats and shorter horizons (smoke test)")
-    ap.add_argument("--out", default=str(ROOT / "benches" / "results" / "compare.json"))
-    ap.add_argument("--doc", default=str(ROOT / "docs" / "performance.md"))
-    ap.add_argument("--render-only", action="store_true", help="rewrite the document from the existing JSON")
-    args = ap.parse_args()
-    if args.render_only:
-        r = json.loads(Path(args.out).read_text())
-        instr = ROOT / "benches" / "results" / "instructions.json"
-        if instr.exists():
-            r["instructions"] = json.loads(instr.read_text())
-        write_doc(Path(args.doc), render(r))
-        return
-    quick = args.quick
-    reps = 2 if quick else 7
-    T = 300.0
-    result = {"machine": machine(), "versions": versions(),
-              "case": "Case 1 (fahv.scenarios.case1()), parker2007, 300 s at dt = 1 ms",
-              "timing": "process CPU time, min over repeats", "quick": quick, "peers": {}}
-    print("machine:", result["machine"]["cpu"], "| load", result["machine"]["load_average_at_start"])
-
-    # --- correctness checks -------------------------------------------------------------
+def check_peers(peers: dict):
+    """Check every available peer against fahv's trajectory (fills `peers`); returns the
+    compiled Numba loop, or None without Numba."""
     import numpy_rk4
 
-    peers = result["peers"]
     peers["numpy_rk4"] = {"what": "pure Python/NumPy loop, fixed-step RK4, SymPy-generated Lie derivatives",
                           "check": check("numpy_rk4", lambda s: numpy_rk4.simulate(s))}
     try:
@@ -212,6 +191,34 @@ def main() -> None:
                               "check": check("numba_rk4", lambda s: numba_rk4.simulate(s, 1, run=numba_run))}
     except ImportError as e:
         peers["numba_rk4"] = {"skipped": str(e)}
+    return numba_run
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="fewer repeats and shorter horizons (smoke test)")
+    ap.add_argument("--out", default=str(ROOT / "benches" / "results" / "compare.json"))
+    ap.add_argument("--doc", default=str(ROOT / "docs" / "performance.md"))
+    ap.add_argument("--render-only", action="store_true", help="rewrite the document from the existing JSON")
+    args = ap.parse_args()
+    if args.render_only:
+        r = json.loads(Path(args.out).read_text())
+        instr = ROOT / "benches" / "results" / "instructions.json"
+        if instr.exists():
+            r["instructions"] = json.loads(instr.read_text())
+        write_doc(Path(args.doc), render(r))
+        return
+    quick = args.quick
+    reps = 2 if quick else 7
+    T = 300.0
+    result = {"machine": machine(), "versions": versions(),
+              "case": "Case 1 (fahv.scenarios.case1()), parker2007, 300 s at dt = 1 ms",
+              "timing": "process CPU time, min over repeats", "quick": quick, "peers": {}}
+    print("machine:", result["machine"]["cpu"], "| load", result["machine"]["load_average_at_start"])
+
+    # --- correctness checks -------------------------------------------------------------
+    peers = result["peers"]
+    numba_run = check_peers(peers)
 
     # --- timing: fahv and Numba, whole Case 1, interleaved ------------------------------
     native = fahv.scenarios.case1().to_native()
