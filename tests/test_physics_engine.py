@@ -17,7 +17,7 @@ def _eval(alpha_deg=1.5, phi=0.3, de_deg=10.0, **kw):
 
 
 def test_vehicle_file_geometry_closes_and_cowl_lip_on_design_shock():
-    # tau2 + tau1u equals the aftbody closure angle (physics-model.md §4.2)
+    # tau2 + tau1u equals the aftbody closure angle (docs/physics-model.md §1, Geometry)
     assert abs(math.degrees(VEH.closure_error)) < 0.01
     assert pytest.approx(100.0) == VEH.L
     # thrust line 8.36 ft below the c.g. (read z_T of the rigid fit)
@@ -95,7 +95,8 @@ def test_piston_theory_gives_pitch_damping_and_modal_damping():
     eq = _eval(Q=0.05)
     assert eq.M < e0.M                 # nose-up pitch rate -> nose-down (damping) moment
     for i in range(3):
-        ed = np.zeros(3); ed[i] = 1.0
+        ed = np.zeros(3)
+        ed[i] = 1.0
         assert _eval(eta_dot=ed).N[i] < e0.N[i]   # generalized force opposes modal velocity
 
 

@@ -8,8 +8,9 @@ from fahv.physics import gasdynamics as gd
 rad = math.radians
 
 
-def test_oblique_shock_check_values_physics_model_7_2():
-    # physics-model.md §7.2: M = 8, turn 7.715 deg (tau1l + alpha at alpha = 1.5153 deg)
+def test_oblique_shock_check_values_at_mach_8():
+    # theta-beta-M relation (NACA Report 1135) at M = 8, turn 7.715 deg
+    # (tau1l + alpha at alpha = 1.5153 deg), weak branch, gamma = 1.4
     s = gd.oblique_shock(8.0, rad(7.715))
     assert math.degrees(s.beta) == pytest.approx(13.288, abs=2e-3)
     assert s.p_ratio == pytest.approx(3.778, abs=2e-3)
@@ -114,17 +115,17 @@ def test_rayleigh_heat_addition_and_choking():
 
 
 def test_us1976_atmosphere():
-    # physics-model.md §3 (US-76 at 85 000 ft): T = 222.45 K, p = 2219 Pa, rho = 6.7434e-5 slug/ft3
+    # U.S. Standard Atmosphere, 1976, at 85 000 ft: T = 222.45 K, p = 2219 Pa, rho = 6.7434e-5 slug/ft3
     a = gd.atmosphere(85000.0)
     assert pytest.approx(222.45, abs=0.02) == a.T / 1.8
     assert a.p * 47.880259 == pytest.approx(2219.0, abs=1.0)
     assert a.rho == pytest.approx(6.7434e-5, rel=2e-4)
     assert a.a == pytest.approx(980.95, abs=0.05)
     # sea level and the 11 km tropopause (US-76 table values)
-    T, p, rho, c = gd.atmosphere_si(0.0)
+    T, p, rho, _a = gd.atmosphere_si(0.0)
     assert (T, p, rho) == pytest.approx((288.15, 101325.0, 1.2250), rel=1e-4)
-    T, p, rho, c = gd.atmosphere_si(11019.1)   # geopotential 11 km
+    T, p, _rho, _a = gd.atmosphere_si(11019.1)   # geopotential 11 km
     assert pytest.approx(216.65, abs=0.01) == T and p == pytest.approx(22632.0, rel=2e-4)
     # 150 kft = 45.72 km: US-76 table T = 266.3 K, p ~ 140 Pa (interpolated: 45 km 149.1 Pa)
-    T, p, rho, c = gd.atmosphere_si(45000.0)
+    T, p, _rho, _a = gd.atmosphere_si(45000.0)
     assert pytest.approx(264.16, abs=0.1) == T and p == pytest.approx(149.1, rel=5e-3)

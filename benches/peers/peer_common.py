@@ -58,7 +58,7 @@ class Setup:
 
     @property
     def steps(self) -> int:
-        return int(round(self.duration / self.dt))
+        return round(self.duration / self.dt)
 
 
 def case1_setup(duration: float | None = None, dt: float | None = None):
@@ -70,30 +70,31 @@ def case1_setup(duration: float | None = None, dt: float | None = None):
         sc.duration = duration
     if dt is not None:
         sc.dt = dt
-    n = sc.to_native()
-    c = n["controller"]
-    if (c["kind"] != "hosm_smdo" or c["lift"] != "filtered" or c["limits"] is not None or n["prefilter"]["order"] != 2
-            or c["observer_step"] != "implicit" or c["law_step"] != "implicit"):
+    n = sc.to_spec()
+    c = n["controller_options"]
+    if (n["controller"] != "hosm_smdo" or c["elevator_lift"] != "filtered" or c["limits"] is not None
+            or n["prefilter"]["order"] != 2 or c["observer_step"] != "implicit" or c["law_step"] != "implicit"):
         raise ValueError("the peers implement hosm_smdo with the filtered elevator lift, no limits, 2nd-order prefilter, "
                          "implicit observer and top level of Hong's law")
-    if any(m != 1.0 for m in n["uncertainty"]):
+    if any(m != 1.0 for m in n["uncertainty"].values()) or n["mass_scale"] != 1.0 or n["inertia_scale"] != 1.0:
         raise ValueError("the peers implement the nominal plant")
+    x0, u0 = sc.initial_condition()
     setup = Setup(
         p=vehicle_params.load(sc.vehicle if isinstance(sc.vehicle, str) else sc.vehicle.name),
-        x0=np.array(n["initial_state"], dtype=float),
-        u0=np.array(n["initial_inputs"], dtype=float),
-        command=tuple(n["command"]),
+        x0=np.array(x0, dtype=float),
+        u0=np.array(u0, dtype=float),
+        command=(float(x0[0]) + n["dV"], float(x0[4]) + n["dh"]),
         pf_omega=n["prefilter"]["omega"],
         pf_zeta=n["prefilter"]["zeta"],
-        lam=tuple(c["lambda"]),
+        lam=(c["lambda_V"], c["lambda_h"]),
         gains_v=tuple(c["gains_V"]),
         gains_h=tuple(c["gains_h"]),
         p_hom=c["p"],
         smdo_L=c["smdo_L"],
         smdo_lambda=tuple(c["smdo_lambda"]),
         lift_tau=c["lift_tau"],
-        dt=n["sim"]["dt"],
-        duration=n["sim"]["duration"],
+        dt=n["dt"],
+        duration=n["duration"],
     )
     return setup, sc
 
