@@ -74,7 +74,9 @@ PUBLIC_CASES = [
 
 
 def sim(**changes):
-    return lambda: fahv.simulate(SHORT.copy(**changes))
+    run = lambda: fahv.simulate(SHORT.copy(**changes))  # noqa: E731
+    run.validate = lambda: SHORT.copy(**changes).validate()
+    return run
 
 
 def opts(**changes):
@@ -103,7 +105,7 @@ SCENARIO_CASES = [
     ("controller None", sim(controller=None), "controller: wrong type"),
     ("vehicle unknown", sim(vehicle="x43"), "vehicle: unknown vehicle"),
     ("vehicle int", sim(vehicle=43), "vehicle"),
-    ("design vehicle unknown", sim(design_vehicle="x43"), "vehicle: unknown vehicle"),
+    ("design vehicle unknown", sim(design_vehicle="x43"), "design_vehicle: unknown vehicle"),
     ("prefilter order 3", sim(prefilter={"order": 3}), "prefilter.order"),
     ("prefilter omega < 0", sim(prefilter={"omega": -0.06}), "prefilter.omega"),
     ("prefilter zeta NaN", sim(prefilter={"zeta": NAN}), "prefilter.zeta"),
@@ -271,6 +273,17 @@ def test_every_scenario_error_names_its_field(label, call, text):
         call()
     e = info.value
     assert e.field is not None and str(e).startswith(e.field.split(".")[0]), (e.field, str(e))
+
+
+@pytest.mark.parametrize("label,call,text", SCENARIO_CASES + SCENARIO_GAPS,
+                         ids=[c[0] for c in SCENARIO_CASES + SCENARIO_GAPS])
+def test_validate_raises_what_simulate_raises(label, call, text):
+    with pytest.raises(fahv.FahvError) as ran:
+        call()
+    with pytest.raises(fahv.FahvError) as checked:
+        call.validate()
+    a, b = ran.value, checked.value
+    assert (type(a), str(a), a.field) == (type(b), str(b), b.field)
 
 
 def test_a_bad_dt_names_the_field():

@@ -10,6 +10,7 @@ from typing import Any, Optional, Union
 import numpy as np
 
 from . import _core
+from .errors import FahvError
 from .vehicle import Vehicle
 from .vehicle import vehicle as load_vehicle
 
@@ -113,8 +114,8 @@ class Scenario:
 
     def vehicles(self) -> tuple[Vehicle, Optional[Vehicle]]:
         """The truth vehicle and the design model (None: the nominal truth), loaded."""
-        truth = load_vehicle(self.vehicle)
-        return truth, (load_vehicle(self.design_vehicle) if self.design_vehicle is not None else None)
+        truth = _load(self.vehicle, "vehicle")
+        return truth, (_load(self.design_vehicle, "design_vehicle") if self.design_vehicle is not None else None)
 
     def to_spec(self) -> dict:
         """The scenario as the plain data of the core's schema, every field filled in
@@ -141,6 +142,17 @@ class Scenario:
     def initial_condition(self) -> tuple[np.ndarray, np.ndarray]:
         """Initial state and inputs: the nominal trim at (V0, h0) unless overridden."""
         return _core.resolve_scenario(*self.native_args())
+
+
+def _load(value: Any, field: str) -> Vehicle:
+    """A vehicle of the scenario; its errors name the scenario field that gave it."""
+    try:
+        return load_vehicle(value)
+    except FahvError as e:
+        if e.field != "vehicle" or field == "vehicle":
+            raise
+        msg = str(e).replace("vehicle:", f"{field}:", 1)
+        raise type(e)(msg, field=field, file=e.file, line=e.line, column=e.column) from None
 
 
 def _plain(v: Any) -> Any:
