@@ -51,21 +51,34 @@ class Comparison:
         return pd.DataFrame(self.table)
 
     def markdown_table(self) -> str:
-        head = ["controller", "dt [s]", *TABLE_METRICS]
+        """The metrics table, each column with its unit (angles in degrees)."""
+        from .report._text import metric_unit, metric_value
+
+        head = ["controller", "dt [s]", *(f"{k} [{metric_unit(k)}]" for k in TABLE_METRICS)]
         lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
         for row in self.table:
-            cells = [row["controller"], f"{row['dt']:g}"] + [f"{row[k]:.3g}" for k in TABLE_METRICS]
+            cells = [row["controller"], f"{row['dt']:g}"] + [metric_value(k, row[k]) for k in TABLE_METRICS]
             lines.append("| " + " | ".join(cells) + " |")
         return "\n".join(lines)
 
-    def plot(self, controllers: Sequence[str] = ("smc_sign", "hosm_smdo"), dt: Optional[float] = None):
-        """Fig 6: controls and tracking of the traditional SMC next to the HOSM."""
+    def plot(self, controllers: Sequence[str] = ("smc_sign", "hosm_smdo"), dt: Optional[float] = None,
+             zoom_at: Optional[float] = None):
+        """Fig 6: controls and tracking of the traditional SMC next to the HOSM. A third row
+        shows the inputs at every step over the 0.5 s before `zoom_at` (default: a third of
+        the run; reruns of the same scenarios up to that time, so the window is exact); pass
+        ``zoom_at=0`` to leave it out."""
         from .plotting import plot_comparison
+        from .simulate import simulate
 
         dt = self.dts[0] if dt is None else dt
         chosen = [c for c in controllers if (c, dt) in self.results]
-        return plot_comparison([self.results[(c, dt)] for c in chosen], chosen,
-                               title=f"Traditional SMC vs continuous HOSM + SMDO (dt = {dt:g} s)")
+        runs = [self.results[(c, dt)] for c in chosen]
+        end = self.scenario.duration / 3 if zoom_at is None else zoom_at
+        zoom = None
+        if end > 0.5 and all(r.scenario is not None for r in runs):
+            zoom = [simulate(r.scenario.copy(record_every=1, duration=end)) for r in runs]
+        return plot_comparison(runs, chosen, title=f"Traditional SMC vs continuous HOSM + SMDO (dt = {dt:g} s)",
+                               zoom=zoom)
 
 
 def compare(scenario: Scenario, controllers: Sequence[str] = ("hosm_smdo", "hosm", "smc_sign", "smc_sat"),

@@ -188,20 +188,43 @@ class Campaign:
 
     def plot_histograms(self, metrics: Sequence[str] = ("max_abs_err_V_after", "max_abs_err_h_after",
                                                           "final_abs_err_V", "final_abs_err_h")):
+        """Histograms of tracking metrics over the successful runs, titled in words."""
         import matplotlib.pyplot as plt
+        from matplotlib.ticker import MaxNLocator
 
-        fig, axes = plt.subplots(1, len(metrics), figsize=(3.2 * len(metrics), 3.2), constrained_layout=True)
+        fig, axes = plt.subplots(1, len(metrics), figsize=(3.4 * len(metrics), 3.4), constrained_layout=True)
         ok = [r for r in self.records if r["success"]]
         for ax, k in zip(np.atleast_1d(axes), metrics):
-            vals = np.array([r["metrics"][k] for r in ok])
-            ax.hist(vals[np.isfinite(vals)], bins=20)
-            ax.set_title(k, fontsize=9)
-            unit = " [ft/s]" if k.endswith("_V") or "_V_" in k else " [ft]" if k.endswith("_h") or "_h_" in k else ""
-            ax.set_xlabel(k + unit)
+            vals = np.array([r["metrics"][k] for r in ok], dtype=float)
+            vals = vals[np.isfinite(vals)]
+            title, unit = _histogram_words(k, self.scenario)
+            scale = 10.0 ** np.floor(np.log10(np.max(np.abs(vals)))) if vals.size and np.any(vals) else 1.0
+            if 1e-2 <= scale <= 1e3:
+                scale = 1.0
+            ax.hist(vals / scale, bins=20)
+            ax.set_title(title, fontsize=9)
+            ax.set_xlabel(f"[{unit}]" if scale == 1.0 else f"[{scale:.0e} {unit}]")
             ax.set_ylabel("runs")
+            ax.xaxis.set_major_locator(MaxNLocator(5))
+            ax.yaxis.set_major_locator(MaxNLocator(integer=True))
             ax.grid(True, alpha=0.3)
-        fig.suptitle("Tracking metrics over the campaign")
+        fig.suptitle(f"Tracking metrics over the campaign ({len(ok)} successful runs)")
         return fig
+
+
+def _histogram_words(metric: str, scenario: Any) -> tuple[str, str]:
+    """(title, unit) of a metric's histogram."""
+    start = getattr(scenario, "tracking_from", 30.0)
+    window = getattr(scenario, "final_window", 10.0)
+    words = {
+        "max_abs_err_V_after": (f"max |V - V_d| after {start:g} s", "ft/s"),
+        "max_abs_err_h_after": (f"max |h - h_d| after {start:g} s", "ft"),
+        "final_abs_err_V": (f"max |V - V_d| over the last {window:g} s", "ft/s"),
+        "final_abs_err_h": (f"max |h - h_d| over the last {window:g} s", "ft"),
+        "max_abs_err_V": ("max |V - V_d| over the run", "ft/s"),
+        "max_abs_err_h": ("max |h - h_d| over the run", "ft"),
+    }
+    return words.get(metric, (metric.replace("_", " "), "-"))
 
 
 # ---- persistence ------------------------------------------------------------------------

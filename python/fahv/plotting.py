@@ -38,6 +38,12 @@ def plot_tracking(res, title: str | None = None):
     return fig
 
 
+def _note(ax, text: str) -> None:
+    """A remark inside the axes' top-left corner, clear of titles and axis labels."""
+    ax.text(0.02, 0.96, text, transform=ax.transAxes, ha="left", va="top", fontsize=8.5, color="tab:red",
+            bbox={"facecolor": "white", "alpha": 0.8, "edgecolor": "none"})
+
+
 def plot_flight_states(res, title: str | None = None):
     """Fig 2(b): alpha, Q, canard deflection delta_c, flight-path angle gamma."""
     fig, ax = _fig(2, 2)
@@ -47,7 +53,7 @@ def plot_flight_states(res, title: str | None = None):
         a.plot(t, np.degrees(res.signal(name)))
         a.set_ylabel(label)
     if res.k_ec == 0:
-        ax[1, 0].set_title("no canard on this vehicle (k_ec = 0)", fontsize=9)
+        _note(ax[1, 0], "no canard on this vehicle (k_ec = 0)")
     fig.suptitle(title or f"Other flight states ({_label(res)})")
     return fig
 
@@ -60,45 +66,81 @@ def plot_elastic(res, title: str | None = None):
             name = f"eta{i + 1}{suffix}"
             ax[i, j].plot(res.time, res.signal(name))
             unit = "ft slug$^{1/2}$" + ("/s" if suffix else "")
-            ax[i, j].set_ylabel(rf"$\eta_{i + 1}{chr(39) if suffix else ''}$ [{unit}]".replace("'", r"'"))
+            ax[i, j].set_ylabel(rf"$\eta_{i + 1}{chr(39) if suffix else ''}$ [{unit}]")
     if not np.any(res.states[7:]):
-        fig.text(0.5, 0.5, "all elastic states are zero: this vehicle has no aeroelastic coupling",
-                 ha="center", va="center", fontsize=12, color="tab:red", alpha=0.8)
+        _note(ax[0, 0], "all elastic states are zero: this vehicle has no aeroelastic coupling")
     fig.suptitle(title or f"Elastic states ({_label(res)})")
     return fig
 
 
+#: Units of the sliding variables: s1 = e_V + lambda int e_V is in ft/s, s2 in ft.
+_SLIDING_UNITS = {"s1": "ft/s", "s1_dot": "ft/s$^2$", "s1_ddot": "ft/s$^3$",
+                  "s2": "ft", "s2_dot": "ft/s", "s2_ddot": "ft/s$^2$", "s2_dddot": "ft/s$^3$"}
+
+
 def plot_sliding(res, title: str | None = None):
-    """Fig 4: s1, s2 and their derivatives; log scale shows the finite-time convergence."""
+    """Fig 4: s1, s2 and their derivatives; the log panels show the finite-time convergence
+    down to the floor that the sampling step sets (docs/results.md)."""
     fig, ax = _fig(2, 2)
     t = res.time
     groups = (("s1", "s1_dot", "s1_ddot"), ("s2", "s2_dot", "s2_ddot", "s2_dddot"))
     for row, names in enumerate(groups):
+        mags = []
         for n in names:
-            ax[row, 0].plot(t, res.sliding[n], label=n)
-            ax[row, 1].semilogy(t, np.maximum(np.abs(res.sliding[n]), 1e-300), label=f"|{n}|")
-        ax[row, 0].set_ylabel(f"channel {'V' if row == 0 else 'h'}")
-        ax[row, 1].set_ylim(1e-16, None)
+            label = f"{n} [{_SLIDING_UNITS[n]}]"
+            ax[row, 0].plot(t, res.sliding[n], label=label)
+            m = np.abs(res.sliding[n])
+            mags.append(m[m > 0])
+            ax[row, 1].semilogy(t, np.where(m > 0, m, np.nan), label=f"|{label}|")
+        chain = "velocity chain $s_1$" if row == 0 else "altitude chain $s_2$"
+        ax[row, 0].set_ylabel(f"{chain} (units in legend)")
+        ax[row, 1].set_ylabel(f"|{chain}| (log)")
+        allm = np.concatenate(mags) if mags else np.zeros(0)
+        if allm.size:
+            # Scaled to the data: the 0.1th percentile keeps isolated zero crossings from
+            # stretching the axis down to the rounding floor.
+            ax[row, 1].set_ylim(max(np.percentile(allm, 0.1) / 3, 1e-300), allm.max() * 3)
         for a in ax[row]:
             a.legend(fontsize=8)
     fig.suptitle(title or f"Sliding variables ({_label(res)})")
     return fig
 
 
-def plot_comparison(results: Sequence, labels: Sequence[str], title: str | None = None):
-    """Fig 6 style: tracking errors and controls of several controllers side by side."""
-    fig, ax = _fig(2, 2)
+def plot_comparison(results: Sequence, labels: Sequence[str], title: str | None = None,
+                    zoom: Sequence | None = None):
+    """Fig 6 style: tracking errors and controls of several controllers side by side. `zoom`,
+    runs of the same controllers recorded at every step, adds a row with a short window of
+    the inputs at full rate (the recorded traces are decimated, which would alias a sign
+    law's switching at every step)."""
+    fig, ax = _fig(3 if zoom else 2, 2, size=(11, 9.5 if zoom else 7))
     for res, lab in zip(results, labels):
         t = res.time
         ax[0, 0].plot(t, res.errors["e_V"], label=lab)
         ax[0, 1].plot(t, res.errors["e_h"], label=lab)
-        ax[1, 0].plot(t, res.inputs[0], label=lab)
-        ax[1, 1].plot(t, np.degrees(res.inputs[1]), label=lab)
-    for a, lab in zip(ax.flat, (r"$V - V_d$ [ft/s]", r"$h - h_d$ [ft]", r"$\phi_c$", r"$\delta_e$ [deg]")):
+        ax[1, 0].plot(t, res.inputs[0], label=lab, lw=0.8)
+        ax[1, 1].plot(t, np.degrees(res.inputs[1]), label=lab, lw=0.8)
+    names = (r"$V - V_d$ [ft/s]", r"$h - h_d$ [ft]", r"$\phi_c$ [-]", r"$\delta_e$ [deg]")
+    for a, lab in zip(ax.flat, names):
         a.set_ylabel(lab)
         a.legend(fontsize=8)
+    if zoom:
+        _zoom_row(ax[2], zoom, labels, names[2:])
     fig.suptitle(title or "Controller comparison (Fig 6)")
     return fig
+
+
+def _zoom_row(ax, runs: Sequence, labels: Sequence[str], names: Sequence[str]) -> None:
+    """The inputs of full-rate runs over their last 0.5 s (every step drawn)."""
+    t1 = runs[0].time[-1]
+    for res, lab in zip(runs, labels):
+        t = res.time
+        keep = t >= t[-1] - 0.5
+        ax[0].plot(t[keep], res.inputs[0][keep], label=lab, lw=0.8, drawstyle="steps-post")
+        ax[1].plot(t[keep], np.degrees(res.inputs[1][keep]), label=lab, lw=0.8, drawstyle="steps-post")
+    for a, lab in zip(ax, names):
+        a.set_ylabel(f"{lab}, every step")
+        a.set_title(f"zoom: t = {t1 - 0.5:g} to {t1:g} s, every step drawn", fontsize=9)
+        a.legend(fontsize=8)
 
 
 def _label(res) -> str:

@@ -24,8 +24,8 @@ METRIC_INFO = {
     "hp_rms_delta_e": ("rad", "RMS of the 1-Hz high-pass of delta_e after chatter_from"),
     "max_step_phi_c": ("-", "largest change of phi_c between two steps"),
     "max_step_delta_e": ("rad", "largest change of delta_e between two steps"),
-    "settle_time_s1": ("s", "last time |s1| or a derivative exceeded settle_eps"),
-    "settle_time_s2": ("s", "last time |s2| or a derivative exceeded settle_eps"),
+    "settle_time_s1": ("s", "last time |s1| or a derivative exceeded settle_eps (not reached: still above at the end)"),
+    "settle_time_s2": ("s", "last time |s2| or a derivative exceeded settle_eps (not reached: still above at the end)"),
     "max_abs_phi_c": ("-", "max |phi_c|"),
     "max_abs_delta_e": ("rad", "max |delta_e|"),
     "max_abs_alpha": ("rad", "max |alpha|"),
@@ -39,6 +39,26 @@ CASE1_METRICS = ("max_abs_err_V", "max_abs_err_h", "max_abs_err_V_after", "max_a
 #: The metrics of the Case 2 statistics and worst-run tables.
 CASE2_METRICS = ("max_abs_err_V_after", "max_abs_err_h_after", "final_abs_err_V", "final_abs_err_h",
                  "tv_delta_e", "max_abs_alpha", "max_abs_delta_e")
+
+
+#: Angle metrics shown in degrees in the tables, as the figures plot them: name -> unit.
+DEGREE_UNITS = {"tv_delta_e": "deg/s", "hp_rms_delta_e": "deg", "max_step_delta_e": "deg",
+                "max_abs_delta_e": "deg", "max_abs_alpha": "deg"}
+
+
+def metric_unit(name: str) -> str:
+    """The unit a table shows metric `name` in."""
+    return DEGREE_UNITS.get(name, METRIC_INFO.get(name, ("",))[0])
+
+
+def metric_value(name: str, v: Any) -> str:
+    """Metric `name`'s value as a table shows it: angles in degrees, a settle time that was
+    never reached as "not reached"."""
+    if name.startswith("settle_time") and v is not None and not np.isfinite(float(v)):
+        return "not reached"
+    if name in DEGREE_UNITS and v is not None:
+        v = math.degrees(float(v))
+    return _fmt(v)
 
 
 def _cell(s: Any) -> str:

@@ -13,10 +13,17 @@ FIGURES = {
     "fig2b": ("fig2b_flight_states.png",
               "Fig. 2(b) - Case 1: angle of attack, pitch rate, canard deflection, flight-path angle"),
     "fig3": ("fig3_elastic.png", "Fig. 3 - Case 1: the six flexible states"),
-    "fig4": ("fig4_sliding.png", "Fig. 4 - Case 1: sliding variables s1, s2 and their derivatives"),
+    "fig4": ("fig4_sliding.png",
+             "Fig. 4 - Case 1: sliding variables s1, s2 and their derivatives. In the log panels the chains "
+             "end in a band near 1e-6: a small periodic motion whose size does not depend on the step (the same "
+             "at dt/2) but on the design model's elevator-lift filter (lift_tau), the lag the continuous law "
+             "meets in the loop (docs/results.md)"),
     "fig5": ("fig5_montecarlo.png", "Fig. 5 - Case 2: Monte-Carlo envelopes under the eq (4) uncertainty"),
     "fig5_hist": ("fig5_histograms.png", "Case 2: distribution of the tracking metrics over the runs"),
-    "fig6e": ("fig6e_comparison.png", "Fig. 6(e) - Case 3: traditional SMC next to continuous HOSM + SMDO"),
+    "fig6e": ("fig6e_comparison.png",
+              "Fig. 6(e) - Case 3: traditional SMC next to continuous HOSM + SMDO; the bottom row redraws the "
+              "inputs at every step over half a second (the upper rows are recorded every 10th step, which "
+              "hides a switching that changes sign at every step)"),
     "fig6f": ("fig6f_smc_flight_states.png", "Fig. 6(f) - Case 3: other flight states under the traditional SMC"),
 }
 

@@ -9,7 +9,7 @@ import platform
 import re
 from typing import TYPE_CHECKING, Optional
 
-from ._text import CASE1_METRICS, CASE2_METRICS, METRIC_INFO, _cell, _fmt
+from ._text import CASE1_METRICS, CASE2_METRICS, METRIC_INFO, _cell, _fmt, metric_unit, metric_value
 from .claims import PAPER_TABLE1, claims
 from .figures import FIGURES
 from .provenance import deviations_markdown, provenance_markdown, tag_legend_markdown
@@ -40,13 +40,13 @@ def _metric_rows(metrics: dict, keys) -> list[str]:
     lines = ["| metric | value | unit | definition |", "|---|---|---|---|"]
     for k in keys:
         if k in metrics:
-            unit, meaning = METRIC_INFO.get(k, ("", ""))
-            lines.append(f"| `{k}` | {_fmt(metrics[k])} | {unit} | {_cell(meaning)} |")
+            meaning = METRIC_INFO.get(k, ("", ""))[1]
+            lines.append(f"| `{k}` | {metric_value(k, metrics[k])} | {metric_unit(k)} | {_cell(meaning)} |")
     return lines
 
 
 def _unit(metric: str) -> str:
-    return METRIC_INFO.get(metric, ("", ""))[0]
+    return metric_unit(metric)
 
 
 def _figure(key: str) -> str:
@@ -138,7 +138,8 @@ def _case2_stats(stats: dict) -> list[str]:
     out = ["Statistics over the runs that finished:", "",
            "| metric | min | median | max | unit |", "|---|---|---|---|---|"]
     for k, s in stats.items():
-        out.append(f"| `{k}` | {_fmt(s['min'])} | {_fmt(s['median'])} | {_fmt(s['max'])} | {_unit(k)} |")
+        cells = " | ".join(metric_value(k, s[q]) for q in ("min", "median", "max"))
+        out.append(f"| `{k}` | {cells} | {_unit(k)} |")
     return [*out, ""]
 
 
@@ -153,7 +154,7 @@ def _case2_worst(worst: dict, summary: list) -> list[str]:
             w = worst[k]
             r = rows.get(w["run"], {})
             mults = " | ".join(_fmt(r.get(c)) for c in ("C_L", "C_D", "C_M", "C_T"))
-            out.append(f"| `{k}` | {_fmt(w['value'])} | {_unit(k)} | {w['run']} | {mults} |")
+            out.append(f"| `{k}` | {metric_value(k, w['value'])} | {_unit(k)} | {w['run']} | {mults} |")
     return [*out, ""]
 
 
@@ -195,7 +196,25 @@ def _case3_section(rep: Reproduction, figures: dict) -> list[str]:
         growth = None  # no sentence when a growth cannot be had
     if growth is not None:
         out += [f"Total variation of delta_e at the smaller step over the larger: {growth}.", ""]
+    out += _sign_law_tracking(cmp)
     return out + _figure_lines(("fig6e", "fig6f"), figures)
+
+
+def _sign_law_tracking(cmp) -> list[str]:
+    """A sentence wherever the sign-function baseline tracks better than the paper's law."""
+    dt = cmp.dts[0]
+    if ("smc_sign", dt) not in cmp.results or ("hosm_smdo", dt) not in cmp.results:
+        return []
+    sign, paper = cmp.results[("smc_sign", dt)].metrics, cmp.results[("hosm_smdo", dt)].metrics
+    better = [(k, u) for k, u in (("max_abs_err_h_after", "ft"), ("max_abs_err_V_after", "ft/s"),
+                                  ("final_abs_err_h", "ft"), ("final_abs_err_V", "ft/s")) if sign[k] < paper[k]]
+    if not better:
+        return []
+    cells = "; ".join(f"`{k}` {_fmt(sign[k])} against {_fmt(paper[k])} {u}" for k, u in better)
+    return [f"Where the traditional SMC tracks better than the paper's law (dt = {dt:g} s): {cells}. The sign "
+            "law holds its surface at zero by switching at every step, which rejects the design model's error "
+            "at every level of the chain, at the price of the chattering above; the paper's observer cancels "
+            "only what enters at the top of each chain (docs/results.md).", ""]
 
 
 def _provenance_and_deviations(rep: Reproduction) -> list[str]:

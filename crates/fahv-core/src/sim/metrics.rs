@@ -25,7 +25,8 @@ pub struct Metrics {
     /// Largest per-step change of the inputs over [chatter_from, end].
     pub max_step_phi_c: f64,
     pub max_step_delta_e: f64,
-    /// Last time the sliding chain left the settle_eps box.
+    /// Last time the sliding chain was outside the settle_eps box; NaN when it was still
+    /// outside at the last sample (never settled).
     pub settle_time_s1: f64,
     pub settle_time_s2: f64,
     pub max_abs_phi_c: f64,
@@ -99,6 +100,8 @@ pub(super) struct MetricsAccumulator {
     u_prev: Option<[f64; 2]>,
     tv: [f64; 2],
     t_tv0: f64,
+    /// Whether each chain was outside the settle box at the last sample.
+    unsettled: [bool; 2],
 }
 
 impl MetricsAccumulator {
@@ -133,6 +136,7 @@ impl MetricsAccumulator {
             u_prev: None,
             tv: [0.0; 2],
             t_tv0: f64::NAN,
+            unsettled: [false; 2],
         }
     }
 
@@ -159,10 +163,14 @@ impl MetricsAccumulator {
         self.sum_ev += ev * ev;
         self.sum_eh += eh * eh;
         self.n_err += 1;
-        if out.chain_v.iter().any(|z| z.abs() > cfg.settle_eps) {
+        self.unsettled = [
+            out.chain_v.iter().any(|z| z.abs() > cfg.settle_eps),
+            out.chain_h.iter().any(|z| z.abs() > cfg.settle_eps),
+        ];
+        if self.unsettled[0] {
             mt.settle_time_s1 = t;
         }
-        if out.chain_h.iter().any(|z| z.abs() > cfg.settle_eps) {
+        if self.unsettled[1] {
             mt.settle_time_s2 = t;
         }
         mt.max_abs_phi_c = mt.max_abs_phi_c.max(out.u[0].abs());
@@ -206,6 +214,13 @@ impl MetricsAccumulator {
         if span > 0.0 {
             mt.tv_phi_c = self.tv[0] / span;
             mt.tv_delta_e = self.tv[1] / span;
+        }
+        // A chain still outside its box at the end never settled.
+        if self.unsettled[0] {
+            mt.settle_time_s1 = f64::NAN;
+        }
+        if self.unsettled[1] {
+            mt.settle_time_s2 = f64::NAN;
         }
         if self.n_hp > 0 {
             mt.hp_rms_phi_c = (self.hp_sum[0] / self.n_hp as f64).sqrt();
