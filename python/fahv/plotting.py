@@ -79,8 +79,8 @@ _SLIDING_UNITS = {"s1": "ft/s", "s1_dot": "ft/s$^2$", "s1_ddot": "ft/s$^3$",
 
 
 def plot_sliding(res, title: str | None = None):
-    """Fig 4: s1, s2 and their derivatives; the log panels show the finite-time convergence
-    down to the floor that the sampling step sets (docs/results.md)."""
+    """Fig 4: s1, s2 and their derivatives; the log panels show the convergence and the small
+    periodic motion the chains end in (docs/results.md)."""
     fig, ax = _fig(2, 2)
     t = res.time
     groups = (("s1", "s1_dot", "s1_ddot"), ("s2", "s2_dot", "s2_ddot", "s2_dddot"))
