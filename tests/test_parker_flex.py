@@ -1,0 +1,124 @@
+"""The flexible truth plant parker2007-flex: the checked-in file is what
+tools/fit_parker_flex.py produces, its rigid part is parker2007 unchanged, it trims with the
+elastic equilibrium, flies Case 1."""
+
+import importlib.util
+import math
+import sys
+from pathlib import Path
+
+import fahv
+import numpy as np
+import pytest
+import tomllib
+
+ROOT = Path(__file__).resolve().parents[1]
+FLEX = ROOT / "python" / "fahv" / "vehicles" / "parker2007-flex.toml"
+PARKER = ROOT / "python" / "fahv" / "vehicles" / "parker2007.toml"
+
+
+def _script():
+    name = "fahv_fit_parker_flex_script"
+    if name not in sys.modules:
+        spec = importlib.util.spec_from_file_location(name, ROOT / "tools" / "fit_parker_flex.py")
+        mod = importlib.util.module_from_spec(spec)
+        sys.modules[name] = mod
+        spec.loader.exec_module(mod)
+    return sys.modules[name]
+
+
+FP = _script()
+#: coefficients that parker2007-flex adds or replaces; everything else is parker2007's
+NEW = {("lift", "CL_eta"), ("drag", "CD_eta"), ("moment", "CM_eta"), ("thrust", "CT_eta"),
+       ("modes", "omega"), ("modes", "zeta"), ("modes", "N_alpha2"), ("modes", "N_alpha"),
+       ("modes", "N_de"), ("modes", "N_dc"), ("modes", "N_0"), ("modes", "N_eta")}
+
+
+@pytest.fixture(scope="module")
+def refit():
+    # full re-run with the script's seed and sample count (about 12 s: 2 x 1200 evaluations)
+    r = FP.run_fit(FP.N_SAMPLES, FP.SEED)
+    return FP.to_toml(r), r
+
+
+def _entries(doc):
+    return {(sec, k): e for sec, tab in doc.items() if isinstance(tab, dict) and sec != "fit"
+            for k, e in tab.items() if isinstance(e, dict) and "value" in e}
+
+
+def test_checked_in_file_equals_a_fresh_fit(refit):
+    text, _ = refit
+    new, old = tomllib.loads(text), tomllib.loads(FLEX.read_text())
+    a, b = _entries(old), _entries(new)
+    assert a.keys() == b.keys()
+    for k in a:
+        # deterministic (fixed seed and design, lstsq); only BLAS summation order may differ
+        va, vb = np.asarray(a[k]["value"], float), np.asarray(b[k]["value"], float)
+        scale = max(1.0, float(np.max(np.abs(va))))
+        assert np.allclose(va, vb, rtol=1e-6, atol=1e-9 * scale), k
+        assert (a[k]["units"], a[k]["tag"], a[k]["source"]) == (b[k]["units"], b[k]["tag"], b[k]["source"]), k
+    assert old["fit"]["n_samples"] == new["fit"]["n_samples"] == FP.N_SAMPLES
+    assert old["fit"]["seed"] == FP.SEED
+
+
+def test_rigid_part_is_parker2007_unchanged_and_new_terms_have_provenance():
+    flex, par = tomllib.loads(FLEX.read_text()), tomllib.loads(PARKER.read_text())
+    assert flex["name"] == "parker2007-flex" and flex["thrust_law"] == par["thrust_law"] == "parker"
+    ef, ep = _entries(flex), _entries(par)
+    assert ef.keys() == ep.keys()
+    for k, e in ep.items():
+        if k not in NEW:
+            assert ef[k] == e, k                                  # value, units, tag and source
+        else:
+            assert np.shape(ef[k]["value"]) == np.shape(e["value"]), k
+            assert ef[k]["units"] == e["units"] or k == ("modes", "omega"), k
+    src = f"tools/fit_parker_flex.py to fahv.physics, canard removed (seed {FP.SEED}, {FP.N_SAMPLES} samples)"
+    for k in NEW - {("modes", "omega"), ("modes", "zeta"), ("modes", "N_dc")}:
+        assert ef[k]["tag"] == "C" and src in ef[k]["source"], k
+    assert ef[("modes", "N_dc")]["value"] == [0.0, 0.0, 0.0] and ef[("modes", "N_dc")]["tag"] == "F"
+    assert ef[("canard", "k_ec")]["value"] == 0.0                 # no canard: nothing is ganged
+    assert "fahv.physics" in ef[("modes", "omega")]["source"]
+    assert ef[("modes", "omega")]["value"] == pytest.approx(list(FP.physics_model().v.modes.omega), rel=1e-12)
+    for g in ("CL_eta", "CM_eta", "N1", "N2", "N3"):
+        assert flex["fit"][g]["r2"] > 0.8, g
+
+
+def test_listed_and_in_the_provenance_doc():
+    assert "parker2007-flex" in fahv.vehicles()
+    assert "### Vehicle `parker2007-flex`" in (ROOT / "docs" / "model-provenance.md").read_text()
+
+
+def test_couplings_reproduce_the_physics_increment_at_the_published_point():
+    # the fitted plant against fahv.physics itself at Parker's published point: the static
+    # deflection and the nose-up moment it adds (docs/physics-model.md, parker2007-flex)
+    eta_p, inc, _ = FP.physics_static_increment()
+    a = math.radians(FP.PUBLISHED["alpha_deg"])
+    base = FP._plant_increment("parker2007", a)[1]
+    r, f = FP._plant_increment("parker2007-flex", a)
+    assert r["eta"] == pytest.approx(eta_p, abs=0.05)
+    assert f[2] - base[2] == pytest.approx(inc[2], rel=0.05)        # moment, +1.3e4 lbf ft/ft
+    assert f[0] - base[0] == pytest.approx(inc[0], abs=30.0)        # lift, about -100 lbf/ft
+    assert f[2] - base[2] > 0 and f[0] - base[0] < 0                # the opposite of what the point needs
+
+
+def test_trim_solves_the_elastic_equilibrium():
+    t = fahv.trim("parker2007-flex", 7710.0, 85000.0)
+    assert t.residual < 1e-9
+    assert np.all(np.abs(t.eta) > 1e-3)
+    f = fahv.Plant("parker2007-flex").forces(t.state, t.inputs)
+    om2 = np.asarray(fahv.vehicle("parker2007-flex").parameters()["omega"]) ** 2
+    assert np.array([f["N1"], f["N2"], f["N3"]]) == pytest.approx(om2 * t.eta, rel=1e-9)
+    # the values quoted in docs/physics-model.md
+    assert math.degrees(t.alpha) == pytest.approx(1.5134, abs=2e-3)
+    assert math.degrees(t.delta_e) == pytest.approx(13.510, abs=5e-3)
+    assert t.eta == pytest.approx([0.7597, 0.1246, -0.0409], abs=2e-3)
+
+
+def test_case1_truth_flex_design_parker_runs_and_the_modes_move():
+    sc = fahv.scenarios.case1().copy(vehicle="parker2007-flex", design_vehicle="parker2007", duration=60)
+    r = fahv.simulate(sc)
+    assert r.success, r.message
+    eta = r.states[[7, 9, 11]]
+    assert eta[:, 0] == pytest.approx(fahv.trim("parker2007-flex", 7710.0, 85000.0).eta, abs=1e-9)
+    assert np.all(np.std(eta, axis=1) > 1e-4)
+
