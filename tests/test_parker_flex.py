@@ -1,6 +1,6 @@
 """The flexible truth plant parker2007-flex: the checked-in file is what
 tools/fit_parker_flex.py produces, its rigid part is parker2007 unchanged, it trims with the
-elastic equilibrium, flies Case 1."""
+elastic equilibrium, flies Case 1, and the doc block quoting it is current."""
 
 import importlib.util
 import math
@@ -122,3 +122,8 @@ def test_case1_truth_flex_design_parker_runs_and_the_modes_move():
     assert eta[:, 0] == pytest.approx(fahv.trim("parker2007-flex", 7710.0, 85000.0).eta, abs=1e-9)
     assert np.all(np.std(eta, axis=1) > 1e-4)
 
+
+def test_doc_block_is_current():
+    assert FP.FD.doc_block("flex") == FP.tables(), (
+        "docs/physics-model.md block 'flex' is stale; run: "
+        "PYTHONPATH=python python tools/fit_parker_flex.py --no-fit --write-doc")
