@@ -42,7 +42,7 @@ def test_trim_json(capsys):
     rc, out, _ = run(capsys, "trim", "--V", "7810", "--h", "87000", "--json")
     assert rc == 0
     d = json.loads(out)
-    t = fahv.trim("parker2007", 7810, 87000)
+    t = fahv.trim(fahv.scenarios.TRUTH, 7810, 87000)
     assert d["trim"]["alpha"] == pytest.approx(t.alpha, abs=1e-12)
     assert len(d["eigenvalues"]) == 13
 

@@ -4,10 +4,13 @@ import fahv
 import matplotlib.figure
 import pytest
 
+# The documented bounds are the rigid truth's (docs/results.md); the flexible default has its own tests.
+RIGID = "parker2007"
+
 
 @pytest.fixture(scope="module")
 def comparison():
-    return fahv.compare(fahv.scenarios.case3())
+    return fahv.compare(fahv.scenarios.case3(RIGID))
 
 
 def test_all_four_controllers_track(comparison):
@@ -34,7 +37,7 @@ def test_sign_smc_chatters_and_hosm_does_not(comparison):
 
 
 def test_hosm_tv_is_step_size_independent_under_uncertainty():
-    sc = fahv.scenarios.case1()
+    sc = fahv.scenarios.case1(RIGID)
     sc.uncertainty = {"C_L": 0.9, "C_D": 1.1, "C_M": 0.9, "C_T": 1.1}
     c = fahv.compare(sc, controllers=("hosm_smdo",))
     assert abs(c.dt_growth("tv_delta_e", "hosm_smdo") - 1) < 0.2
@@ -43,12 +46,12 @@ def test_hosm_tv_is_step_size_independent_under_uncertainty():
 def test_explicit_evaluation_shows_the_sampling_artefact():
     # D22: with the textbook explicit observer and law, delta_e alternates every sample in
     # the middle of Case 1, and its TV shrinks when dt is halved; the implicit default does not.
-    sc = fahv.scenarios.case1()
+    sc = fahv.scenarios.case1(RIGID)
     sc.controller_options.observer_step = sc.controller_options.law_step = "explicit"
     explicit = fahv.compare(sc, controllers=("hosm_smdo", "hosm"))
     assert explicit.dt_growth("tv_delta_e", "hosm_smdo") < 0.85
     assert explicit.ratio("tv_delta_e", "hosm_smdo", "hosm") > 10
-    implicit = fahv.compare(fahv.scenarios.case1(), controllers=("hosm_smdo", "hosm"))
+    implicit = fahv.compare(fahv.scenarios.case1(RIGID), controllers=("hosm_smdo", "hosm"))
     assert implicit.ratio("tv_delta_e", "hosm_smdo", "hosm") < 1.1
 
 
@@ -59,4 +62,4 @@ def test_table_and_figure(comparison):
     pytest.importorskip("pandas")
     assert len(comparison.to_pandas()) == 8
     with pytest.raises(fahv.UnknownNameError):
-        fahv.compare(fahv.scenarios.case3(), controllers=("pid",))
+        fahv.compare(fahv.scenarios.case3(RIGID), controllers=("pid",))

@@ -1,6 +1,7 @@
 """Every script in examples/ runs (quick mode: FAHV_EXAMPLE_QUICK=1 shortens the runs)."""
 
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -15,7 +16,7 @@ EXPECT = {
     "01_case1.py": "max |h - h_d| after",
     "02_scenario_file.py": "CSV round trip:",
     "03_monte_carlo.py": "4/4 runs finished",
-    "04_compare.py": "smc_sign: total variation of delta_e at dt/2 over dt = 2",
+    "04_compare.py": "smc_sign: total variation of delta_e at dt/2 over dt = ",
     "05_reproduce.py": "report:",
 }
 
@@ -30,4 +31,7 @@ def test_example_runs(path, tmp_path):
     p = subprocess.run([sys.executable, str(path)], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
     assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-3000:]
     assert EXPECT[path.name] in p.stdout, p.stdout[-2000:]
+    if path.name == "04_compare.py":  # a sign law switches about every step: TV doubles at dt/2
+        growth = float(re.search(r"smc_sign: total variation of delta_e at dt/2 over dt = ([\d.]+)", p.stdout).group(1))
+        assert growth >= 1.8, p.stdout[-2000:]
     assert any(tmp_path.rglob("*.png")) or path.name == "02_scenario_file.py"

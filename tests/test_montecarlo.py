@@ -97,8 +97,8 @@ def test_resume_after_interruption_gives_the_uninterrupted_campaign(tmp_path):
 
 
 def test_failed_runs_are_recorded_and_the_campaign_goes_on():
-    sc = short_case2(duration=30.0)
-    sc.dh = 40000.0  # every run leaves the envelope
+    sc = fahv.scenarios.case2("parker2007").copy(duration=30.0)
+    sc.dh = 40000.0  # every run of the rigid vehicle leaves the envelope
     c = fahv.monte_carlo(sc, runs=3, seed=0, progress=False)
     assert c.n_success == 0 and len(c.summary) == 3
     assert all("domain" in r["message"] and 0 < r["t_end"] < 30 for r in c.summary)

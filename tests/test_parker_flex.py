@@ -127,3 +127,12 @@ def test_doc_block_is_current():
     assert FP.FD.doc_block("flex") == FP.tables(), (
         "docs/physics-model.md block 'flex' is stale; run: "
         "PYTHONPATH=python python tools/fit_parker_flex.py --no-fit --write-doc")
+
+
+def test_the_papers_setup_is_the_default():
+    """Flexible truth, rigid design model (the paper's premise); the rigid truth one argument away."""
+    for case in (fahv.scenarios.case1, fahv.scenarios.case2, fahv.scenarios.case3):
+        sc = case()
+        assert (sc.vehicle, sc.design_vehicle) == ("parker2007-flex", "parker2007")
+        rigid = case("parker2007")
+        assert (rigid.vehicle, rigid.design_vehicle) == ("parker2007", None)

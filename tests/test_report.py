@@ -68,7 +68,7 @@ def test_report_contents(reproduced):
     for title in ("## Case 1", "## Case 2", "## Case 3", "## Model provenance", "## Deviations from the paper"):
         assert title in md
     # Every coefficient of the vehicle with its tag.
-    for c in fahv.vehicle("parker2007").coefficients():
+    for c in fahv.vehicle(fahv.scenarios.TRUTH).coefficients():
         assert re.search(rf"\| {c.section} \| `{c.key}` \| [^|]+ \| [^|]* \| {c.tag} \|", md), c.key
     # Every deviation entry of docs/paper-deviations.md.
     ids = re.findall(r"^### (D\d+)\.", (ROOT / "docs" / "paper-deviations.md").read_text(), re.M)

@@ -5,10 +5,13 @@ import matplotlib.figure
 import numpy as np
 import pytest
 
+# The documented bounds are the rigid truth's (docs/results.md); the flexible default has its own tests.
+RIGID = "parker2007"
+
 
 @pytest.fixture(scope="module")
 def case1():
-    return fahv.simulate(fahv.scenarios.case1())
+    return fahv.simulate(fahv.scenarios.case1(RIGID))
 
 
 def test_case1_result_shapes_and_tracking(case1):
@@ -43,7 +46,7 @@ def test_to_pandas_and_plots(case1):
 
 
 def test_deterministic_bitwise():
-    sc = fahv.scenarios.case1()
+    sc = fahv.scenarios.case1(RIGID)
     sc.duration = 20.0
     a, b = fahv.simulate(sc), fahv.simulate(sc)
     np.testing.assert_array_equal(a.states, b.states)
@@ -55,14 +58,14 @@ def test_the_run_takes_the_whole_steps_that_fit_in_its_duration():
     # (a rounded step count ran to 0.313 s); a multiple of dt whose division rounds down
     # (0.7 / 1e-3 = 699.9999999999999) still runs all its steps.
     for duration, steps in [(0.3125, 312), (0.7, 700), (0.0004, 0)]:
-        r = fahv.simulate(fahv.scenarios.case1().copy(duration=duration, record_every=1))
+        r = fahv.simulate(fahv.scenarios.case1(RIGID).copy(duration=duration, record_every=1))
         assert r.success, r.message
         assert r.time.size == steps + 1 and r.t_end == pytest.approx(steps * 1e-3, abs=1e-12)
         assert r.t_end <= duration + 1e-12  # k dt itself rounds
 
 
 def test_scenario_is_editable_and_validated():
-    sc = fahv.scenarios.case1()
+    sc = fahv.scenarios.case1(RIGID)
     assert (sc.vehicle, sc.dt, sc.duration, sc.controller) == ("parker2007", 1e-3, 300.0, "hosm_smdo")
     assert sc.uncertainty == {"C_L": 1.0, "C_D": 1.0, "C_M": 1.0, "C_T": 1.0}
     for change, match in [({"dt": 0.0}, "dt"), ({"dt": 0.5}, "dt"), ({"duration": -1.0}, "duration"),
@@ -73,7 +76,7 @@ def test_scenario_is_editable_and_validated():
 
 
 def test_domain_guard_stops_with_reason_and_keeps_data():
-    sc = fahv.scenarios.case1()
+    sc = fahv.scenarios.case1(RIGID)
     sc.dh = 40000.0  # a step far beyond the envelope: the controller pitches past 10 deg
     sc.duration = 600.0
     r = fahv.simulate(sc)
@@ -84,7 +87,7 @@ def test_domain_guard_stops_with_reason_and_keeps_data():
 
 
 def test_actuator_limits_clamp_and_count_saturation():
-    sc = fahv.scenarios.case1()
+    sc = fahv.scenarios.case1(RIGID)
     sc.duration = 60.0
     free = fahv.simulate(sc)
     assert free.metrics["saturation_events"] == 0 and free.metrics["max_abs_phi_c"] > 0.36
@@ -99,7 +102,7 @@ def test_actuator_limits_clamp_and_count_saturation():
 
 
 def test_fourth_order_prefilter_starts_the_chains_at_rest():
-    base = fahv.scenarios.case1()
+    base = fahv.scenarios.case1(RIGID)
     base.duration = 120.0
     second = fahv.simulate(base)
     fourth = fahv.simulate(base.copy(prefilter={"omega": 0.06, "zeta": 0.95, "order": 4}))
@@ -114,7 +117,7 @@ def test_fourth_order_prefilter_starts_the_chains_at_rest():
 def test_elevator_lift_treatment_matters_as_documented():
     """docs/paper-deviations.md D9: dropping the elevator's lift from the design model leaves
     about 100 ft of altitude error after 30 s on parker2007; the filtered deflection 0.46 ft."""
-    sc = fahv.scenarios.case1()
+    sc = fahv.scenarios.case1(RIGID)
     sc.duration = 60.0
     removed = fahv.simulate(sc.copy(controller_options=fahv.ControllerOptions(elevator_lift="removed")))
     filtered = fahv.simulate(sc)
@@ -123,7 +126,7 @@ def test_elevator_lift_treatment_matters_as_documented():
 
 
 def test_levant_observer_gains_are_an_option():
-    sc = fahv.scenarios.case1()
+    sc = fahv.scenarios.case1(RIGID)
     sc.duration = 60.0
     lev = fahv.simulate(sc.copy(controller_options=fahv.ControllerOptions(smdo_lambda=(2.0, 1.5, 1.1))))
     paper = fahv.simulate(sc)

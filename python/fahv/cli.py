@@ -78,7 +78,7 @@ def _load(spec: str, args) -> tuple:
         if getattr(args, "vehicle", None):
             sc.vehicle = args.vehicle
     else:
-        sc = scenarios.get(spec, getattr(args, "vehicle", None) or "parker2007")
+        sc = scenarios.get(spec, getattr(args, "vehicle", None) or scenarios.TRUTH)
     for name in ("controller", "dt", "duration", "record_every"):
         v = getattr(args, name, None)
         if v is not None:
@@ -313,7 +313,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     t = sub.add_parser("trim", help="level-flight trim and linearization at (V, h)", epilog=EXIT_CODES_HELP)
-    t.add_argument("--vehicle", default="parker2007", help="shipped vehicle name or path to a vehicle TOML")
+    t.add_argument("--vehicle", default="parker2007-flex", help="shipped vehicle name or path to a vehicle TOML")
     t.add_argument("--V", type=float, default=7710.0, help="speed, ft/s (default 7710)")
     t.add_argument("--h", type=float, default=85000.0, help="altitude, ft (default 85000)")
     t.add_argument("--json", action="store_true", help="machine-readable output")
@@ -358,7 +358,8 @@ def build_parser() -> argparse.ArgumentParser:
                        epilog=EXIT_CODES_HELP)
     r.add_argument("--out", default="results", metavar="DIR", help="output folder (default: results)")
     r.add_argument("--runs", type=int, default=200, help="Monte-Carlo runs (default 200, as the paper)")
-    r.add_argument("--vehicle", default="parker2007", help="vehicle name or file (default parker2007)")
+    r.add_argument("--vehicle", default="parker2007-flex",
+                   help="truth vehicle name or file (default parker2007-flex, controlled on the rigid parker2007)")
     r.add_argument("--seed", type=int, default=0, help="Monte-Carlo seed (default 0)")
     r.add_argument("--workers", type=int, help="Monte-Carlo threads (default: all cores)")
     r.add_argument("--duration", type=float,

@@ -53,7 +53,7 @@ def write(rep: Reproduction, out: Union[str, os.PathLike], dpi: int = 110,
     return written
 
 
-def reproduce(out: Union[str, os.PathLike] = "results", runs: int = 200, vehicle: str = "parker2007", seed: int = 0,
+def reproduce(out: Union[str, os.PathLike] = "results", runs: int = 200, vehicle: str = "parker2007-flex", seed: int = 0,
               duration: Optional[float] = None, workers: Optional[int] = None,
               progress: Progress = _stderr_progress) -> tuple[Reproduction, dict]:
     """`run` then `write`: the whole of `fahv reproduce`."""

@@ -102,7 +102,7 @@ def _throttled(say: Callable[[str], None], runs: int, t0: float) -> Callable[...
     return progress
 
 
-def run(vehicle: str = "parker2007", runs: int = 200, seed: int = 0, duration: Optional[float] = None,
+def run(vehicle: str = "parker2007-flex", runs: int = 200, seed: int = 0, duration: Optional[float] = None,
         workers: Optional[int] = None, progress: Progress = _stderr_progress) -> Reproduction:
     """Run Case 1, the Case 2 Monte-Carlo (`runs` runs) and the Case 3 comparison (4 controllers
     at dt and dt/2). `duration` shortens every case (for tests); None keeps the paper's 300 s."""
