@@ -48,13 +48,17 @@ def _tracking(rep: Reproduction) -> dict:
         fv < FINAL_ERR_V and fh < FINAL_ERR_H)
 
 
+def _settled(t: float) -> str:
+    return f"{_fmt(t)} s" if np.isfinite(t) else "not reached (still above at the end)"
+
+
 def _finite_time_sliding(rep: Reproduction) -> dict:
     c1, sc1 = rep.case1.metrics, rep.case1.scenario
     s1, s2 = c1.get("settle_time_s1", np.nan), c1.get("settle_time_s2", np.nan)
     limit = sc1.duration - sc1.final_window
     return _claim(
         "1", "s1, s2 and their derivatives converge to zero in finite time",
-        f"last time above {sc1.settle_eps:g}: s1 chain {_fmt(s1)} s, s2 chain {_fmt(s2)} s",
+        f"last time above {sc1.settle_eps:g}: s1 chain {_settled(s1)}, s2 chain {_settled(s2)}",
         f"both settle before t = {limit:g} s (duration - final window)", s1 < limit and s2 < limit)
 
 

@@ -77,7 +77,8 @@ def _title_and_run(rep: Reproduction) -> list[str]:
         "| run | |",
         "|---|---|",
         f"| fahv version | {__version__} |",
-        f"| vehicle (truth and design model) | `{rep.vehicle}` |",
+        f"| truth plant | `{rep.vehicle}` |",
+        f"| controller's design model | `{rep.case1.scenario.design_vehicle or rep.vehicle}` |",
         f"| started (UTC) | {rep.started} |",
         f"| machine | {platform.machine()}, {os.cpu_count()} CPUs, Python {platform.python_version()}, {platform.system()} |",
         f"| wall time | case 1 {t.get('case1', 0):.1f} s, case 2 {t.get('case2', 0):.1f} s, case 3 {t.get('case3', 0):.1f} s |",
@@ -129,7 +130,24 @@ def _case1_section(rep: Reproduction, figures: dict) -> list[str]:
         *_metric_rows(c1.metrics, CASE1_METRICS),
         "",
     ]
+    out += _both_truths(rep)
     return out + _figure_lines(("fig2a", "fig2b", "fig3", "fig4"), figures)
+
+
+def _both_truths(rep: Reproduction) -> list[str]:
+    """Case 1 on the flexible truth next to the same run with the rigid design model as truth."""
+    flex, rigid = rep.case1, rep.case1_rigid
+    if rigid is None:
+        return []
+    design = flex.scenario.design_vehicle
+    out = [f"The controller is designed on the rigid `{design}` and flies the flexible `{rep.vehicle}`, as in the "
+           f"paper. Side by side with the same run on the rigid `{design}` as the truth (no elastic coupling):", "",
+           f"| metric | truth `{rep.vehicle}` | truth `{design}` | unit |", "|---|---|---|---|"]
+    for k in CASE1_METRICS:
+        if k in flex.metrics and k in rigid.metrics:
+            out.append(f"| `{k}` | {metric_value(k, flex.metrics[k])} | {metric_value(k, rigid.metrics[k])} | "
+                       f"{metric_unit(k)} |")
+    return [*out, ""]
 
 
 def _case2_stats(stats: dict) -> list[str]:

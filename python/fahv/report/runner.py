@@ -35,6 +35,8 @@ class Reproduction:
     trims: dict = field(default_factory=dict)
     duration: Optional[float] = None
     started: str = ""
+    #: Case 1 on the design model as the truth (the rigid setup), when the two differ.
+    case1_rigid: Any = None
 
     @property
     def success(self) -> bool:
@@ -66,7 +68,9 @@ class Reproduction:
             "timings_s": self.timings,
             "trims": self.trims,
             "claims": claims(self),
-            "case1": {"success": self.case1.success, "message": self.case1.message, "metrics": self.case1.metrics},
+            "case1": {"success": self.case1.success, "message": self.case1.message, "metrics": self.case1.metrics,
+                      "design_vehicle": self.case1.scenario.design_vehicle,
+                      "rigid_truth_metrics": self.case1_rigid.metrics if self.case1_rigid is not None else None},
             "case2": {"runs": self.campaign.runs, "n_success": self.campaign.n_success, "seed": self.seed,
                       "stats": self.case2_stats(), "worst": self.campaign.worst(), "summary": summary,
                       "failures": failures},
@@ -125,6 +129,8 @@ def run(vehicle: str = "parker2007-flex", runs: int = 200, seed: int = 0, durati
     case1 = fahv.simulate(sc1)
     timings["case1"] = time.perf_counter() - t0
     say(f"case 1: {'ok' if case1.success else 'FAILED: ' + case1.message} ({timings['case1']:.1f} s)")
+    # Side by side: the same Case 1 with the design model as the truth (no elastic coupling).
+    rigid = fahv.simulate(prepare(fahv.scenarios.case1(sc1.design_vehicle))) if sc1.design_vehicle else None
 
     sc2 = prepare(fahv.scenarios.case2(vehicle))
     say(f"case 2: Monte-Carlo, {runs} runs of {sc2.duration:g} s (seed {seed}) ...")
@@ -140,4 +146,4 @@ def run(vehicle: str = "parker2007-flex", runs: int = 200, seed: int = 0, durati
     timings["case3"] = time.perf_counter() - t0
     failed = [f"{c} at dt = {dt:g}" for (c, dt), r in comparison.results.items() if not r.success]
     say(f"case 3: {'all runs ok' if not failed else 'FAILED: ' + ', '.join(failed)} ({timings['case3']:.1f} s)")
-    return Reproduction(vehicle, runs, seed, case1, campaign, comparison, timings, trims, duration, started)
+    return Reproduction(vehicle, runs, seed, case1, campaign, comparison, timings, trims, duration, started, rigid)
