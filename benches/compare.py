@@ -99,7 +99,7 @@ def check(name: str, sim) -> dict:
 
 def monte_carlo_scaling(n_runs: int, repeats: int) -> dict:
     rng = np.random.default_rng(1)
-    base = fahv.scenarios.case1()
+    base = fahv.scenarios.case1("parker2007")
     base.record_every = 100
     dicts = []
     for _ in range(n_runs):
@@ -132,7 +132,7 @@ def status(key):
         return None
 base_rss = status("VmRSS") or resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
 rng = np.random.default_rng(2)
-base = fahv.scenarios.case1()
+base = fahv.scenarios.case1("parker2007")
 base.record_every = 100
 n = int(sys.argv[1])
 dicts = [base.copy(uncertainty={k: float(rng.uniform(0.9, 1.1)) for k in base.uncertainty}).native_args() for _ in range(n)]
@@ -212,7 +212,7 @@ def main() -> None:
     reps = 2 if quick else 7
     T = 300.0
     result = {"machine": machine(), "versions": versions(),
-              "case": "Case 1 (fahv.scenarios.case1()), parker2007, 300 s at dt = 1 ms",
+              "case": "Case 1 (fahv.scenarios.case1('parker2007')), rigid parker2007, 300 s at dt = 1 ms",
               "timing": "process CPU time, min over repeats", "quick": quick, "peers": {}}
     print("machine:", result["machine"]["cpu"], "| load", result["machine"]["load_average_at_start"])
 
@@ -221,7 +221,7 @@ def main() -> None:
     numba_run = check_peers(peers)
 
     # --- timing: fahv and Numba, whole Case 1, interleaved ------------------------------
-    native = fahv.scenarios.case1().native_args()
+    native = fahv.scenarios.case1("parker2007").native_args()
     fahv_cpu, fahv_wall, numba_cpu, numba_wall = [], [], [], []
     use_numba = numba_run is not None and peers["numba_rk4"]["check"]["passed"]
     steps = round(T / 1e-3)
@@ -234,7 +234,7 @@ def main() -> None:
             numba_cpu.append(c)
             numba_wall.append(w)
     # The full Python API (scenario validation, trim, conversion of the result).
-    api_cpu, api_wall, _ = timed(lambda: fahv.simulate(fahv.scenarios.case1()), max(2, reps // 2))
+    api_cpu, api_wall, _ = timed(lambda: fahv.simulate(fahv.scenarios.case1("parker2007")), max(2, reps // 2))
     f = {"cpu_s": min(fahv_cpu), "wall_s": min(fahv_wall), "cpu_s_all": fahv_cpu, "horizon_s": T,
          "real_time_factor": T / min(fahv_cpu), "python_api_cpu_s": api_cpu, "python_api_wall_s": api_wall}
     result["fahv"] = f
@@ -339,7 +339,8 @@ def _case1_section(r: dict) -> list[str]:
          f"reference | measured, min of {len(f['cpu_s_all'])} |"]
     L += [_peer_row(key, peers.get(key, {})) for key in ("numba_rk4", "numpy_rk4", "scipy_solve_ivp")]
     L.append("")
-    L.append(f"`fahv.simulate(fahv.scenarios.case1())` through the Python API, including the trim, scenario validation and "
+    L.append(f"`fahv.simulate(fahv.scenarios.case1('parker2007'))` through the Python API, including the trim, "
+             "scenario validation and "
              f"result conversion: {f['python_api_cpu_s']:.3f} s CPU ({f['python_api_wall_s']:.3f} s wall). "
              f"fahv's wall time for the core run: {f['wall_s']:.3f} s.")
     if "numba_rk4" in peers and "compile_s" in peers["numba_rk4"]:

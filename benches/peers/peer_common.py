@@ -62,10 +62,10 @@ class Setup:
 
 
 def case1_setup(duration: float | None = None, dt: float | None = None):
-    """The Case 1 scenario as fahv runs it (fahv.scenarios.case1()), plus that scenario."""
+    """The Case 1 scenario as fahv runs it (fahv.scenarios.case1("parker2007")), plus that scenario."""
     import fahv
 
-    sc = fahv.scenarios.case1()
+    sc = fahv.scenarios.case1("parker2007")
     if duration is not None:
         sc.duration = duration
     if dt is not None:
@@ -103,7 +103,7 @@ def fahv_reference(duration: float):
     """fahv's own Case 1 over `duration`, every step recorded: what each peer must reproduce."""
     import fahv
 
-    sc = fahv.scenarios.case1()
+    sc = fahv.scenarios.case1("parker2007")
     sc.duration = duration
     sc.record_every = 1
     r = fahv.simulate(sc)
