@@ -59,6 +59,12 @@ class ControllerOptions:
     smc_boundary: tuple = _default(_OPTIONS, "smc_boundary")
     #: None, or {"phi_c": (lo, hi), "delta_e": (lo, hi)} (rad for delta_e).
     limits: Optional[dict] = _default(_OPTIONS, "limits")
+    #: hosm_red (an extension beyond the paper): bounds L on |Delta''| of its V and h
+    #: differentiators (docs/paper-deviations.md E1).
+    red_L: tuple = _default(_OPTIONS, "red_L")
+    #: hosm_red: low-pass time constants (s) of the measured lower model errors and of the
+    #: disturbance estimate.
+    red_tau: tuple = _default(_OPTIONS, "red_tau")
 
 
 @dataclass

@@ -5,9 +5,10 @@
 use crate::discretization::Discretization;
 use crate::error::{check_positive, invalid, Error, Result};
 use crate::hosm::{implicit_controls, HongLaw, HongState};
-use crate::iolin::{design_state, io_linearization_with, ElevatorLift, IoLinearization};
+use crate::iolin::{design_state, io_linearization, io_linearization_with, ElevatorLift, IoLinearization};
 use crate::num::MulAdd;
 use crate::plant::{ix, NX};
+use crate::red::Red;
 use crate::smdo::{Smdo, SmdoGains};
 use crate::vehicle::Vehicle;
 
@@ -18,16 +19,20 @@ pub enum ControllerKind {
     Hosm,
     SmcSign,
     SmcSat,
+    /// Extension beyond the paper: Hong's law on chains from Levant differentiators of the
+    /// measured V and h (docs/paper-deviations.md E1).
+    HosmRed,
 }
 
 impl ControllerKind {
-    pub const NAMES: [&'static str; 4] = ["hosm_smdo", "hosm", "smc_sign", "smc_sat"];
+    pub const NAMES: [&'static str; 5] = ["hosm_smdo", "hosm", "smc_sign", "smc_sat", "hosm_red"];
     pub fn from_name(name: &str) -> Option<Self> {
         match name {
             "hosm_smdo" => Some(Self::HosmSmdo),
             "hosm" => Some(Self::Hosm),
             "smc_sign" => Some(Self::SmcSign),
             "smc_sat" => Some(Self::SmcSat),
+            "hosm_red" => Some(Self::HosmRed),
             _ => None,
         }
     }
@@ -84,6 +89,10 @@ pub struct ControllerConfig {
     pub lift: LiftTreatment,
     pub smc: SmcGains,
     pub limits: Option<Limits>,
+    /// Bounds L on |Delta''| of the V and h differentiators of `hosm_red`.
+    pub red_lipschitz: [f64; 2],
+    /// `hosm_red`'s low-pass time constants (s) of the lower model errors and of Delta.
+    pub red_tau: [f64; 2],
 }
 
 impl Default for ControllerConfig {
@@ -195,6 +204,16 @@ pub struct HosmController {
     law_step: Discretization,
     observer: Option<[Smdo; 2]>,
     use_observer: bool,
+    /// `hosm_red`: the differentiators' L, and the differentiators once the first sample came.
+    red_lipschitz: Option<[f64; 2]>,
+    red: Option<(Red<5>, Red<6>)>,
+    /// The inputs applied over the last interval (`hosm_red`'s jumps).
+    last_u: [f64; 2],
+    /// `hosm_red`: low-passed model errors of V', V'', h', h'', h''' and their time constant.
+    red_corr: [f64; 5],
+    red_tau: f64,
+    red_dhat: [f64; 2],
+    red_tau_d: f64,
 }
 
 /// Traditional sliding-mode control on the same linearization: a non-adaptive version of
@@ -231,7 +250,7 @@ pub fn build(cfg: &ControllerConfig, design: &Vehicle, de0: f64) -> Result<Law> 
     check_config(cfg)?;
     let base = DesignLoop { design: design.clone(), lift: cfg.lift, frozen_de: de0, limits: cfg.limits };
     Ok(match cfg.kind {
-        ControllerKind::HosmSmdo | ControllerKind::Hosm => {
+        ControllerKind::HosmSmdo | ControllerKind::Hosm | ControllerKind::HosmRed => {
             let law_v = hong_law(&cfg.gains_v, cfg.p, "gains_V")?;
             let law_h = hong_law(&cfg.gains_h, cfg.p, "gains_h")?;
             Law::Hosm(HosmController {
@@ -245,6 +264,13 @@ pub fn build(cfg: &ControllerConfig, design: &Vehicle, de0: f64) -> Result<Law> 
                 law_step: cfg.law_step,
                 observer: None,
                 use_observer: cfg.kind == ControllerKind::HosmSmdo,
+                red_lipschitz: (cfg.kind == ControllerKind::HosmRed).then_some(cfg.red_lipschitz),
+                red: None,
+                last_u: [f64::NAN, de0],
+                red_corr: [0.0; 5],
+                red_dhat: [0.0; 2],
+                red_tau_d: cfg.red_tau[1],
+                red_tau: cfg.red_tau[0],
             })
         }
         ControllerKind::SmcSign | ControllerKind::SmcSat => {
@@ -286,6 +312,10 @@ fn check_config(cfg: &ControllerConfig) -> Result<()> {
     positive("smc_lambda", &cfg.smc.lambda)?;
     positive("smc_k", &cfg.smc.k)?;
     positive("smc_boundary", &cfg.smc.boundary)?;
+    positive("red_L", &cfg.red_lipschitz)?;
+    if !cfg.red_tau.iter().all(|t| t.is_finite() && *t >= 0.0) {
+        return Err(invalid("controller_options.red_tau", format!("must be finite and >= 0, got {:?}", cfg.red_tau)));
+    }
     if let Some(l) = cfg.limits {
         for (field, [lo, hi]) in
             [("controller_options.limits.phi_c", l.phi_c), ("controller_options.limits.delta_e", l.delta_e)]
@@ -312,14 +342,17 @@ impl HosmController {
     #[inline(always)]
     fn update<M: MulAdd>(&mut self, m: &Measurement, dt: f64) -> Result<ControlOutput> {
         let io = self.base.evaluate::<M>(m);
-        let e = errors(m, &io);
+        let e = match self.red_lipschitz {
+            None => errors(m, &io),
+            Some(l) => self.measured_errors(m, &io, l, dt),
+        };
         let (zv, zh) = paper_chains(&e, m.int_e, self.lambda);
         let (lv, lh) = (self.lambda[0], self.lambda[1]);
         // A_i of eq (10) without f (f is added back by the input map).
         let a_ref = [-m.ref_v[3] + lv * e.v[2], -m.ref_h[4] + lh * e.h[3]];
         let a = [io.f[0] + a_ref[0], io.f[1] + a_ref[1]];
         let s = [zv[2], zh[3]];
-        let (gains, m) = (self.smdo_gains, self.observer_step);
+        let (gains, method) = (self.smdo_gains, self.observer_step);
         match self.observer.as_mut() {
             Some(obs) => {
                 for i in 0..2 {
@@ -327,11 +360,19 @@ impl HosmController {
                 }
             }
             None if self.use_observer => {
-                self.observer = Some([Smdo::new(gains, s[0]).stepped(m), Smdo::new(gains, s[1]).stepped(m)]);
+                self.observer = Some([Smdo::new(gains, s[0]).stepped(method), Smdo::new(gains, s[1]).stepped(method)]);
             }
             None => {}
         }
-        let d_hat = self.observer.map_or([0.0; 2], |o| [o[0].estimate(), o[1].estimate()]);
+        let d_hat = match &self.red {
+            Some((rv, rh)) => {
+                let a = dt / (self.red_tau_d + dt);
+                self.red_dhat[0] += a * (rv.z[3] - self.red_dhat[0]);
+                self.red_dhat[1] += a * (rh.z[4] - self.red_dhat[1]);
+                self.red_dhat
+            }
+            None => self.observer.map_or([0.0; 2], |o| [o[0].estimate(), o[1].estimate()]),
+        };
         let w = match self.law_step {
             Discretization::Explicit => [self.law_v.control(&zv), self.law_h.control(&zh)],
             Discretization::Implicit => {
@@ -347,7 +388,70 @@ impl HosmController {
                 obs[i].hold(s[i], a[i], bu[i], dt);
             }
         }
+        if self.red.is_some() {
+            self.hold_known(m, &io, u, bu);
+        }
         Ok(ControlOutput { u, chain_v: zv, chain_h: zh, d_hat, surface: s, saturated })
+    }
+
+    /// `hosm_red`'s known inputs. The applied inputs change at the sample, and with them the
+    /// true V', V'', h'' and h''' through the elevator's lift and drag (the path the design
+    /// model leaves out), and the part of V''' and h'''' the design model's B u does not
+    /// carry: the differentiators take these jumps from the model with the elevator's lift at
+    /// the new and at the old inputs. Over the coming interval the known top of each chain
+    /// is the design model's f + B u.
+    #[inline(always)]
+    fn hold_known(&mut self, m: &Measurement, io: &IoLinearization, u: [f64; 2], bu: [f64; 2]) {
+        let x = design_state(&m.x);
+        // The first interval starts from the trim's elevator (phi_c's change only enters f + B u).
+        let old_u = [if self.last_u[0].is_nan() { u[0] } else { self.last_u[0] }, self.last_u[1]];
+        let new = io_linearization(&self.base.design, &x, ElevatorLift::Frozen(u[1]));
+        let old = io_linearization(&self.base.design, &x, ElevatorLift::Frozen(old_u[1]));
+        self.last_u = u;
+        // The top derivative with the elevator's lift at the applied deflection: f + B u.
+        let top = |io: &IoLinearization, u: [f64; 2], i: usize| io.f[i] + io.b[i][0] * u[0] + io.b[i][1] * u[1];
+        let du = [u[0] - old_u[0], u[1] - old_u[1]];
+        let known_step = |i: usize| io.b[i][0] * du[0] + io.b[i][1] * du[1];
+        let delta_jump = |i: usize| top(&new, u, i) - top(&old, old_u, i) - known_step(i);
+        if let Some((rv, rh)) = self.red.as_mut() {
+            rv.jump([0.0, new.v_dot - old.v_dot, new.v_ddot - old.v_ddot, delta_jump(0), 0.0]);
+            rh.jump([0.0, 0.0, new.h_ddot - old.h_ddot, new.h_dddot - old.h_dddot, delta_jump(1), 0.0]);
+            rv.hold([0.0, 0.0, io.f[0] + bu[0], 0.0, 0.0]);
+            rh.hold([0.0, 0.0, 0.0, io.f[1] + bu[1], 0.0, 0.0]);
+        }
+    }
+
+    /// `hosm_red`'s output errors: V and h as measured, their derivatives from the Levant
+    /// differentiators (started at the design model's values at the first sample).
+    #[inline(always)]
+    fn measured_errors(&mut self, m: &Measurement, io: &IoLinearization, l: [f64; 2], dt: f64) -> Errors {
+        let (v, h) = (m.x[ix::V], m.x[ix::H]);
+        let (rv, rh) = self.red.get_or_insert_with(|| {
+            (
+                Red::new(l[0], [v, io.v_dot, io.v_ddot, 0.0, 0.0]),
+                Red::new(l[1], [h, io.h_dot, io.h_ddot, io.h_dddot, 0.0, 0.0]),
+            )
+        });
+        rv.sample(v, dt);
+        rh.sample(h, dt);
+        // The measured model error of each lower derivative, low-passed: model errors are slow,
+        // and the filter keeps the differentiators' fast transients out of the loop.
+        let raw =
+            [rv.z[1] - io.v_dot, rv.z[2] - io.v_ddot, rh.z[1] - io.h_dot, rh.z[2] - io.h_ddot, rh.z[3] - io.h_dddot];
+        let a = dt / (self.red_tau + dt);
+        for (c, r) in self.red_corr.iter_mut().zip(raw) {
+            *c += a * (r - *c);
+        }
+        let c = self.red_corr;
+        Errors {
+            v: [v - m.ref_v[0], io.v_dot + c[0] - m.ref_v[1], io.v_ddot + c[1] - m.ref_v[2]],
+            h: [
+                h - m.ref_h[0],
+                io.h_dot + c[2] - m.ref_h[1],
+                io.h_ddot + c[3] - m.ref_h[2],
+                io.h_dddot + c[4] - m.ref_h[3],
+            ],
+        }
     }
 }
 

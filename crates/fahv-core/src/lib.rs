@@ -10,6 +10,7 @@ pub mod iolin;
 pub mod linearize;
 pub mod num;
 pub mod plant;
+pub mod red;
 pub mod reference;
 pub mod schema;
 pub mod sim;

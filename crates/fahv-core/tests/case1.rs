@@ -65,3 +65,25 @@ fn uncertainty_corners_track() {
         assert!(m.final_abs_err_h <= 0.1, "{mult:?} h last 10 s: {}", m.final_abs_err_h);
     }
 }
+
+/// The extension hosm_red (docs/paper-deviations.md E1) on the rigid truth at the worst corner
+/// of eq (4): the paper's law is still 3.75 ft off after 60 s there (docs/results.md); the
+/// differentiators' correction of the lower derivatives brings it under 0.05 ft.
+#[test]
+fn hosm_red_rejects_the_model_error_below_the_top_of_the_chain() {
+    use fahv_core::control::ControllerKind;
+    let mut sc = case1();
+    sc.sim.duration = 100.0;
+    sc.uncertainty = Uncertainty { cl: 0.9, cd: 1.1, cm: 1.1, ct: 0.9 };
+    let run = |kind| {
+        let mut s = sc.clone();
+        s.controller.kind = kind;
+        let out = simulate(&s, &|| false).unwrap();
+        assert!(out.success, "{kind:?}: {}", out.message);
+        let (t, h, hd) = (&out.record.time, out.record.states.channel(ix::H), out.record.ref_h.channel(0));
+        (0..t.len()).filter(|&k| t[k] >= 60.0).map(|k| (h[k] - hd[k]).abs()).fold(0.0, f64::max)
+    };
+    let (paper, red) = (run(ControllerKind::HosmSmdo), run(ControllerKind::HosmRed));
+    assert!(paper > 1.0, "the paper's law at this corner: {paper} ft");
+    assert!(red < 0.05, "hosm_red at this corner: {red} ft after 60 s (paper's law {paper} ft)");
+}

@@ -119,6 +119,11 @@ pub struct ControllerOptions {
     pub smc_boundary: [f64; 2],
     /// Position limits of (phi_c, delta_e); none by default.
     pub limits: Option<Limits>,
+    /// `hosm_red` (an extension, E1): bounds L on |Delta''| of its V and h differentiators.
+    pub red_L: [f64; 2],
+    /// `hosm_red`: low-pass time constants (s) of the measured lower model errors and of the
+    /// disturbance estimate.
+    pub red_tau: [f64; 2],
 }
 
 impl Default for ControllerOptions {
@@ -141,6 +146,8 @@ impl Default for ControllerOptions {
             smc_k: smc.k,
             smc_boundary: smc.boundary,
             limits: None,
+            red_L: [0.5, 1.0],
+            red_tau: [0.5, 0.05],
         }
     }
 }
@@ -163,6 +170,8 @@ impl ControllerOptions {
             },
             smc: SmcGains { lambda: self.smc_lambda, k: self.smc_k, boundary: self.smc_boundary },
             limits: self.limits,
+            red_lipschitz: self.red_L,
+            red_tau: self.red_tau,
         }
     }
 }
