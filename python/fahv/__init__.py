@@ -26,6 +26,7 @@ from .result import SimulationResult
 from .scenario import CONTROLLERS, ControllerOptions, Scenario
 from .scenario_file import load_scenario
 from .simulate import simulate
+from .sweep import sweep
 from .trim import Trim, trim
 from .vehicle import Vehicle, vehicle, vehicles
 
@@ -67,6 +68,7 @@ __all__ = [
     "scenario_file",
     "scenarios",
     "simulate",
+    "sweep",
     "trim",
     "vehicle",
     "vehicles",

@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import os
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Optional
 
-from .errors import UnknownNameError
+from . import _core
+from .errors import InvalidInputError, UnknownNameError
 from .result import SimulationResult
 from .scenario import CONTROLLERS, Scenario
 from .simulate import simulate
@@ -82,20 +85,63 @@ class Comparison:
 
 
 def compare(scenario: Scenario, controllers: Sequence[str] = ("hosm_smdo", "hosm", "smc_sign", "smc_sat"),
-            dts: Optional[Sequence[float]] = None) -> Comparison:
-    """Run every controller at every step size (default dt and dt/2) on copies of `scenario`.
+            dts: Optional[Sequence[float]] = None, workers: Optional[int] = None) -> Comparison:
+    """Run every controller at every step size on copies of `scenario` (Case 3).
 
     Chattering shows as total variation that doubles when dt is halved (a sign law switches
-    about every step), while a continuous law's total variation converges."""
+    about every step), while a continuous law's total variation converges.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The base scenario.
+    controllers : sequence of str
+        Names from `fahv.CONTROLLERS`.
+    dts : sequence of float, optional
+        Step sizes (default: ``scenario.dt`` and ``scenario.dt / 2``); every run records the
+        same sample times.
+    workers : int, optional
+        Native threads running the runs side by side (default: all cores). The
+        results are bitwise the same whatever the number.
+
+    Returns
+    -------
+    Comparison
+        The results keyed by ``(controller, dt)``.
+
+    Raises
+    ------
+    UnknownNameError
+        For an unknown controller.
+    InvalidInputError
+        For ``workers < 1``.
+    """
     for c in controllers:
         if c not in CONTROLLERS:
             raise UnknownNameError(f"controllers: unknown controller {c!r}; expected from {list(CONTROLLERS)}",
                                    field="controllers")
+    workers = (os.cpu_count() or 1) if workers is None else int(workers)
+    if workers < 1:
+        raise InvalidInputError(f"workers: must be >= 1, got {workers}", field="workers")
     dts = tuple(dts) if dts is not None else (scenario.dt, scenario.dt / 2)
-    results: dict[tuple, SimulationResult] = {}
+    keys, scs = [], []
     for dt in dts:
         for c in controllers:
             # Same recorded sample times at every dt.
             every = max(1, round(scenario.record_every * scenario.dt / dt))
-            results[(c, dt)] = simulate(scenario.copy(controller=c, dt=dt, record_every=every))
+            keys.append((c, dt))
+            scs.append(scenario.copy(controller=c, dt=dt, record_every=every))
+    results: dict[tuple, SimulationResult] = {}
+    if workers == 1:
+        for key, sc in zip(keys, scs):
+            results[key] = simulate(sc)
+        return Comparison(scenario, tuple(controllers), dts, results)
+    args = [sc.native_args() for sc in scs]
+    t0 = time.perf_counter()
+    outs = _core.simulate_many(args, workers)
+    wall = (time.perf_counter() - t0) / max(len(scs), 1)
+    for key, sc, arg, out in zip(keys, scs, args, outs):
+        if isinstance(out, BaseException):
+            raise out
+        results[key] = SimulationResult.from_native(out, sc, wall, arg[1].parameters()["k_ec"])
     return Comparison(scenario, tuple(controllers), dts, results)

@@ -11,17 +11,17 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import sys
 import time
 from collections.abc import Sequence
 from concurrent.futures import Executor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Optional, Union
+from typing import Any, Optional, Union
 
 import numpy as np
 
 from . import _core
+from ._progress import Progress, ProgressArg
 from ._validate import number
 from .errors import InvalidInputError
 from .plant import INPUT_NAMES, STATE_NAMES, UNCERTAINTY_KEYS
@@ -278,44 +278,54 @@ def _open_store(out: Path, fp: dict) -> dict:
     return done
 
 
-# ---- progress ---------------------------------------------------------------------------
-
-class _Progress:
-    def __init__(self, total: int, enabled: Union[bool, Callable, None]) -> None:
-        self.total, self.done, self.t0 = total, 0, time.perf_counter()
-        self.callback = enabled if callable(enabled) else None
-        self.bar = enabled is True or (enabled is None and sys.stderr.isatty())
-
-    def update(self, n: int) -> None:
-        self.done += n
-        if self.callback is not None:
-            self.callback(self.done, self.total)
-        if self.bar:
-            frac = self.done / max(self.total, 1)
-            rate = self.done / max(time.perf_counter() - self.t0, 1e-9)
-            sys.stderr.write(f"\rMonte-Carlo [{'#' * int(30 * frac):<30}] {self.done}/{self.total} runs, {rate:.1f} runs/s")
-            sys.stderr.flush()
-
-    def close(self) -> None:
-        if self.bar:
-            sys.stderr.write("\n")
-
-
 # ---- the campaign -----------------------------------------------------------------------
 
 def monte_carlo(scenario: Scenario, runs: int = 200, seed: int = 0, workers: Optional[int] = None,
                 executor: Optional[Executor] = None, out: Union[str, os.PathLike, None] = None,
-                progress: Union[bool, Callable[[int, int], Any], None] = None, record_every: int = 100,
+                progress: ProgressArg = None, record_every: int = 100,
                 bound: float = 0.1, chunk_size: Optional[int] = None) -> Campaign:
-    """Run `runs` copies of `scenario` with the truth plant's C_L, C_D, C_M, C_T multiplied by
-    draws from U[1 - bound, 1 + bound] (eq 4; the controller stays nominal).
+    """Run `runs` copies of `scenario` under the eq (4) aerodynamic uncertainty.
 
-    workers: native threads (default: all cores); executor: any concurrent.futures.Executor
-    (e.g. `dask.distributed.Client(...).get_executor()`), which then receives picklable chunks;
-    out: folder where each finished run is saved at once; calling again with the same folder
-    resumes, skipping finished runs; progress: None (bar on a terminal), True, False, or a
-    callable(done, total). Ctrl-C raises `CampaignInterrupted` (a KeyboardInterrupt) carrying
-    the finished runs.
+    The truth plant's C_L, C_D, C_M, C_T are multiplied by draws from
+    U[1 - bound, 1 + bound]; the controller stays nominal.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The run every draw starts from.
+    runs : int
+        Number of runs (>= 1).
+    seed : int
+        Seed; run ``i`` draws from its own ``(seed, i)`` stream.
+    workers : int, optional
+        Native threads (default: all cores).
+    executor : concurrent.futures.Executor, optional
+        Any executor (e.g. ``dask.distributed.Client(...).get_executor()``); it then
+        receives picklable chunks.
+    out : str or os.PathLike, optional
+        Folder where each finished run is saved at once; calling again with the same
+        folder resumes, skipping finished runs.
+    progress : bool or callable, optional
+        None: a tqdm bar with ETA when stderr is a terminal; True: always a bar; False:
+        none; a callable ``progress(done, total)`` is called after every chunk.
+    record_every : int
+        Keep every n-th sample of the traces.
+    bound : float
+        Half-width of the multipliers' box (< 1).
+    chunk_size : int, optional
+        Runs per unit of work.
+
+    Returns
+    -------
+    Campaign
+        The finished runs, sorted by run index.
+
+    Raises
+    ------
+    CampaignInterrupted
+        On Ctrl-C (a KeyboardInterrupt), carrying the runs finished before it.
+    InvalidInputError
+        On invalid arguments, before any run.
     """
     if not isinstance(scenario, Scenario):
         raise InvalidInputError(f"scenario: expected a fahv Scenario, got {type(scenario).__name__}", field="scenario")
@@ -337,7 +347,7 @@ def monte_carlo(scenario: Scenario, runs: int = 200, seed: int = 0, workers: Opt
     done = {k: v for k, v in done.items() if k < runs}
     todo = [i for i in range(runs) if i not in done]
     camp = Campaign(scenario, runs, int(seed), bound, int(record_every))
-    bar = _Progress(len(todo), progress)
+    bar = Progress(len(todo), progress, "Monte-Carlo")
     size = chunk_size or (4 * workers if executor is None else 4)
     chunks = [todo[i: i + size] for i in range(0, len(todo), size)]
 
