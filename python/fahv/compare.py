@@ -65,11 +65,14 @@ class Comparison:
         return "\n".join(lines)
 
     def plot(self, controllers: Sequence[str] = ("smc_sign", "hosm_smdo"), dt: Optional[float] = None,
-             zoom_at: Optional[float] = None):
+             zoom_at: Optional[float] = None, ax=None):
         """Fig 6: controls and tracking of the traditional SMC next to the HOSM. A third row
         shows the inputs at every step over the 0.5 s before `zoom_at` (default: a third of
         the run; reruns of the same scenarios up to that time, so the window is exact); pass
-        ``zoom_at=0`` to leave it out."""
+        ``zoom_at=0`` to leave it out.
+
+        ax=None draws a new figure and returns it; an array of Axes (2 x 2, or 3 x 2 with
+        the zoom row) draws there and returns them (shaped as given)."""
         from .plotting import plot_comparison
         from .simulate import simulate
 
@@ -81,7 +84,7 @@ class Comparison:
         if end > 0.5 and all(r.scenario is not None for r in runs):
             zoom = [simulate(r.scenario.copy(record_every=1, duration=end)) for r in runs]
         return plot_comparison(runs, chosen, title=f"Traditional SMC vs continuous HOSM + SMDO (dt = {dt:g} s)",
-                               zoom=zoom)
+                               zoom=zoom, ax=ax)
 
 
 def compare(scenario: Scenario, controllers: Sequence[str] = ("hosm_smdo", "hosm", "smc_sign", "smc_sat"),

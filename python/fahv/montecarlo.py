@@ -130,11 +130,34 @@ class Campaign:
         return rows
 
     def to_pandas(self):
+        """`summary` as a DataFrame indexed by run (needs ``fahv[pandas]``);
+        ``df.attrs["units"]`` maps every column to its unit."""
         try:
             import pandas as pd
         except ImportError:
             raise ImportError("to_pandas() needs pandas: pip install 'fahv[pandas]'") from None
-        return pd.DataFrame(self.summary).set_index("run")
+        from .report._text import METRIC_INFO
+
+        df = pd.DataFrame(self.summary).set_index("run")
+        units = {**dict.fromkeys(UNCERTAINTY_KEYS, "-"), "V0": "ft/s", "h0": "ft", "mass_scale": "-",
+                 "inertia_scale": "-", "success": "", "message": "", "t_end": "s"}
+        df.attrs["units"] = {c: units.get(c, METRIC_INFO.get(c, ("",))[0]) for c in df.columns}
+        return df
+
+    def _repr_html_(self) -> str:
+        """A small HTML table for notebooks: runs, successes, duration and the worst metrics."""
+        from .report._text import metric_unit, metric_value
+        from .result import HTML_METRICS, _esc, html_table
+
+        rows = [("scenario", _esc(getattr(self.scenario, "name", "?"))),
+                ("runs", f"{len(self.records)}/{self.runs} (seed {self.seed}, bound {self.bound:g})"),
+                ("success", f"{self.n_success} of {len(self.records)}"),
+                ("duration", f"{getattr(self.scenario, 'duration', float('nan')):g} s per run, "
+                             f"wall {self.wall_time:.3g} s")]
+        for k, w in self.worst().items():
+            if k in HTML_METRICS:
+                rows.append((f"worst {k} [{metric_unit(k)}]", f"{_esc(metric_value(k, w['value']))} (run {w['run']})"))
+        return html_table("Campaign", rows)
 
     @property
     def time(self) -> np.ndarray:
@@ -164,12 +187,15 @@ class Campaign:
             out[k] = {"value": r["metrics"][k], "run": r["run"]}
         return out
 
-    def plot(self):
-        """Fig 5: V, h, phi_c, delta_e, alpha, gamma of every run."""
-        import matplotlib.pyplot as plt
+    def plot(self, ax=None):
+        """Fig 5: V, h, phi_c, delta_e, alpha, gamma of every run (3 x 2 panels).
 
-        tr, t = self.traces, self.time
-        fig, axes = plt.subplots(3, 2, figsize=(11, 9), constrained_layout=True)
+        ax=None draws a new figure and returns it; an array of 6 Axes draws there and
+        returns them (shaped as given)."""
+        from .plotting import _done, _fig
+
+        tr, t, ax_in = self.traces, self.time, ax
+        fig, axes = _fig(3, 2, size=(11, 9), ax=ax)
         panels = (("V", "V [ft/s]", 1.0), ("h", "h [ft]", 1.0), ("phi_c", r"$\phi_c$", 1.0),
                   ("delta_e", r"$\delta_e$ [deg]", 180 / np.pi), ("alpha", r"$\alpha$ [deg]", 180 / np.pi),
                   ("gamma", r"$\gamma$ [deg]", 180 / np.pi))
@@ -179,22 +205,22 @@ class Campaign:
                 ax.plot(t, tr[k + "_d"][0], "k--", lw=1, label="reference")
                 ax.legend(loc="lower right")
             ax.set_ylabel(label)
-            ax.grid(True, alpha=0.3)
-        for ax in axes[-1]:
-            ax.set_xlabel("Time [s]")
-        fig.suptitle(f"Monte-Carlo: {len(self.records)} runs, C_L, C_D, C_M, C_T x U[{1 - self.bound:g}, {1 + self.bound:g}] "
-                     f"({self.n_success} succeeded)")
-        return fig
+        return _done(fig, axes, ax_in, f"Monte-Carlo: {len(self.records)} runs, C_L, C_D, C_M, C_T x "
+                     f"U[{1 - self.bound:g}, {1 + self.bound:g}] ({self.n_success} succeeded)")
 
     def plot_histograms(self, metrics: Sequence[str] = ("max_abs_err_V_after", "max_abs_err_h_after",
-                                                          "final_abs_err_V", "final_abs_err_h")):
-        """Histograms of tracking metrics over the successful runs, titled in words."""
-        import matplotlib.pyplot as plt
+                                                          "final_abs_err_V", "final_abs_err_h"), ax=None):
+        """Histograms of tracking metrics over the successful runs, titled in words (one
+        panel per metric). ax=None draws a new figure and returns it; one Axes per metric
+        draws there and returns them (shaped as given)."""
         from matplotlib.ticker import MaxNLocator
 
-        fig, axes = plt.subplots(1, len(metrics), figsize=(3.4 * len(metrics), 3.4), constrained_layout=True)
+        from .plotting import _done, _fig
+
+        ax_in = ax
+        fig, axes = _fig(1, len(metrics), size=(3.4 * len(metrics), 3.4), ax=ax)
         ok = [r for r in self.records if r["success"]]
-        for ax, k in zip(np.atleast_1d(axes), metrics):
+        for ax, k in zip(axes.flat, metrics):
             vals = np.array([r["metrics"][k] for r in ok], dtype=float)
             vals = vals[np.isfinite(vals)]
             title, unit = _histogram_words(k, self.scenario)
@@ -207,9 +233,7 @@ class Campaign:
             ax.set_ylabel("runs")
             ax.xaxis.set_major_locator(MaxNLocator(5))
             ax.yaxis.set_major_locator(MaxNLocator(integer=True))
-            ax.grid(True, alpha=0.3)
-        fig.suptitle(f"Tracking metrics over the campaign ({len(ok)} successful runs)")
-        return fig
+        return _done(fig, axes, ax_in, f"Tracking metrics over the campaign ({len(ok)} successful runs)")
 
 
 def _histogram_words(metric: str, scenario: Any) -> tuple[str, str]:

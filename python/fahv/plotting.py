@@ -1,4 +1,10 @@
-"""The paper's figures from simulation results. Each function returns a matplotlib Figure."""
+"""The paper's figures from simulation results.
+
+Every function takes ``ax=``: None (default) draws on a new figure and returns that
+`matplotlib.figure.Figure`; an array of Axes shaped as the function's panels (e.g. 2 x 2,
+or 4 Axes in any shape), or a single Axes for a one-panel plot, draws there (no suptitle:
+the figure is the caller's) and returns those Axes as a NumPy array of the panels' shape.
+"""
 
 from __future__ import annotations
 
@@ -7,20 +13,39 @@ from collections.abc import Sequence
 import numpy as np
 
 
-def _fig(rows: int, cols: int, size=(11, 7)):
-    import matplotlib.pyplot as plt
+def _fig(rows: int, cols: int, size=(11, 7), ax=None):
+    """(figure, axes as a (rows, cols) array): new ones, or the caller's `ax`."""
+    if ax is None:
+        import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(rows, cols, figsize=size, constrained_layout=True, squeeze=False)
-    for ax in axes.flat:
-        ax.grid(True, alpha=0.3)
-    for ax in axes[-1]:
-        ax.set_xlabel("Time [s]")
+        fig, axes = plt.subplots(rows, cols, figsize=size, constrained_layout=True, squeeze=False)
+    else:
+        axes = np.asarray(ax, dtype=object)
+        if axes.size != rows * cols:
+            from .errors import InvalidInputError
+
+            raise InvalidInputError(f"ax: this plot has {rows} x {cols} panels; got {axes.size} Axes", field="ax")
+        axes = axes.reshape(rows, cols)
+        fig = axes.flat[0].figure
+    for a in axes.flat:
+        a.grid(True, alpha=0.3)
+    for a in axes[-1]:
+        a.set_xlabel("Time [s]")
     return fig, axes
 
 
-def plot_tracking(res, title: str | None = None):
+def _done(fig, axes, ax, title: str):
+    """What a plot function returns: the new figure (titled), or the caller's Axes."""
+    if ax is None:
+        fig.suptitle(title)
+        return fig
+    return axes.reshape(np.shape(ax)) if np.ndim(ax) else axes.flat[0]
+
+
+def plot_tracking(res, title: str | None = None, ax=None):
     """Fig 2(a): V and h against their references; phi_c and delta_e."""
-    fig, ax = _fig(2, 2)
+    ax_in = ax
+    fig, ax = _fig(2, 2, ax=ax_in)
     t = res.time
     ax[0, 0].plot(t, res.references["V_d"], "--", label=r"$V_d$")
     ax[0, 0].plot(t, res.states[0], label="$V$")
@@ -34,8 +59,7 @@ def plot_tracking(res, title: str | None = None):
     ax[1, 1].set_ylabel(r"$\delta_e$ control input [deg]")
     for a in ax[0]:
         a.legend()
-    fig.suptitle(title or f"Response to +100 ft/s and +2000 ft step commands ({_label(res)})")
-    return fig
+    return _done(fig, ax, ax_in, title or f"Response to +100 ft/s and +2000 ft step commands ({_label(res)})")
 
 
 def _note(ax, text: str) -> None:
@@ -44,9 +68,10 @@ def _note(ax, text: str) -> None:
             bbox={"facecolor": "white", "alpha": 0.8, "edgecolor": "none"})
 
 
-def plot_flight_states(res, title: str | None = None):
+def plot_flight_states(res, title: str | None = None, ax=None):
     """Fig 2(b): alpha, Q, canard deflection delta_c, flight-path angle gamma."""
-    fig, ax = _fig(2, 2)
+    ax_in = ax
+    fig, ax = _fig(2, 2, ax=ax_in)
     t = res.time
     for a, name, label in ((ax[0, 0], "alpha", r"$\alpha$ [deg]"), (ax[0, 1], "Q", "Q [deg/s]"),
                            (ax[1, 0], "delta_c", r"$\delta_c$ [deg]"), (ax[1, 1], "gamma", r"$\gamma$ [deg]")):
@@ -54,13 +79,13 @@ def plot_flight_states(res, title: str | None = None):
         a.set_ylabel(label)
     if res.k_ec == 0:
         _note(ax[1, 0], "no canard on this vehicle (k_ec = 0)")
-    fig.suptitle(title or f"Other flight states ({_label(res)})")
-    return fig
+    return _done(fig, ax, ax_in, title or f"Other flight states ({_label(res)})")
 
 
-def plot_elastic(res, title: str | None = None):
+def plot_elastic(res, title: str | None = None, ax=None):
     """Fig 3: the six elastic states."""
-    fig, ax = _fig(3, 2, size=(11, 8))
+    ax_in = ax
+    fig, ax = _fig(3, 2, size=(11, 8), ax=ax_in)
     for i in range(3):
         for j, suffix in enumerate(("", "_dot")):
             name = f"eta{i + 1}{suffix}"
@@ -69,8 +94,7 @@ def plot_elastic(res, title: str | None = None):
             ax[i, j].set_ylabel(rf"$\eta_{i + 1}{chr(39) if suffix else ''}$ [{unit}]")
     if not np.any(res.states[7:]):
         _note(ax[0, 0], "all elastic states are zero: this vehicle has no aeroelastic coupling")
-    fig.suptitle(title or f"Elastic states ({_label(res)})")
-    return fig
+    return _done(fig, ax, ax_in, title or f"Elastic states ({_label(res)})")
 
 
 #: Units of the sliding variables: s1 = e_V + lambda int e_V is in ft/s, s2 in ft.
@@ -78,10 +102,11 @@ _SLIDING_UNITS = {"s1": "ft/s", "s1_dot": "ft/s$^2$", "s1_ddot": "ft/s$^3$",
                   "s2": "ft", "s2_dot": "ft/s", "s2_ddot": "ft/s$^2$", "s2_dddot": "ft/s$^3$"}
 
 
-def plot_sliding(res, title: str | None = None):
+def plot_sliding(res, title: str | None = None, ax=None):
     """Fig 4: s1, s2 and their derivatives; the log panels show the convergence and the small
     periodic motion the chains end in (docs/results.md)."""
-    fig, ax = _fig(2, 2)
+    ax_in = ax
+    fig, ax = _fig(2, 2, ax=ax_in)
     t = res.time
     groups = (("s1", "s1_dot", "s1_ddot"), ("s2", "s2_dot", "s2_ddot", "s2_dddot"))
     for row, names in enumerate(groups):
@@ -102,17 +127,17 @@ def plot_sliding(res, title: str | None = None):
             ax[row, 1].set_ylim(max(np.percentile(allm, 0.1) / 3, 1e-300), allm.max() * 3)
         for a in ax[row]:
             a.legend(fontsize=8)
-    fig.suptitle(title or f"Sliding variables ({_label(res)})")
-    return fig
+    return _done(fig, ax, ax_in, title or f"Sliding variables ({_label(res)})")
 
 
 def plot_comparison(results: Sequence, labels: Sequence[str], title: str | None = None,
-                    zoom: Sequence | None = None):
+                    zoom: Sequence | None = None, ax=None):
     """Fig 6 style: tracking errors and controls of several controllers side by side. `zoom`,
     runs of the same controllers recorded at every step, adds a row with a short window of
     the inputs at full rate (the recorded traces are decimated, which would alias a sign
     law's switching at every step)."""
-    fig, ax = _fig(3 if zoom else 2, 2, size=(11, 9.5 if zoom else 7))
+    ax_in = ax
+    fig, ax = _fig(3 if zoom else 2, 2, size=(11, 9.5 if zoom else 7), ax=ax_in)
     for res, lab in zip(results, labels):
         t = res.time
         ax[0, 0].plot(t, res.errors["e_V"], label=lab)
@@ -125,8 +150,7 @@ def plot_comparison(results: Sequence, labels: Sequence[str], title: str | None 
         a.legend(fontsize=8)
     if zoom:
         _zoom_row(ax[2], zoom, labels, names[2:])
-    fig.suptitle(title or "Controller comparison (Fig 6)")
-    return fig
+    return _done(fig, ax, ax_in, title or "Controller comparison (Fig 6)")
 
 
 def _zoom_row(ax, runs: Sequence, labels: Sequence[str], names: Sequence[str]) -> None:

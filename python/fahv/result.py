@@ -79,8 +79,20 @@ class SimulationResult:
     def errors(self) -> dict:
         return {"e_V": self.states[0] - self.references["V_d"], "e_h": self.states[4] - self.references["h_d"]}
 
+    def units(self) -> dict[str, str]:
+        """Signal name -> unit of every column of `to_pandas` (angles in rad)."""
+        return signal_units(self.state_names, self.input_names)
+
     def to_pandas(self):
-        """A DataFrame with a `time` column and one column per signal (needs pandas)."""
+        """The recorded signals as a DataFrame (needs ``fahv[pandas]``).
+
+        Returns
+        -------
+        pandas.DataFrame
+            A ``time`` column and one column per signal (states, inputs, references,
+            sliding variables, disturbance estimates); ``df.attrs["units"]`` maps every
+            column to its unit.
+        """
         try:
             import pandas as pd
         except ImportError:
@@ -91,26 +103,102 @@ class SimulationResult:
         cols.update(self.references)
         cols.update(self.sliding)
         cols["d_hat_V"], cols["d_hat_h"] = self.disturbance_estimate
-        return pd.DataFrame(cols)
+        df = pd.DataFrame(cols)
+        units = self.units()
+        df.attrs["units"] = {c: units.get(c, "") for c in df.columns}
+        return df
 
-    # Figures (matplotlib Figure handles; nothing is shown).
-    def plot(self):
-        """Tracking and controls (the paper's Fig 2a)."""
+    def to_control(self):
+        """The run as a python-control `TimeResponseData` (needs ``fahv[control]``).
+
+        Returns
+        -------
+        control.TimeResponseData
+            ``time``; ``outputs`` and ``states`` the 13 recorded states (named
+            `fahv.STATE_NAMES`), ``inputs`` phi_c and delta_e (`fahv.INPUT_NAMES`);
+            ``success`` and ``message`` those of the run.
+        """
+        try:
+            import control
+        except ImportError:
+            raise ImportError("to_control() needs python-control: pip install 'fahv[control]'") from None
+        name = getattr(self.scenario, "name", None)
+        return control.TimeResponseData(
+            self.time, self.states, states=self.states, inputs=self.inputs,
+            output_labels=list(self.state_names), state_labels=list(self.state_names),
+            input_labels=list(self.input_names), title=f"fahv: {name}" if name else "fahv",
+            sysname=name, success=self.success, message=self.message)
+
+    def _repr_html_(self) -> str:
+        """A small HTML table for notebooks: success, duration and the key metrics."""
+        from .report._text import metric_unit, metric_value
+
+        rows = [("scenario", _esc(getattr(self.scenario, "name", "?"))),
+                ("success", "yes" if self.success else f"<b>no</b>: {_esc(self.message)}"),
+                ("duration", f"{self.t_end:g} s ({self.time.size} samples, wall {self.wall_time:.3g} s)")]
+        for k in HTML_METRICS:
+            if k in self.metrics:
+                rows.append((f"{k} [{metric_unit(k)}]", _esc(metric_value(k, self.metrics[k]))))
+        return html_table("SimulationResult", rows)
+
+    # Figures (matplotlib; nothing is shown). ax=None: a new Figure, returned; else the
+    # caller's Axes (one per panel), drawn on and returned.
+    def plot(self, ax=None):
+        """Tracking and controls (the paper's Fig 2a); 2 x 2 panels."""
         from .plotting import plot_tracking
-        return plot_tracking(self)
+        return plot_tracking(self, ax=ax)
 
-    def plot_tracking(self):
+    def plot_tracking(self, ax=None):
+        """V, h against their references, phi_c and delta_e; 2 x 2 panels."""
         from .plotting import plot_tracking
-        return plot_tracking(self)
+        return plot_tracking(self, ax=ax)
 
-    def plot_flight_states(self):
+    def plot_flight_states(self, ax=None):
+        """alpha, Q, delta_c, gamma (Fig 2b); 2 x 2 panels."""
         from .plotting import plot_flight_states
-        return plot_flight_states(self)
+        return plot_flight_states(self, ax=ax)
 
-    def plot_elastic(self):
+    def plot_elastic(self, ax=None):
+        """The six elastic states (Fig 3); 3 x 2 panels."""
         from .plotting import plot_elastic
-        return plot_elastic(self)
+        return plot_elastic(self, ax=ax)
 
-    def plot_sliding(self):
+    def plot_sliding(self, ax=None):
+        """The sliding variables (Fig 4); 2 x 2 panels."""
         from .plotting import plot_sliding
-        return plot_sliding(self)
+        return plot_sliding(self, ax=ax)
+
+
+#: Metrics the notebook summaries show.
+HTML_METRICS = ("max_abs_err_V_after", "max_abs_err_h_after", "final_abs_err_V", "final_abs_err_h",
+                "tv_delta_e", "max_abs_alpha")
+
+_REF_UNITS = {"V": ("ft/s", "ft/s^2", "ft/s^3", "ft/s^4", "ft/s^5"), "h": ("ft", "ft/s", "ft/s^2", "ft/s^3", "ft/s^4")}
+_SLIDING_UNITS = {"s1": "ft/s", "s1_dot": "ft/s^2", "s1_ddot": "ft/s^3",
+                  "s2": "ft", "s2_dot": "ft/s", "s2_ddot": "ft/s^2", "s2_dddot": "ft/s^3"}
+
+
+def signal_units(state_names=STATE_NAMES, input_names=INPUT_NAMES) -> dict[str, str]:
+    """Unit of every recorded signal by name (angles in rad)."""
+    from .plant import STATE_UNITS
+
+    units = {"time": "s", **dict(zip(state_names, STATE_UNITS)), **dict(zip(input_names, ("-", "rad")))}
+    for ch, us in _REF_UNITS.items():
+        units.update({f"{ch}_d{suffix}": u for suffix, u in zip(REFERENCE_ORDERS, us)})
+    units.update(_SLIDING_UNITS)
+    # The SMDO estimates the lumped term at the top of each chain: 3rd derivative of V, 4th of h.
+    units.update(d_hat_V="ft/s^3", d_hat_h="ft/s^4", delta_c="rad")
+    return units
+
+
+def _esc(s: Any) -> str:
+    import html
+
+    return html.escape(str(s))
+
+
+def html_table(title: str, rows) -> str:
+    """A two-column HTML table (already escaped cells) with a caption."""
+    body = "".join(f"<tr><th style='text-align:left'>{k}</th><td style='text-align:left'>{v}</td></tr>"
+                   for k, v in rows)
+    return f"<table><caption style='text-align:left'><b>{_esc(title)}</b></caption>{body}</table>"
