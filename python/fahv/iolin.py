@@ -31,8 +31,20 @@ class IOLinearization:
 def io_linearization(vehicle: Union[str, Vehicle], state: Any, frozen_delta_e: Optional[float] = None) -> IOLinearization:
     """f, B and the lower derivatives at the 13-element plant state (elastic states ignored).
 
-    `frozen_delta_e=None` drops the elevator's lift and drag from the design model
-    (variant a); a number keeps them at that deflection (variant b).
+    Parameters
+    ----------
+    vehicle : str or Vehicle
+        A vehicle name or a loaded `Vehicle`.
+    state : array_like, shape (13,)
+        The plant state.
+    frozen_delta_e : float, optional
+        None drops the elevator's lift and drag from the design model (variant a); a
+        number keeps them at that deflection (variant b).
+
+    Returns
+    -------
+    IOLinearization
+        f, B (V''' = f[0] + B[0] u, h'''' = f[1] + B[1] u) and the lower derivatives.
     """
     veh = load_vehicle(vehicle)
     x = vector(state, 13, "state")
@@ -70,7 +82,20 @@ def envelope_map(vehicle: Union[str, Vehicle], V: Sequence[float] = np.linspace(
     """det B and cond B at level-flight trim over a (V, h) grid (Remark 1 of the paper).
 
     B does not depend on how the elevator's lift is treated: that lift does not vary with
-    alpha or phi, the only states through which the inputs reach V'' and h'''."""
+    alpha or phi, the only states through which the inputs reach V'' and h'''.
+
+    Parameters
+    ----------
+    vehicle : str or Vehicle
+        A vehicle name or a loaded `Vehicle`.
+    V, h : sequence of float
+        The grid's speeds (ft/s) and altitudes (ft).
+
+    Returns
+    -------
+    EnvelopeMap
+        det B and cond B on the grid.
+    """
     veh = load_vehicle(vehicle)
     V, h = np.asarray(V, float), np.asarray(h, float)
     det = np.full((V.size, h.size), np.nan)

@@ -44,7 +44,24 @@ class Linearization:
 
 
 def linearize(vehicle: Union[str, Vehicle], state: Any, inputs: Any, uncertainty: Uncertainty = None) -> Linearization:
-    """A, B, C, D at any state and input; outputs are V and h."""
+    """Jacobian linearization of the full plant at any state and input.
+
+    Parameters
+    ----------
+    vehicle : str or Vehicle
+        A vehicle name or a loaded `Vehicle`.
+    state : array_like, shape (13,)
+        State, in the order of `fahv.STATE_NAMES`.
+    inputs : array_like, shape (2,)
+        Inputs (phi_c, delta_e [rad]).
+    uncertainty : mapping or sequence of float, optional
+        Multipliers on C_L, C_D, C_M, C_T.
+
+    Returns
+    -------
+    Linearization
+        A (13 x 13), B (13 x 2), C, D with the outputs V and h.
+    """
     veh = load_vehicle(vehicle)
     x, u = vector(state, 13, "state"), vector(inputs, 2, "inputs")
     A, B, C, D = _core.linearize(veh._native, x, u, uncertainty_array(uncertainty))

@@ -129,7 +129,26 @@ def load(path: Union[str, os.PathLike], *, validate: bool = True) -> ScenarioFil
 
 
 def load_scenario(path: Union[str, os.PathLike], *, validate: bool = True) -> Scenario:
-    """The `fahv.Scenario` of a scenario file."""
+    """The `fahv.Scenario` of a scenario file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A TOML scenario file (vehicle paths in it are relative to the file).
+    validate : bool
+        Also check the values the simulator would reject.
+
+    Returns
+    -------
+    Scenario
+
+    Raises
+    ------
+    ScenarioFileError
+        For a malformed file (with file, line, column and the key).
+    ScenarioValueError
+        For an invalid value (with its location and field).
+    """
     return load(path, validate=validate).scenario
 
 

@@ -13,8 +13,28 @@ from .scenario import Scenario
 def simulate(scenario: Scenario) -> SimulationResult:
     """Run the closed loop of `scenario` and return its recorded signals and metrics.
 
-    A run that leaves the model's domain returns `success=False` with the reason and the
-    data up to that point; invalid settings raise `InvalidInputError`.
+    Parameters
+    ----------
+    scenario : Scenario
+        Vehicle, design model, commands, controller, step size, uncertainty.
+
+    Returns
+    -------
+    SimulationResult
+        A run that leaves the model's domain returns ``success=False`` with the reason
+        and the data up to that point.
+
+    Raises
+    ------
+    InvalidInputError
+        For invalid settings (the message and ``.field`` name the field).
+
+    Examples
+    --------
+    >>> import fahv
+    >>> res = fahv.simulate(fahv.scenarios.case1().copy(duration=2.0))
+    >>> res.success
+    True
     """
     if not isinstance(scenario, Scenario):
         raise InvalidInputError(f"scenario: expected a fahv Scenario, got {type(scenario).__name__}", field="scenario")

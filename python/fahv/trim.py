@@ -55,9 +55,37 @@ class Trim:
 
 
 def trim(vehicle: Union[str, Vehicle], V: float = 7710.0, h: float = 85000.0, uncertainty: Uncertainty = None) -> Trim:
-    """Solve alpha, phi, delta_e (and eta) by Newton with the exact Jacobian.
+    """Level-flight trim: alpha, phi, delta_e (and eta) by Newton with the exact Jacobian.
 
-    Raises `TrimError` when no trim is found and `InvalidInputError` for bad numbers.
+    Parameters
+    ----------
+    vehicle : str or Vehicle
+        A vehicle name (see `fahv.vehicles`) or a loaded `Vehicle`.
+    V : float
+        Speed (ft/s, > 0).
+    h : float
+        Altitude (ft).
+    uncertainty : mapping or sequence of float, optional
+        Multipliers on C_L, C_D, C_M, C_T.
+
+    Returns
+    -------
+    Trim
+        The 13-element state, the inputs, the residual and the Newton iterations.
+
+    Raises
+    ------
+    TrimError
+        When no trim is found.
+    InvalidInputError
+        For malformed or non-finite numbers.
+
+    Examples
+    --------
+    >>> import fahv
+    >>> t = fahv.trim("parker2007", 7710.0, 85000.0)
+    >>> t.residual < 1e-9
+    True
     """
     veh = load_vehicle(vehicle)
     V, h = number(V, "V", positive=True), number(h, "h")

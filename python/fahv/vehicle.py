@@ -23,7 +23,13 @@ _NOT_VEHICLES = {"bolender-physics"}
 
 
 def vehicles() -> list[str]:
-    """Names of the vehicles shipped with fahv."""
+    """Names of the vehicles shipped with fahv.
+
+    Returns
+    -------
+    list of str
+        Names `fahv.vehicle` accepts.
+    """
     return sorted(p.stem for p in VEHICLE_DIR.glob("*.toml") if p.stem not in _NOT_VEHICLES)
 
 
@@ -76,7 +82,24 @@ class Vehicle:
 
 
 def vehicle(name_or_path: Union[str, os.PathLike, Vehicle]) -> Vehicle:
-    """Load a shipped vehicle by name (see `vehicles()`) or a vehicle file by path."""
+    """Load a shipped vehicle by name (see `vehicles()`) or a vehicle file by path.
+
+    Parameters
+    ----------
+    name_or_path : str, os.PathLike or Vehicle
+        A name, a TOML vehicle file, or a `Vehicle` (returned as is).
+
+    Returns
+    -------
+    Vehicle
+
+    Raises
+    ------
+    UnknownNameError
+        For an unknown name.
+    VehicleFileError
+        For a malformed vehicle file.
+    """
     if isinstance(name_or_path, Vehicle):
         return name_or_path
     if not isinstance(name_or_path, (str, os.PathLike)):
