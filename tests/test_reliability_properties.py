@@ -63,7 +63,8 @@ def test_plant_derivatives_and_forces_never_raise_foreign_errors(x, u):
     for fn in (PLANT.derivatives, PLANT.forces):
         r = outcome(lambda fn=fn: fn(x, u))
         if isinstance(r, fahv.FahvError):
-            assert isinstance(r, fahv.InvalidInputError)
+            # derivatives also refuses finite states outside the envelope (DomainError).
+            assert isinstance(r, (fahv.InvalidInputError, fahv.DomainError))
             assert "state" in str(r) or "inputs" in str(r)
         elif fn is PLANT.derivatives:
             assert r.shape == (13,) and r.dtype == np.float64
@@ -72,7 +73,7 @@ def test_plant_derivatives_and_forces_never_raise_foreign_errors(x, u):
 @FAST
 @given(x=physical_state(), u=st.tuples(st.floats(0.0, 2.0), st.floats(-0.5, 0.5)))
 def test_plant_is_finite_inside_a_physical_box(x, u):
-    dx = PLANT.derivatives(x, u)
+    dx = PLANT.derivatives(x, u, check_domain=False)  # the box is wider than the envelope
     assert np.all(np.isfinite(dx)), dx
     f = PLANT.forces(x, u)
     assert all(np.isfinite(v) for v in f.values())
