@@ -18,6 +18,7 @@ EXPECT = {
     "03_monte_carlo.py": "4/4 runs finished",
     "04_compare.py": "smc_sign: total variation of delta_e at dt/2 over dt = ",
     "05_reproduce.py": "report:",
+    "06_sweep_and_control.py": "sweep: 6 runs, best lambda_h = ",
 }
 
 
@@ -34,4 +35,6 @@ def test_example_runs(path, tmp_path):
     if path.name == "04_compare.py":  # a sign law switches about every step: TV doubles at dt/2
         growth = float(re.search(r"smc_sign: total variation of delta_e at dt/2 over dt = ([\d.]+)", p.stdout).group(1))
         assert growth >= 1.8, p.stdout[-2000:]
+    if path.name == "06_sweep_and_control.py":  # the envelope guard and the bridge ran
+        assert "outside the envelope: state: alpha" in p.stdout and "to_control: 13 outputs" in p.stdout
     assert any(tmp_path.rglob("*.png")) or path.name == "02_scenario_file.py"
