@@ -93,3 +93,14 @@ def test_compare_with_workers_is_bitwise_the_serial_one():
         np.testing.assert_array_equal(list(a.results[k].metrics.values()), list(b.results[k].metrics.values()))
     with pytest.raises(fahv.InvalidInputError):
         fahv.compare(sc, workers=0)
+
+
+def test_set_path_copies_and_leaves_the_base_alone(base):
+    from fahv.sweep import set_path
+
+    a = set_path(base, "uncertainty.C_L", 1.1)
+    b = set_path(a, "controller_options.lambda_h", 3.0)
+    c = set_path(b, "prefilter.omega", 0.1)
+    assert base.uncertainty["C_L"] == 1.0 and base.controller_options.lambda_h != 3.0
+    assert c.uncertainty["C_L"] == 1.1 and c.controller_options.lambda_h == 3.0 and c.prefilter["omega"] == 0.1
+    assert base.prefilter["omega"] != 0.1
