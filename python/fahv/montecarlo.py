@@ -11,17 +11,17 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import sys
 import time
 from collections.abc import Sequence
 from concurrent.futures import Executor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Optional, Union
+from typing import Any, Optional, Union
 
 import numpy as np
 
 from . import _core
+from ._progress import Progress, ProgressArg
 from ._validate import number
 from .errors import InvalidInputError
 from .plant import INPUT_NAMES, STATE_NAMES, UNCERTAINTY_KEYS
@@ -130,11 +130,34 @@ class Campaign:
         return rows
 
     def to_pandas(self):
+        """`summary` as a DataFrame indexed by run (needs ``fahv[pandas]``);
+        ``df.attrs["units"]`` maps every column to its unit."""
         try:
             import pandas as pd
         except ImportError:
             raise ImportError("to_pandas() needs pandas: pip install 'fahv[pandas]'") from None
-        return pd.DataFrame(self.summary).set_index("run")
+        from .report._text import METRIC_INFO
+
+        df = pd.DataFrame(self.summary).set_index("run")
+        units = {**dict.fromkeys(UNCERTAINTY_KEYS, "-"), "V0": "ft/s", "h0": "ft", "mass_scale": "-",
+                 "inertia_scale": "-", "success": "", "message": "", "t_end": "s"}
+        df.attrs["units"] = {c: units.get(c, METRIC_INFO.get(c, ("",))[0]) for c in df.columns}
+        return df
+
+    def _repr_html_(self) -> str:
+        """A small HTML table for notebooks: runs, successes, duration and the worst metrics."""
+        from .report._text import metric_unit, metric_value
+        from .result import HTML_METRICS, _esc, html_table
+
+        rows = [("scenario", _esc(getattr(self.scenario, "name", "?"))),
+                ("runs", f"{len(self.records)}/{self.runs} (seed {self.seed}, bound {self.bound:g})"),
+                ("success", f"{self.n_success} of {len(self.records)}"),
+                ("duration", f"{getattr(self.scenario, 'duration', float('nan')):g} s per run, "
+                             f"wall {self.wall_time:.3g} s")]
+        for k, w in self.worst().items():
+            if k in HTML_METRICS:
+                rows.append((f"worst {k} [{metric_unit(k)}]", f"{_esc(metric_value(k, w['value']))} (run {w['run']})"))
+        return html_table("Campaign", rows)
 
     @property
     def time(self) -> np.ndarray:
@@ -164,12 +187,15 @@ class Campaign:
             out[k] = {"value": r["metrics"][k], "run": r["run"]}
         return out
 
-    def plot(self):
-        """Fig 5: V, h, phi_c, delta_e, alpha, gamma of every run."""
-        import matplotlib.pyplot as plt
+    def plot(self, ax=None):
+        """Fig 5: V, h, phi_c, delta_e, alpha, gamma of every run (3 x 2 panels).
 
-        tr, t = self.traces, self.time
-        fig, axes = plt.subplots(3, 2, figsize=(11, 9), constrained_layout=True)
+        ax=None draws a new figure and returns it; an array of 6 Axes draws there and
+        returns them (shaped as given)."""
+        from .plotting import _done, _fig
+
+        tr, t, ax_in = self.traces, self.time, ax
+        fig, axes = _fig(3, 2, size=(11, 9), ax=ax)
         panels = (("V", "V [ft/s]", 1.0), ("h", "h [ft]", 1.0), ("phi_c", r"$\phi_c$", 1.0),
                   ("delta_e", r"$\delta_e$ [deg]", 180 / np.pi), ("alpha", r"$\alpha$ [deg]", 180 / np.pi),
                   ("gamma", r"$\gamma$ [deg]", 180 / np.pi))
@@ -179,22 +205,22 @@ class Campaign:
                 ax.plot(t, tr[k + "_d"][0], "k--", lw=1, label="reference")
                 ax.legend(loc="lower right")
             ax.set_ylabel(label)
-            ax.grid(True, alpha=0.3)
-        for ax in axes[-1]:
-            ax.set_xlabel("Time [s]")
-        fig.suptitle(f"Monte-Carlo: {len(self.records)} runs, C_L, C_D, C_M, C_T x U[{1 - self.bound:g}, {1 + self.bound:g}] "
-                     f"({self.n_success} succeeded)")
-        return fig
+        return _done(fig, axes, ax_in, f"Monte-Carlo: {len(self.records)} runs, C_L, C_D, C_M, C_T x "
+                     f"U[{1 - self.bound:g}, {1 + self.bound:g}] ({self.n_success} succeeded)")
 
     def plot_histograms(self, metrics: Sequence[str] = ("max_abs_err_V_after", "max_abs_err_h_after",
-                                                          "final_abs_err_V", "final_abs_err_h")):
-        """Histograms of tracking metrics over the successful runs, titled in words."""
-        import matplotlib.pyplot as plt
+                                                          "final_abs_err_V", "final_abs_err_h"), ax=None):
+        """Histograms of tracking metrics over the successful runs, titled in words (one
+        panel per metric). ax=None draws a new figure and returns it; one Axes per metric
+        draws there and returns them (shaped as given)."""
         from matplotlib.ticker import MaxNLocator
 
-        fig, axes = plt.subplots(1, len(metrics), figsize=(3.4 * len(metrics), 3.4), constrained_layout=True)
+        from .plotting import _done, _fig
+
+        ax_in = ax
+        fig, axes = _fig(1, len(metrics), size=(3.4 * len(metrics), 3.4), ax=ax)
         ok = [r for r in self.records if r["success"]]
-        for ax, k in zip(np.atleast_1d(axes), metrics):
+        for ax, k in zip(axes.flat, metrics):
             vals = np.array([r["metrics"][k] for r in ok], dtype=float)
             vals = vals[np.isfinite(vals)]
             title, unit = _histogram_words(k, self.scenario)
@@ -207,9 +233,7 @@ class Campaign:
             ax.set_ylabel("runs")
             ax.xaxis.set_major_locator(MaxNLocator(5))
             ax.yaxis.set_major_locator(MaxNLocator(integer=True))
-            ax.grid(True, alpha=0.3)
-        fig.suptitle(f"Tracking metrics over the campaign ({len(ok)} successful runs)")
-        return fig
+        return _done(fig, axes, ax_in, f"Tracking metrics over the campaign ({len(ok)} successful runs)")
 
 
 def _histogram_words(metric: str, scenario: Any) -> tuple[str, str]:
@@ -278,44 +302,54 @@ def _open_store(out: Path, fp: dict) -> dict:
     return done
 
 
-# ---- progress ---------------------------------------------------------------------------
-
-class _Progress:
-    def __init__(self, total: int, enabled: Union[bool, Callable, None]) -> None:
-        self.total, self.done, self.t0 = total, 0, time.perf_counter()
-        self.callback = enabled if callable(enabled) else None
-        self.bar = enabled is True or (enabled is None and sys.stderr.isatty())
-
-    def update(self, n: int) -> None:
-        self.done += n
-        if self.callback is not None:
-            self.callback(self.done, self.total)
-        if self.bar:
-            frac = self.done / max(self.total, 1)
-            rate = self.done / max(time.perf_counter() - self.t0, 1e-9)
-            sys.stderr.write(f"\rMonte-Carlo [{'#' * int(30 * frac):<30}] {self.done}/{self.total} runs, {rate:.1f} runs/s")
-            sys.stderr.flush()
-
-    def close(self) -> None:
-        if self.bar:
-            sys.stderr.write("\n")
-
-
 # ---- the campaign -----------------------------------------------------------------------
 
 def monte_carlo(scenario: Scenario, runs: int = 200, seed: int = 0, workers: Optional[int] = None,
                 executor: Optional[Executor] = None, out: Union[str, os.PathLike, None] = None,
-                progress: Union[bool, Callable[[int, int], Any], None] = None, record_every: int = 100,
+                progress: ProgressArg = None, record_every: int = 100,
                 bound: float = 0.1, chunk_size: Optional[int] = None) -> Campaign:
-    """Run `runs` copies of `scenario` with the truth plant's C_L, C_D, C_M, C_T multiplied by
-    draws from U[1 - bound, 1 + bound] (eq 4; the controller stays nominal).
+    """Run `runs` copies of `scenario` under the eq (4) aerodynamic uncertainty.
 
-    workers: native threads (default: all cores); executor: any concurrent.futures.Executor
-    (e.g. `dask.distributed.Client(...).get_executor()`), which then receives picklable chunks;
-    out: folder where each finished run is saved at once; calling again with the same folder
-    resumes, skipping finished runs; progress: None (bar on a terminal), True, False, or a
-    callable(done, total). Ctrl-C raises `CampaignInterrupted` (a KeyboardInterrupt) carrying
-    the finished runs.
+    The truth plant's C_L, C_D, C_M, C_T are multiplied by draws from
+    U[1 - bound, 1 + bound]; the controller stays nominal.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The run every draw starts from.
+    runs : int
+        Number of runs (>= 1).
+    seed : int
+        Seed; run ``i`` draws from its own ``(seed, i)`` stream.
+    workers : int, optional
+        Native threads (default: all cores).
+    executor : concurrent.futures.Executor, optional
+        Any executor (e.g. ``dask.distributed.Client(...).get_executor()``); it then
+        receives picklable chunks.
+    out : str or os.PathLike, optional
+        Folder where each finished run is saved at once; calling again with the same
+        folder resumes, skipping finished runs.
+    progress : bool or callable, optional
+        None: a tqdm bar with ETA when stderr is a terminal; True: always a bar; False:
+        none; a callable ``progress(done, total)`` is called after every chunk.
+    record_every : int
+        Keep every n-th sample of the traces.
+    bound : float
+        Half-width of the multipliers' box (< 1).
+    chunk_size : int, optional
+        Runs per unit of work.
+
+    Returns
+    -------
+    Campaign
+        The finished runs, sorted by run index.
+
+    Raises
+    ------
+    CampaignInterrupted
+        On Ctrl-C (a KeyboardInterrupt), carrying the runs finished before it.
+    InvalidInputError
+        On invalid arguments, before any run.
     """
     if not isinstance(scenario, Scenario):
         raise InvalidInputError(f"scenario: expected a fahv Scenario, got {type(scenario).__name__}", field="scenario")
@@ -337,7 +371,7 @@ def monte_carlo(scenario: Scenario, runs: int = 200, seed: int = 0, workers: Opt
     done = {k: v for k, v in done.items() if k < runs}
     todo = [i for i in range(runs) if i not in done]
     camp = Campaign(scenario, runs, int(seed), bound, int(record_every))
-    bar = _Progress(len(todo), progress)
+    bar = Progress(len(todo), progress, "Monte-Carlo")
     size = chunk_size or (4 * workers if executor is None else 4)
     chunks = [todo[i: i + size] for i in range(0, len(todo), size)]
 
