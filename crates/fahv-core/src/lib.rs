@@ -7,6 +7,7 @@ pub mod discretization;
 pub mod error;
 pub mod hosm;
 pub mod iolin;
+pub mod limits;
 pub mod linearize;
 pub mod num;
 pub mod plant;

@@ -494,6 +494,31 @@ fn resolve_scenario<'py>(
     })
 }
 
+/// (samples, bytes) a complete run of the scenario records, after every check a run makes.
+#[pyfunction]
+#[pyo3(signature = (spec, truth, design=None))]
+fn recorded_samples(
+    spec: &Bound<'_, PyAny>,
+    truth: &Bound<'_, PyAny>,
+    design: Option<&Bound<'_, PyAny>>,
+) -> PyResult<(usize, f64)> {
+    guard(|| resolved(spec, truth, design)?.recorded_samples().map_err(to_py))
+}
+
+/// The bytes one run may record (`FAHV_MAX_RECORD_BYTES`, or what `set_max_record_bytes` set).
+#[pyfunction]
+fn max_record_bytes() -> PyResult<u64> {
+    fahv_core::limits::max_record_bytes().map_err(to_py)
+}
+
+/// Set the bytes one run may record for this process; None: back to the environment's or the
+/// default. `fahv.set_limits` checks the argument.
+#[pyfunction]
+#[pyo3(signature = (bytes=None))]
+fn set_max_record_bytes(bytes: Option<u64>) -> PyResult<()> {
+    fahv_core::limits::set_max_record_bytes(bytes).map_err(to_py)
+}
+
 /// Parse a scenario file: {"scenario": spec, "description", "montecarlo", "compare"}.
 #[pyfunction]
 fn parse_scenario_file<'py>(py: Python<'py>, text: &str, file: &str) -> PyResult<Bound<'py, PyAny>> {
@@ -667,6 +692,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("METRIC_NAMES", Metrics::NAMES.to_vec())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("CPU_PATH", fahv_core::sim::cpu_path())?;
+    m.add("DEFAULT_MAX_RECORD_BYTES", fahv_core::limits::DEFAULT_MAX_RECORD_BYTES)?;
+    m.add("RECORD_CHANNELS", fahv_core::sim::Record::CHANNELS)?;
     for f in [
         wrap_pyfunction!(derivatives, m)?,
         wrap_pyfunction!(forces, m)?,
@@ -679,6 +706,9 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         wrap_pyfunction!(scenario_defaults, m)?,
         wrap_pyfunction!(normalize_scenario, m)?,
         wrap_pyfunction!(resolve_scenario, m)?,
+        wrap_pyfunction!(recorded_samples, m)?,
+        wrap_pyfunction!(max_record_bytes, m)?,
+        wrap_pyfunction!(set_max_record_bytes, m)?,
         wrap_pyfunction!(parse_scenario_file, m)?,
         wrap_pyfunction!(locate_field, m)?,
         wrap_pyfunction!(simulate, m)?,

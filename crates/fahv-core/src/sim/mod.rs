@@ -41,12 +41,12 @@ fn simulate_loop<M: MulAdd>(sc: &Scenario, should_stop: &dyn Fn() -> bool) -> Re
     let mut ctrl = build(&sc.controller, &sc.design, sc.u0[1])?;
     let lp = Loop::new(sc);
     let mut a = lp.initial_state();
-    // Exactly the samples of a complete run: every record_every-th step and the last.
-    let mut rec = Record::with_capacity(steps / cfg.record_every + 1 + usize::from(steps % cfg.record_every != 0));
+    // Exactly the samples of a complete run, so that recording never allocates in the loop.
+    let mut rec = Record::with_capacity(cfg.samples(steps))?;
     let mut metrics = MetricsAccumulator::new(cfg, sc.sim.duration);
     if let Some(why) = lp.domain_violation(&sc.x0) {
         // Nothing to integrate: keep the initial sample so the result is not empty.
-        rec.push(0.0, &sc.x0, &lp.measure(&a), &ControlOutput { u: sc.u0, ..Default::default() });
+        rec.push(0.0, &sc.x0, &lp.measure(&a), &ControlOutput { u: sc.u0, ..Default::default() })?;
         let message = format!("started outside the model's domain at t = 0 s: {why}");
         let metrics = metrics.initial();
         return Ok(Outcome { record: rec, metrics, success: false, message, t_end: 0.0, steps: 0, interrupted: false });
@@ -68,7 +68,7 @@ fn simulate_loop<M: MulAdd>(sc: &Scenario, should_stop: &dyn Fn() -> bool) -> Re
         let x: [f64; NX] = a[..NX].try_into().unwrap();
         metrics.observe(t, &x, &m, &out);
         if k.is_multiple_of(cfg.record_every) || k == steps {
-            rec.push(t, &x, &m, &out);
+            rec.push(t, &x, &m, &out)?;
         }
         if k == steps {
             break;
@@ -86,7 +86,7 @@ fn simulate_loop<M: MulAdd>(sc: &Scenario, should_stop: &dyn Fn() -> bool) -> Re
             message = format!("left the model's domain at t = {:.3} s: {why}", t + dt);
             // Keep the last good sample in the record.
             if rec.time.last() != Some(&t) {
-                rec.push(t, &x, &m, &out);
+                rec.push(t, &x, &m, &out)?;
             }
             break;
         }

@@ -1,8 +1,10 @@
 //! The resolved scenario the step loop runs: vehicles, initial state, command, prefilter,
 //! controller and step settings, and the checks a run makes before its first step.
 
+use super::Record;
 use crate::control::ControllerConfig;
 use crate::error::{check_finite, check_number, check_positive, invalid, Result};
+use crate::limits::human_bytes;
 use crate::plant::{Uncertainty, NU, NX};
 use crate::reference::Prefilter;
 use crate::schema::UncertaintySpec;
@@ -28,6 +30,12 @@ pub struct SimConfig {
 }
 
 impl SimConfig {
+    /// Samples a complete run of `steps` steps records: every record_every-th step and the last.
+    pub fn samples(&self, steps: usize) -> usize {
+        let every = self.record_every.max(1);
+        steps / every + 1 + usize::from(!steps.is_multiple_of(every))
+    }
+
     fn validate_windows(&self) -> Result<()> {
         for (field, v) in [("tracking_from", self.tracking_from), ("chatter_from", self.chatter_from)] {
             check_number(field, v)?;
@@ -71,8 +79,40 @@ impl Scenario {
         crate::control::build(&self.controller, &self.design, self.u0[1]).map(|_| ())
     }
 
-    /// The number of steps of the run, after checking the step, the horizon and the values.
+    /// The number of steps of the run, after checking the step, the horizon, the values and
+    /// that its record fits the limit (`limits::max_record_bytes`).
     pub fn steps(&self) -> Result<usize> {
+        let steps = self.step_count()?;
+        let samples = self.sim.samples(steps);
+        let (bytes, limit) = (Record::bytes(samples), crate::limits::max_record_bytes()?);
+        if bytes > limit as f64 {
+            let s = &self.sim;
+            let msg = format!(
+                "duration = {} s at dt = {} s recording every {} step(s) keeps {samples} samples of {} \
+                 channels, {}, more than the limit of {} ({} bytes; set it with fahv.set_limits or {}): \
+                 raise record_every, or shorten duration",
+                s.duration,
+                s.dt,
+                s.record_every,
+                Record::CHANNELS,
+                human_bytes(bytes),
+                human_bytes(limit as f64),
+                limit,
+                crate::limits::MAX_RECORD_BYTES_ENV,
+            );
+            return Err(invalid("record_every", msg));
+        }
+        Ok(steps)
+    }
+
+    /// The samples a complete run records and their bytes (the record the step loop reserves).
+    pub fn recorded_samples(&self) -> Result<(usize, f64)> {
+        let samples = self.sim.samples(self.step_count()?);
+        Ok((samples, Record::bytes(samples)))
+    }
+
+    /// The steps of the run after every check but the record's size.
+    fn step_count(&self) -> Result<usize> {
         let s = &self.sim;
         check_positive("dt", s.dt)?;
         // RK4 on the fastest plant mode: |lambda dt| must stay well inside the stability region.

@@ -1,0 +1,52 @@
+//! Bounded resources: a run whose record would not fit the limit is refused before anything
+//! is allocated.
+
+use fahv_core::limits::{max_record_bytes, set_max_record_bytes, DEFAULT_MAX_RECORD_BYTES};
+use fahv_core::sim::{simulate, Record, Scenario};
+use fahv_core::Vehicle;
+use std::sync::Mutex;
+
+/// The limit is process-wide: the tests that change it or need the default take turns.
+static LIMIT: Mutex<()> = Mutex::new(());
+
+fn case1() -> Scenario {
+    Scenario::from_trim(Vehicle::parker2007(), 7710.0, 85000.0, 100.0, 2000.0).unwrap()
+}
+
+/// 1e6 s recorded at every 1-ms step would ask for ~296 GB; the run is refused with an error
+/// naming record_every, duration and dt and the estimate, before any allocation.
+#[test]
+fn a_record_larger_than_the_limit_is_refused_up_front() {
+    let mut sc = case1();
+    sc.sim.duration = 1e6;
+    sc.sim.record_every = 1;
+    let e = simulate(&sc, &|| false).unwrap_err();
+    let msg = e.to_string();
+    assert_eq!(e.field(), Some("record_every"), "{msg}");
+    for needle in ["duration = 1000000 s", "dt = 0.001 s", "every 1 step", "296.0 GB", "FAHV_MAX_RECORD_BYTES"] {
+        assert!(msg.contains(needle), "{needle:?} not in {msg}");
+    }
+    assert!(sc.validate().is_err());
+}
+
+/// The estimate is the record the loop reserves, and the limit can be changed at run time.
+#[test]
+fn the_estimate_is_exact_and_the_limit_adjustable() {
+    let _turn = LIMIT.lock().unwrap();
+    let mut sc = case1();
+    sc.sim.duration = 0.5;
+    sc.sim.record_every = 7;
+    let (samples, bytes) = sc.recorded_samples().unwrap();
+    let out = simulate(&sc, &|| false).unwrap();
+    assert_eq!(out.record.time.len(), samples);
+    assert_eq!(bytes, (samples * Record::CHANNELS * 8) as f64);
+    assert_eq!(max_record_bytes().unwrap(), DEFAULT_MAX_RECORD_BYTES);
+    set_max_record_bytes(Some(bytes as u64 - 1)).unwrap();
+    let refused = simulate(&sc, &|| false).map(|_| ()).unwrap_err();
+    set_max_record_bytes(Some(bytes as u64)).unwrap();
+    let fits = simulate(&sc, &|| false).map(|_| ());
+    set_max_record_bytes(None).unwrap();
+    assert_eq!(refused.field(), Some("record_every"));
+    assert!(fits.is_ok());
+    assert!(set_max_record_bytes(Some(0)).is_err());
+}
