@@ -1,6 +1,8 @@
-//! Bounded resources: a run whose record would not fit the limit is refused before anything
-//! is allocated.
+//! Bounded resources and the controller's faults: a run whose record would not fit the limit
+//! is refused before anything is allocated, and a controller that outputs a non-finite input
+//! stops the run as the controller's fault.
 
+use fahv_core::control::ControllerKind;
 use fahv_core::limits::{max_record_bytes, set_max_record_bytes, DEFAULT_MAX_RECORD_BYTES};
 use fahv_core::sim::{simulate, Record, Scenario};
 use fahv_core::Vehicle;
@@ -49,4 +51,21 @@ fn the_estimate_is_exact_and_the_limit_adjustable() {
     assert_eq!(refused.field(), Some("record_every"));
     assert!(fits.is_ok());
     assert!(set_max_record_bytes(Some(0)).is_err());
+}
+
+/// Reaching gains of 1e308 make the sign law output inf: the run stops at once, blaming the
+/// controller and naming the input, instead of reporting a non-finite plant state a step later;
+/// the initial sample is kept.
+#[test]
+fn a_non_finite_controller_output_is_the_controllers_fault() {
+    let _turn = LIMIT.lock().unwrap();
+    let mut sc = case1();
+    sc.sim.duration = 1.0;
+    sc.controller.kind = ControllerKind::SmcSign;
+    sc.controller.smc.k = [1e308, 1e308];
+    let out = simulate(&sc, &|| false).unwrap();
+    assert!(!out.success);
+    assert!(out.message.starts_with("controller produced a non-finite phi_c at t = 0 s"), "{}", out.message);
+    assert_eq!((out.t_end, out.steps, out.record.time.len()), (0.0, 0, 1));
+    assert!(out.record.states.channel(0).iter().all(|v| v.is_finite()));
 }

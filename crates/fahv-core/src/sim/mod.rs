@@ -16,7 +16,7 @@ pub use trace::{Record, Trace};
 use crate::control::{build, ControlOutput};
 use crate::error::Result;
 use crate::num::MulAdd;
-use crate::plant::NX;
+use crate::plant::{INPUT_NAMES, NX};
 use integrate::{Loop, NA};
 use metrics::MetricsAccumulator;
 
@@ -65,6 +65,12 @@ fn simulate_loop<M: MulAdd>(sc: &Scenario, should_stop: &dyn Fn() -> bool) -> Re
                 break;
             }
         };
+        if let Some(i) = out.u.iter().position(|u| !u.is_finite()) {
+            // The controller's fault, before the plant integrates it into a non-finite state.
+            success = false;
+            message = format!("controller produced a non-finite {} at t = {t} s ({})", INPUT_NAMES[i], out.u[i]);
+            break;
+        }
         let x: [f64; NX] = a[..NX].try_into().unwrap();
         metrics.observe(t, &x, &m, &out);
         if k.is_multiple_of(cfg.record_every) || k == steps {
@@ -92,6 +98,10 @@ fn simulate_loop<M: MulAdd>(sc: &Scenario, should_stop: &dyn Fn() -> bool) -> Re
         }
         a = next;
         k += 1;
+    }
+    if rec.time.is_empty() {
+        // The controller failed at t = 0: keep the initial sample so the result is not empty.
+        rec.push(0.0, &sc.x0, &lp.measure(&a), &ControlOutput { u: sc.u0, ..Default::default() })?;
     }
     let t = k as f64 * dt;
     Ok(Outcome { record: rec, metrics: metrics.finish(t), success, message, t_end: t, steps: k, interrupted })
