@@ -3,6 +3,7 @@
 import importlib.util
 import sys
 from pathlib import Path
+from typing import Optional
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -16,3 +17,26 @@ def load_fit_script():
         sys.modules[name] = mod
         spec.loader.exec_module(mod)
     return sys.modules[name]
+
+
+def run_python(code: str, timeout: float = 120, env: Optional[dict] = None, **kw):
+    """Run `code` in a fresh interpreter (a crash or a hang there cannot take the test run
+    with it); returns the CompletedProcess, or raises subprocess.TimeoutExpired."""
+    import os
+    import subprocess
+
+    full_env = dict(os.environ, PYTHONUNBUFFERED="1", **(env or {}))
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=timeout,
+                          env=full_env, **kw)
+
+
+def child_result(code: str, timeout: float = 120, env: Optional[dict] = None) -> dict:
+    """Run `code` in a child that must print one JSON line last; returns that line's data, with
+    the child's return code (a signal is negative) under "returncode" when it printed nothing."""
+    import json
+
+    p = run_python(code, timeout=timeout, env=env)
+    lines = [ln for ln in p.stdout.splitlines() if ln.startswith("{")]
+    if not lines:
+        return {"returncode": p.returncode, "stderr": p.stderr[-2000:]}
+    return json.loads(lines[-1])

@@ -338,8 +338,9 @@ def test_malformed_vehicle_files_name_file_and_key(tmp_path, label, mutate, key)
 def test_vehicle_file_that_is_not_utf8(tmp_path):
     path = tmp_path / "latin1.toml"
     path.write_bytes(PARKER_TEXT.encode("utf-8").replace(b"# Rigid", b"# Rigid \xff\xfe"))
-    with pytest.raises(VehicleFileError, match=r"latin1\.toml: not UTF-8"):
+    with pytest.raises(VehicleFileError, match=r"latin1\.toml:\d+:\d+: not UTF-8") as info:
         fahv.vehicle(path)
+    assert info.value.line == PARKER_TEXT[:PARKER_TEXT.index("# Rigid")].count("\n") + 1
 
 
 # ---- envelope guard ------------------------------------------------------------------------

@@ -59,9 +59,14 @@ def _savefig(fig, path: Path) -> Path:
 
 
 def _outdir(path: str) -> Path:
-    p = Path(path)
-    p.mkdir(parents=True, exist_ok=True)
-    return p
+    """--out, created and checked to be a folder fahv can write into (before any run)."""
+    from ._files import writable_folder
+    from .errors import InvalidInputError
+
+    try:
+        return writable_folder(path, "--out")
+    except InvalidInputError as e:
+        raise _usage(str(e)) from None
 
 
 # ---- scenario selection -----------------------------------------------------------------
@@ -138,26 +143,29 @@ def _warn_windows(sc) -> None:
 def _simulate(args) -> int:
     import fahv
 
+    from ._files import safe_stem
     from .export import export
     from .scenario_file import dumps
 
     sc, _ = _load(args.scenario, args)
+    sc.validate()
+    out = _outdir(args.out) if args.out else None
     _warn_windows(sc)
     _say(f"simulating {sc.name}: {sc.controller} on {sc.vehicle if isinstance(sc.vehicle, str) else sc.vehicle.name}, "
          f"{sc.duration:g} s at dt = {sc.dt:g} s")
     res = fahv.simulate(sc)
     written = []
-    if args.out:
+    if out is not None:
         _agg()
-        out = _outdir(args.out)
+        stem = safe_stem(sc.name)  # a label, never a path: the files stay inside --out
         for fmt in args.format:
-            written.append(export(res, out / f"{sc.name}.{fmt}", fmt))
-        (out / f"{sc.name}.scenario.toml").write_text(dumps(sc), encoding="utf-8")
-        written.append(out / f"{sc.name}.scenario.toml")
+            written.append(export(res, out / f"{stem}.{fmt}", fmt))
+        (out / f"{stem}.scenario.toml").write_text(dumps(sc), encoding="utf-8")
+        written.append(out / f"{stem}.scenario.toml")
         if not args.no_figures:
             for suffix, make in (("tracking", res.plot), ("flight_states", res.plot_flight_states),
                                  ("elastic", res.plot_elastic), ("sliding", res.plot_sliding)):
-                written.append(_savefig(make(), out / f"{sc.name}_{suffix}.png"))
+                written.append(_savefig(make(), out / f"{stem}_{suffix}.png"))
         _say(f"wrote {len(written)} files to {out}")
     if args.json:
         _print_json({"scenario": sc.name, "success": res.success, "message": res.message, "t_end": res.t_end,

@@ -14,18 +14,44 @@ message, t_end and the streaming metrics.
 from __future__ import annotations
 
 import csv
+import io
 import json
 import os
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Union
 
 import numpy as np
 
+from ._files import as_path, atomic_write
 from ._json import jsonable
 from .errors import InvalidInputError
 
 FORMATS = ("csv", "npz", "parquet", "mat")
 _EXT = {".csv": "csv", ".npz": "npz", ".parquet": "parquet", ".pq": "parquet", ".mat": "mat"}
+
+
+def _target(path: Union[str, os.PathLike]) -> Path:
+    """The file an export writes: not a folder, in a folder that exists."""
+    p = as_path(path, "path")
+    if p.is_dir():
+        raise InvalidInputError(f"path: {p} is a folder; give a file name in it, e.g. {p / 'run.csv'}", field="path")
+    parent = p.parent
+    if not parent.is_dir():
+        what = "is not a folder" if parent.exists() else "does not exist"
+        raise InvalidInputError(f"path: the folder {parent} {what}; create it first", field="path")
+    return p
+
+
+@contextmanager
+def _writing(path: Path):
+    """Write `path` atomically (complete or absent); a failure is an `InvalidInputError`
+    naming the file and the reason (permission, a full disk, ...)."""
+    try:
+        with atomic_write(path) as f:
+            yield f
+    except OSError as e:
+        raise InvalidInputError(f"path: cannot write {path} ({e.strerror or e})", field="path") from None
 
 
 
@@ -60,11 +86,11 @@ def columns(result) -> dict:
 
 
 def to_csv(result, path: Union[str, os.PathLike]) -> Path:
-    path = Path(path)
+    path = _target(path)
     cols = columns(result)
     names = list(cols)
     data = np.vstack([cols[n] for n in names]).T if cols["time"].size else np.zeros((0, len(names)))
-    with open(path, "w", newline="", encoding="utf-8") as f:
+    with _writing(path) as raw, io.TextIOWrapper(raw, encoding="utf-8", newline="") as f:
         f.write("# fahv simulation result; columns are signals, rows time points (ft, s, slug, lbf, rad)\n")
         f.write("# fahv-metadata: " + json.dumps(metadata(result), separators=(",", ":")) + "\n")
         w = csv.writer(f)
@@ -94,8 +120,8 @@ def read_csv(path: Union[str, os.PathLike]) -> tuple[dict, dict]:
 
 
 def to_npz(result, path: Union[str, os.PathLike]) -> Path:
-    path = Path(path)
-    with open(path, "wb") as f:  # a file object: numpy must not append ".npz"
+    path = _target(path)
+    with _writing(path) as f:  # a file object: numpy must not append ".npz"
         np.savez_compressed(f, metadata=np.array(json.dumps(metadata(result))), **columns(result))
     return path
 
@@ -113,11 +139,12 @@ def to_parquet(result, path: Union[str, os.PathLike]) -> Path:
         import pyarrow.parquet as pq
     except ImportError:
         raise ImportError("Parquet export needs pandas and pyarrow: pip install 'fahv[pandas]'") from None
-    path = Path(path)
+    path = _target(path)
     table = pa.table(columns(result))
     meta = dict(table.schema.metadata or {})
     meta[b"fahv"] = json.dumps(metadata(result)).encode()
-    pq.write_table(table.replace_schema_metadata(meta), path)
+    with _writing(path) as f:
+        pq.write_table(table.replace_schema_metadata(meta), f)
     return path
 
 
@@ -161,7 +188,7 @@ def to_mat(result, path: Union[str, os.PathLike]) -> Path:
         from scipy.io import savemat
     except ImportError:
         raise ImportError("MATLAB export needs scipy: pip install 'fahv[matlab]'") from None
-    path = Path(path)
+    path = _target(path)
     meta = metadata(result)
     doc = {k: v.reshape(1, -1) for k, v in columns(result).items()}
     doc["metrics"] = _mat_struct({k: (np.nan if v is None else v) for k, v in meta["metrics"].items()})
@@ -170,14 +197,15 @@ def to_mat(result, path: Union[str, os.PathLike]) -> Path:
     doc["message"] = meta["message"]
     doc["fahv_version"] = meta["fahv_version"]
     doc["metadata_json"] = json.dumps(meta)
-    savemat(str(path), doc, do_compression=True, oned_as="row")
+    with _writing(path) as f:
+        savemat(f, doc, do_compression=True, oned_as="row")
     return path
 
 
 def export(result, path: Union[str, os.PathLike], format: str | None = None) -> Path:
     """Write `result` to `path`; the format comes from `format` or the file extension
     (.csv, .npz, .parquet/.pq, .mat)."""
-    path = Path(path)
+    path = as_path(path, "path")
     fmt = format or _EXT.get(path.suffix.lower())
     if fmt not in FORMATS:
         raise InvalidInputError(f"format: cannot tell the export format of {str(path)!r}; use one of {list(FORMATS)} "

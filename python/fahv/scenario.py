@@ -3,6 +3,7 @@ controller, step size, uncertainty. Plain data: it pickles and ships to other pr
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 from dataclasses import dataclass, field
 from typing import Any, Optional, Union
@@ -10,7 +11,7 @@ from typing import Any, Optional, Union
 import numpy as np
 
 from . import _core
-from .errors import FahvError
+from .errors import FahvError, InvalidInputError
 from .vehicle import Vehicle
 from .vehicle import vehicle as load_vehicle
 
@@ -126,8 +127,8 @@ class Scenario:
             if isinstance(v, Vehicle):
                 v = v.name
             elif dataclasses.is_dataclass(v) and not isinstance(v, type):
-                v = dataclasses.asdict(v)
-            spec[f.name] = _plain(v)
+                v = {g.name: getattr(v, g.name) for g in dataclasses.fields(v)}
+            spec[f.name] = _plain(v, f.name)
         return _core.normalize_scenario(spec)
 
     def native_args(self) -> tuple:
@@ -155,14 +156,36 @@ def _load(value: Any, field: str) -> Vehicle:
         raise type(e)(msg, field=field, file=e.file, line=e.line, column=e.column) from None
 
 
-def _plain(v: Any) -> Any:
-    """Plain Python data (lists, dicts, floats) from NumPy arrays and scalars and tuples."""
+#: No field of the schema nests deeper than this (controller_options.limits.phi_c[0] is 3).
+_MAX_DEPTH = 8
+
+
+def _plain(v: Any, field: str, depth: int = 0) -> Any:
+    """Plain Python data (lists, dicts, floats) from NumPy arrays and scalars and tuples;
+    data nested deeper than any field of the schema (or containing itself) is refused."""
+    if depth > _MAX_DEPTH or (isinstance(v, np.ndarray) and v.ndim > _MAX_DEPTH):
+        raise InvalidInputError(f"{field}: nested deeper than any scenario field ({_MAX_DEPTH} levels; "
+                                "does it contain itself?)", field=field)
     if isinstance(v, np.ndarray):
-        return v.tolist()
+        return _plain(v.tolist(), field, depth)
     if isinstance(v, np.generic):
         return v.item()
     if isinstance(v, (list, tuple)):
-        return [_plain(x) for x in v]
+        return [_plain(x, field, depth + 1) for x in v]
     if isinstance(v, dict):
-        return {k: _plain(x) for k, x in v.items()}
+        return {k: _plain(x, f"{field}.{k}", depth + 1) for k, x in v.items()}
     return v
+
+
+def owns_scenario(cls: type) -> type:
+    """Class decorator (above `@dataclass`): the `scenario` field keeps a private deep copy of
+    the scenario it is given, and reading it gives a copy, so neither editing the caller's
+    Scenario afterwards nor editing what was read changes the object's scenario."""
+    def get(self: Any) -> Any:
+        return copy.deepcopy(self.__dict__.get("_scenario"))
+
+    def put(self: Any, value: Any) -> None:
+        self.__dict__["_scenario"] = copy.deepcopy(value)
+
+    cls.scenario = property(get, put, doc="A copy of the scenario this object was made from.")
+    return cls

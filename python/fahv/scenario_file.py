@@ -50,6 +50,7 @@ from pathlib import Path
 from typing import Any, Optional, Union
 
 from . import _core
+from ._files import as_path, check_text, read_text_file
 from .errors import FahvError, InvalidInputError, ScenarioFileError, ScenarioValueError, TrimError
 from .scenario import ControllerOptions, Scenario
 from .vehicle import Vehicle
@@ -90,7 +91,9 @@ def _scenario(spec: dict, base: Optional[Path]) -> Scenario:
 def loads(text: str, file: str = "<string>", *, validate: bool = True) -> ScenarioFile:
     """Parse scenario-file text. `validate` also checks the values the simulator would reject
     (it computes the initial trim, a few milliseconds)."""
-    doc = _core.parse_scenario_file(text, file)
+    if not isinstance(file, str):
+        raise InvalidInputError(f"file: expected the file's name as str, got {type(file).__name__}", field="file")
+    doc = _core.parse_scenario_file(check_text(text, file, ScenarioFileError), file)
     base = Path(file).parent if file != "<string>" else None
     sc = _scenario(doc["scenario"], base)
     compare = dict(doc["compare"])
@@ -118,14 +121,8 @@ def _located(e: FahvError, text: str, file: str) -> ScenarioValueError:
 
 def load(path: Union[str, os.PathLike], *, validate: bool = True) -> ScenarioFile:
     """Read and parse a scenario file."""
-    p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as e:
-        raise ScenarioFileError(f"{p}: cannot read ({e.strerror})", file=str(p)) from None
-    except UnicodeDecodeError as e:
-        raise ScenarioFileError(f"{p}: not UTF-8 text ({e.reason} at byte {e.start})", file=str(p)) from None
-    return loads(text, str(p), validate=validate)
+    p = as_path(path, "path")
+    return loads(read_text_file(p, ScenarioFileError, "scenario file"), str(p), validate=validate)
 
 
 def load_scenario(path: Union[str, os.PathLike], *, validate: bool = True) -> Scenario:

@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Any, Union
 
 from . import _core
+from ._files import check_text, read_text_file
 from .errors import InvalidInputError, UnknownNameError, VehicleFileError
 
 if sys.version_info >= (3, 11):
@@ -48,11 +49,18 @@ class Vehicle:
 
     @classmethod
     def from_toml(cls, text: str, file: str = "<string>") -> Vehicle:
-        native = _core.Vehicle(text, file)
+        native = _core.Vehicle(check_text(text, str(file), VehicleFileError), file)
         return cls(native.name, file, text, native)
 
     def __reduce__(self):
         return (Vehicle.from_toml, (self.text, self.file))
+
+    # Immutable: copies (results keep deep copies of their scenario) share the vehicle.
+    def __copy__(self) -> Vehicle:
+        return self
+
+    def __deepcopy__(self, memo: dict) -> Vehicle:
+        return self
 
     @property
     def description(self) -> str:
@@ -86,15 +94,12 @@ def vehicle(name_or_path: Union[str, os.PathLike, Vehicle]) -> Vehicle:
     s = os.fspath(name_or_path)
     if not isinstance(s, str):
         raise InvalidInputError(f"vehicle: expected a str path, got {type(s).__name__}", field="vehicle")
+    if "\0" in s:
+        raise InvalidInputError(f"vehicle: the name or path {s!r} contains a NUL byte", field="vehicle")
     path = Path(s)
     if not (s.endswith(".toml") or path.exists()):
         path = VEHICLE_DIR / f"{s}.toml"
-        if not path.exists() or s in _NOT_VEHICLES:
+        if not path.exists() or s in _NOT_VEHICLES or Path(s).name != s:
             raise UnknownNameError(f"vehicle: unknown vehicle {s!r}; shipped vehicles are {vehicles()}", field="vehicle")
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as e:
-        raise VehicleFileError(f"{path}: cannot read ({e.strerror})", file=str(path)) from None
-    except UnicodeDecodeError as e:
-        raise VehicleFileError(f"{path}: not UTF-8 text ({e.reason} at byte {e.start})", file=str(path)) from None
-    return Vehicle.from_toml(text, str(path))
+    # A regular file of bounded size; messages never quote a file that is not a vehicle file.
+    return Vehicle.from_toml(read_text_file(path, VehicleFileError, "vehicle file"), str(path))
