@@ -7,6 +7,7 @@ from . import errors, export, report, scenario_file, scenarios
 from ._core import __version__
 from .compare import Comparison, compare
 from .errors import (
+    CampaignStoreError,
     DomainError,
     FahvError,
     InternalError,
@@ -19,6 +20,7 @@ from .errors import (
     VehicleFileError,
 )
 from .iolin import IOLinearization, envelope_map, io_linearization
+from .limits import limits, set_limits
 from .linearize import Linearization, linearize
 from .montecarlo import Campaign, CampaignInterrupted, monte_carlo
 from .plant import INPUT_NAMES, STATE_NAMES, Plant
@@ -35,6 +37,7 @@ __all__ = [
     "STATE_NAMES",
     "Campaign",
     "CampaignInterrupted",
+    "CampaignStoreError",
     "Comparison",
     "ControllerOptions",
     "DomainError",
@@ -60,12 +63,14 @@ __all__ = [
     "errors",
     "export",
     "io_linearization",
+    "limits",
     "linearize",
     "load_scenario",
     "monte_carlo",
     "report",
     "scenario_file",
     "scenarios",
+    "set_limits",
     "simulate",
     "trim",
     "vehicle",

@@ -51,6 +51,13 @@ class ScenarioValueError(InvalidInputError):
     """A scenario file parses but a value is invalid; carries file, line, column and field."""
 
 
+class CampaignStoreError(InvalidInputError):
+    """A Monte-Carlo campaign folder (`monte_carlo(out=...)`, `fahv montecarlo --out`) cannot be
+    used as given: it holds another campaign, run files without a manifest, a damaged file, or
+    another process is writing it. `.file` names the file, `.field` is ``"out"``, and the
+    message says what to do (for damaged runs: `repair=True`, `--repair`)."""
+
+
 class TrimError(FahvError, RuntimeError):
     """No level-flight trim exists (or Newton could not find it) at the requested point."""
 
@@ -68,6 +75,7 @@ class InternalError(FahvError, RuntimeError):
 
 
 __all__ = [
+    "CampaignStoreError",
     "DomainError",
     "FahvError",
     "InternalError",

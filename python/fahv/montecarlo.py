@@ -3,33 +3,34 @@
 Each run's random draws depend only on (seed, run index), so a campaign gives bitwise the
 same results whatever the number of workers, the executor or the order of completion.
 Work travels as picklable `(Scenario, run indices)` chunks; native objects are built
-inside the worker.
+inside the worker. With `out=`, every finished run is stored at once in a campaign folder
+(`_campaign_store`) that survives any interruption, SIGKILL included, and resumes bitwise.
 """
 
 from __future__ import annotations
 
-import hashlib
-import json
+import copy
+import math
 import os
 import sys
 import time
 from collections.abc import Sequence
 from concurrent.futures import Executor, as_completed
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any, Callable, Optional, Union
 
 import numpy as np
 
 from . import _core
-from ._validate import number
-from .errors import InvalidInputError
+from ._campaign_store import MANIFEST, RUN_KEYS, TRACE_SIGNALS, CampaignStore, fingerprint
+from ._files import as_path
+from .errors import FahvError, InvalidInputError
+from .limits import human_bytes, whole
 from .plant import INPUT_NAMES, STATE_NAMES, UNCERTAINTY_KEYS
-from .scenario import Scenario
+from .scenario import Scenario, owns_scenario
 
-TRACE_SIGNALS = ("V", "h", "phi_c", "delta_e", "alpha", "gamma", "V_d", "h_d")
-MANIFEST = "manifest.json"
-RUN_KEYS = ("V0", "h0", "mass_scale", "inertia_scale")
+__all__ = ["MANIFEST", "TRACE_SIGNALS", "Campaign", "CampaignInterrupted", "draw_multipliers", "monte_carlo",
+           "run_chunk"]
 
 
 class CampaignInterrupted(KeyboardInterrupt):
@@ -79,29 +80,44 @@ def _traces(out: dict) -> dict:
     return {k: np.array(tr[k]) for k in TRACE_SIGNALS}
 
 
+def _record(run: int, sc: Scenario, out: Any) -> dict:
+    """The plain record of one run: its draws, outcome, traces and metrics, or its rejection."""
+    rec = {"run": int(run), **sc.uncertainty, "V0": sc.V0, "h0": sc.h0, "mass_scale": sc.mass_scale,
+           "inertia_scale": sc.inertia_scale}
+    if isinstance(out, BaseException):
+        rec.update(success=False, message=f"rejected: {out}", t_end=0.0, time=np.zeros(0),
+                   traces={k: np.zeros(0) for k in TRACE_SIGNALS}, metrics={})
+    else:
+        rec.update(success=bool(out["success"]), message=str(out["message"]), t_end=float(out["t_end"]),
+                   time=np.asarray(out["time"]), traces=_traces(out), metrics=dict(out["metrics"]))
+    return rec
+
+
 def run_chunk(scenario: Scenario, runs: Sequence[int], seed: int, bound: float, record_every: int,
               threads: int = 1) -> list[dict]:
-    """Run some of a campaign's runs; returns one plain record per run (picklable)."""
+    """Run some of a campaign's runs; returns one plain record per run (picklable). A run
+    whose draws the model rejects (a value out of its domain) is a failed run with the reason."""
     scs = [_run_scenario(scenario, seed, i, bound, record_every) for i in runs]
     _, truth, design = scenario.native_args()  # one vehicle load for the chunk
-    outs = _core.simulate_many([(s.to_spec(), truth, design) for s in scs], max(1, int(threads)))
-    records = []
-    for i, sc, out in zip(runs, scs, outs):
-        rec = {"run": int(i), **sc.uncertainty, "V0": sc.V0, "h0": sc.h0, "mass_scale": sc.mass_scale,
-               "inertia_scale": sc.inertia_scale}
-        if isinstance(out, BaseException):
-            rec.update(success=False, message=f"rejected: {out}", t_end=0.0, time=np.zeros(0),
-                       traces={k: np.zeros(0) for k in TRACE_SIGNALS}, metrics={})
-        else:
-            rec.update(success=bool(out["success"]), message=str(out["message"]), t_end=float(out["t_end"]),
-                       time=np.asarray(out["time"]), traces=_traces(out), metrics=dict(out["metrics"]))
-        records.append(rec)
-    return records
+    outs: list = [None] * len(scs)
+    batch = []
+    for k, s in enumerate(scs):
+        try:
+            batch.append((k, (s.to_spec(), truth, design)))
+        except FahvError as e:
+            outs[k] = e
+    results = _core.simulate_many([b for _, b in batch], max(1, int(threads))) if batch else []
+    for (k, _), out in zip(batch, results):
+        outs[k] = out
+    return [_record(i, sc, out) for i, sc, out in zip(runs, scs, outs)]
 
 
+@owns_scenario
 @dataclass
 class Campaign:
-    """Finished runs of a campaign, sorted by run index."""
+    """Finished runs of a campaign, sorted by run index. `scenario` is a copy of the campaign's
+    scenario (later edits of the caller's Scenario do not change it); `discarded` names the
+    damaged run files `repair=True` discarded (and ran again)."""
 
     scenario: Scenario = field(repr=False)
     runs: int
@@ -110,6 +126,7 @@ class Campaign:
     record_every: int
     records: list = field(repr=False, default_factory=list)
     wall_time: float = 0.0
+    discarded: list = field(repr=False, default_factory=list)
 
     def __repr__(self) -> str:
         return (f"<Campaign {getattr(self.scenario, 'name', '?')}: {len(self.records)}/{self.runs} runs, "
@@ -227,57 +244,6 @@ def _histogram_words(metric: str, scenario: Any) -> tuple[str, str]:
     return words.get(metric, (metric.replace("_", " "), "-"))
 
 
-# ---- persistence ------------------------------------------------------------------------
-
-def _fingerprint(scenario: Scenario, seed: int, bound: float, record_every: int, runs: int) -> dict:
-    desc, truth, design = scenario.native_args()
-    desc["truth"] = truth.text
-    desc["design"] = design.text if design is not None else None
-    blob = json.dumps(desc, sort_keys=True, default=str).encode()
-    return {"scenario_sha256": hashlib.sha256(blob).hexdigest(), "seed": int(seed), "bound": float(bound),
-            "record_every": int(record_every), "runs": int(runs), "scenario_name": scenario.name,
-            "fahv_version": _core.__version__}
-
-
-def _run_path(out: Path, run: int) -> Path:
-    return out / f"run-{run:06d}.npz"
-
-
-def _save_record(out: Path, rec: dict) -> None:
-    meta = {k: rec[k] for k in ("run", *UNCERTAINTY_KEYS, *RUN_KEYS, "success", "message", "t_end", "metrics")}
-    arrays = {f"trace_{k}": v for k, v in rec["traces"].items()}
-    final = _run_path(out, rec["run"])
-    tmp = final.with_name(final.name + ".tmp")
-    with open(tmp, "wb") as f:
-        np.savez(f, time=rec["time"], meta=np.array(json.dumps(meta)), **arrays)
-    os.replace(tmp, final)  # atomic: a run file is complete or absent
-
-
-def _load_record(path: Path) -> dict:
-    with np.load(path) as z:
-        rec = json.loads(str(z["meta"]))
-        rec["time"] = z["time"]
-        rec["traces"] = {k: z[f"trace_{k}"] for k in TRACE_SIGNALS}
-    return rec
-
-
-def _open_store(out: Path, fp: dict) -> dict:
-    out.mkdir(parents=True, exist_ok=True)
-    mpath = out / MANIFEST
-    if mpath.exists():
-        old = json.loads(mpath.read_text())
-        for k in ("scenario_sha256", "seed", "bound", "record_every"):
-            if old.get(k) != fp[k]:
-                raise InvalidInputError(f"out: {out} holds a different campaign ({k} differs); use another folder", field="out")
-        fp = {**old, "runs": max(old.get("runs", 0), fp["runs"])}
-    mpath.write_text(json.dumps(fp, indent=2))
-    done = {}
-    for p in sorted(out.glob("run-*.npz")):
-        rec = _load_record(p)
-        done[rec["run"]] = rec
-    return done
-
-
 # ---- progress ---------------------------------------------------------------------------
 
 class _Progress:
@@ -303,69 +269,140 @@ class _Progress:
 
 # ---- the campaign -----------------------------------------------------------------------
 
+#: Bytes a finished run's record takes in memory beyond its arrays (dicts, metrics, headers).
+RUN_OVERHEAD_BYTES = 8192
+#: Threads beyond this only cost memory (the core clamps its pool the same way).
+MAX_WORKERS = 512
+
+
+@dataclass(frozen=True)
+class _Plan:
+    """A campaign's arguments, every one checked."""
+
+    scenario: Scenario
+    runs: int
+    seed: int
+    bound: float
+    record_every: int
+    workers: int
+    chunk_size: int
+    executor: Optional[Executor]
+    out: Any
+    repair: bool
+
+
+def _check_arguments(scenario: Any, runs: Any, seed: Any, workers: Any, executor: Any, out: Any, progress: Any,
+                     record_every: Any, bound: Any, chunk_size: Any, repair: Any) -> _Plan:
+    if not isinstance(scenario, Scenario):
+        raise InvalidInputError(f"scenario: expected a fahv Scenario, got {type(scenario).__name__}", field="scenario")
+    runs, seed = whole(runs, "runs", minimum=1), whole(seed, "seed", minimum=0)
+    record_every = whole(record_every, "record_every", minimum=1)
+    if isinstance(bound, (bool, np.bool_)) or not isinstance(bound, (int, float, np.integer, np.floating)) \
+            or not (math.isfinite(bound) and 0 <= bound < 1):
+        raise InvalidInputError(f"bound: must be a number in [0, 1), got {bound!r}", field="bound")
+    workers = (os.cpu_count() or 1) if workers is None else whole(workers, "workers", minimum=1)
+    if chunk_size is not None:
+        chunk_size = whole(chunk_size, "chunk_size", minimum=1)
+    if executor is not None and not callable(getattr(executor, "submit", None)):
+        raise InvalidInputError(f"executor: expected a concurrent.futures.Executor, got {type(executor).__name__}",
+                                field="executor")
+    if not (progress is None or isinstance(progress, bool) or callable(progress)):
+        raise InvalidInputError(f"progress: expected None, True, False or a callable(done, total), got "
+                                f"{type(progress).__name__}", field="progress")
+    if not isinstance(repair, bool):
+        raise InvalidInputError(f"repair: expected True or False, got {repair!r}", field="repair")
+    workers = min(workers, MAX_WORKERS)
+    size = chunk_size or (4 * workers if executor is None else 4)
+    return _Plan(copy.deepcopy(scenario), runs, seed, float(bound), record_every, workers, size, executor,
+                 None if out is None else as_path(out, "out"), repair)
+
+
+def _check_memory(plan: _Plan, run_scenario: Scenario) -> None:
+    """Refuse a campaign whose records would not fit the limit (`fahv.set_limits`)."""
+    samples, run_bytes = _core.recorded_samples(*run_scenario.native_args())
+    kept = plan.runs * ((1 + len(TRACE_SIGNALS)) * samples * 8 + RUN_OVERHEAD_BYTES)
+    total = kept + min(plan.chunk_size, plan.runs) * run_bytes  # plus the chunk in flight
+    limit = _core.max_record_bytes()
+    if total > limit:
+        sc = run_scenario
+        raise InvalidInputError(
+            f"runs: {plan.runs} runs of {samples} recorded samples each (duration = {sc.duration:g} s, dt = {sc.dt:g} s, "
+            f"record_every = {plan.record_every}) would hold {human_bytes(total)} in memory, more than the limit of "
+            f"{human_bytes(limit)} ({limit} bytes; set it with fahv.set_limits or FAHV_MAX_RECORD_BYTES): "
+            f"lower runs or raise record_every", field="runs")
+
+
+def _execute(plan: _Plan, todo: list, finish: Callable[[list], None]) -> None:
+    """Run the runs `todo` in chunks, in this process's threads or on the executor."""
+    size = plan.chunk_size
+    chunks = [todo[i: i + size] for i in range(0, len(todo), size)]
+    args = (plan.seed, plan.bound, plan.record_every)
+    if plan.executor is None:
+        for chunk in chunks:
+            finish(run_chunk(plan.scenario, chunk, *args, plan.workers))
+        return
+    futures = [plan.executor.submit(run_chunk, plan.scenario, c, *args, 1) for c in chunks]
+    try:
+        for fut in as_completed(futures):
+            finish(fut.result())
+    except BaseException:
+        for f in futures:
+            f.cancel()
+        raise
+
+
 def monte_carlo(scenario: Scenario, runs: int = 200, seed: int = 0, workers: Optional[int] = None,
                 executor: Optional[Executor] = None, out: Union[str, os.PathLike, None] = None,
                 progress: Union[bool, Callable[[int, int], Any], None] = None, record_every: int = 100,
-                bound: float = 0.1, chunk_size: Optional[int] = None) -> Campaign:
+                bound: float = 0.1, chunk_size: Optional[int] = None, repair: bool = False) -> Campaign:
     """Run `runs` copies of `scenario` with the truth plant's C_L, C_D, C_M, C_T multiplied by
     draws from U[1 - bound, 1 + bound] (eq 4; the controller stays nominal).
 
     workers: native threads (default: all cores); executor: any concurrent.futures.Executor
     (e.g. `dask.distributed.Client(...).get_executor()`), which then receives picklable chunks;
-    out: folder where each finished run is saved at once; calling again with the same folder
-    resumes, skipping finished runs; progress: None (bar on a terminal), True, False, or a
-    callable(done, total). Ctrl-C raises `CampaignInterrupted` (a KeyboardInterrupt) carrying
-    the finished runs.
+    out: campaign folder where each finished run is stored at once; calling again with the same
+    folder resumes, skipping finished runs (a folder of another campaign, or with damaged files,
+    raises `CampaignStoreError`; `repair=True` discards the damaged runs and runs them again);
+    progress: None (bar on a terminal), True, False, or a callable(done, total), called with
+    done = 0 once every argument is checked and then after each chunk. Every argument, the
+    scenario and the memory the campaign will hold (`fahv.set_limits`) are checked before any
+    run. Ctrl-C raises `CampaignInterrupted` (a KeyboardInterrupt) carrying the finished runs.
     """
-    if not isinstance(scenario, Scenario):
-        raise InvalidInputError(f"scenario: expected a fahv Scenario, got {type(scenario).__name__}", field="scenario")
-    if not isinstance(runs, (int, np.integer)) or runs < 1:
-        raise InvalidInputError(f"runs: must be an integer >= 1, got {runs!r}", field="runs")
-    if not isinstance(record_every, (int, np.integer)) or record_every < 1:
-        raise InvalidInputError(f"record_every: must be an integer >= 1, got {record_every!r}", field="record_every")
-    bound = number(bound, "bound", minimum=0.0)
-    if bound >= 1:
-        raise InvalidInputError(f"bound: must be < 1, got {bound}", field="bound")
-    workers = (os.cpu_count() or 1) if workers is None else int(workers)
-    if workers < 1:
-        raise InvalidInputError(f"workers: must be >= 1, got {workers}", field="workers")
-    scenario.validate()  # once, before any work starts
-
+    plan = _check_arguments(scenario, runs, seed, workers, executor, out, progress, record_every, bound,
+                            chunk_size, repair)
+    run_scenario = plan.scenario.copy(record_every=plan.record_every)
+    run_scenario.validate()  # the campaign's scenario (dispersions included), before any work starts
+    _check_memory(plan, run_scenario)
     t0 = time.perf_counter()
-    store = Path(out) if out is not None else None
-    done: dict = _open_store(store, _fingerprint(scenario, seed, bound, record_every, runs)) if store else {}
-    done = {k: v for k, v in done.items() if k < runs}
-    todo = [i for i in range(runs) if i not in done]
-    camp = Campaign(scenario, runs, int(seed), bound, int(record_every))
+    store = None
+    if plan.out is not None:
+        store = CampaignStore(plan.out, fingerprint(plan.scenario, plan.seed, plan.bound, plan.record_every,
+                                                    plan.runs), plan.repair)
+    done: dict = store.open() if store is not None else {}
+    camp = Campaign(plan.scenario, plan.runs, plan.seed, plan.bound, plan.record_every,
+                    discarded=list(store.discarded) if store is not None else [])
+    todo = [i for i in range(plan.runs) if i not in done]
     bar = _Progress(len(todo), progress)
-    size = chunk_size or (4 * workers if executor is None else 4)
-    chunks = [todo[i: i + size] for i in range(0, len(todo), size)]
 
     def finish(records: list) -> None:
         for rec in records:
             if store is not None:
-                _save_record(store, rec)
+                store.save(rec)
             done[rec["run"]] = rec
         bar.update(len(records))
 
     try:
-        if executor is None:
-            for chunk in chunks:
-                finish(run_chunk(scenario, chunk, seed, bound, record_every, workers))
-        else:
-            futures = [executor.submit(run_chunk, scenario, c, seed, bound, record_every, 1) for c in chunks]
-            try:
-                for fut in as_completed(futures):
-                    finish(fut.result())
-            except BaseException:
-                for f in futures:
-                    f.cancel()
-                raise
+        if bar.callback is not None:
+            bar.callback(0, bar.total)
+        _execute(plan, todo, finish)
     except KeyboardInterrupt:
         bar.close()
         camp.records = [done[k] for k in sorted(done)]
         camp.wall_time = time.perf_counter() - t0
         raise CampaignInterrupted(camp) from None
+    finally:
+        if store is not None:
+            store.close()
     bar.close()
     camp.records = [done[k] for k in sorted(done)]
     camp.wall_time = time.perf_counter() - t0

@@ -140,6 +140,11 @@ class Scenario:
         """Check every field as a run would (raises a `FahvError` naming the field)."""
         self.initial_condition()
 
+    def recorded_bytes(self) -> int:
+        """Bytes the run's recorded samples take (`fahv.limits`: a run above the limit is
+        refused); checks every field as `validate` does."""
+        return int(_core.recorded_samples(*self.native_args())[1])
+
     def initial_condition(self) -> tuple[np.ndarray, np.ndarray]:
         """Initial state and inputs: the nominal trim at (V0, h0) unless overridden."""
         return _core.resolve_scenario(*self.native_args())
