@@ -2,13 +2,17 @@
 
 from __future__ import annotations
 
+import copy
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Optional
 
-from .errors import UnknownNameError
+import numpy as np
+
+from .errors import InvalidInputError, UnknownNameError
 from .result import SimulationResult
-from .scenario import CONTROLLERS, Scenario
+from .scenario import CONTROLLERS, Scenario, owns_scenario
 from .simulate import simulate
 
 TABLE_METRICS = (
@@ -17,8 +21,11 @@ TABLE_METRICS = (
 )
 
 
+@owns_scenario
 @dataclass
 class Comparison:
+    """The runs of `compare`: `results[(controller, dt)]`; `scenario` is a copy of the base scenario."""
+
     scenario: Scenario
     controllers: tuple
     dts: tuple
@@ -75,27 +82,62 @@ class Comparison:
         runs = [self.results[(c, dt)] for c in chosen]
         end = self.scenario.duration / 3 if zoom_at is None else zoom_at
         zoom = None
-        if end > 0.5 and all(r.scenario is not None for r in runs):
-            zoom = [simulate(r.scenario.copy(record_every=1, duration=end)) for r in runs]
+        scenarios = [r.scenario for r in runs]
+        if end > 0.5 and all(s is not None for s in scenarios):
+            zoom = [simulate(s.copy(record_every=1, duration=end)) for s in scenarios]
         return plot_comparison(runs, chosen, title=f"Traditional SMC vs continuous HOSM + SMDO (dt = {dt:g} s)",
                                zoom=zoom)
 
 
-def compare(scenario: Scenario, controllers: Sequence[str] = ("hosm_smdo", "hosm", "smc_sign", "smc_sat"),
-            dts: Optional[Sequence[float]] = None) -> Comparison:
-    """Run every controller at every step size (default dt and dt/2) on copies of `scenario`.
-
-    Chattering shows as total variation that doubles when dt is halved (a sign law switches
-    about every step), while a continuous law's total variation converges."""
+def planned_runs(scenario: Scenario, controllers: Sequence[str] = ("hosm_smdo", "hosm", "smc_sign", "smc_sat"),
+                 dts: Optional[Sequence[float]] = None) -> dict:
+    """The scenarios `compare` runs, {(controller, dt): Scenario}, each checked as a run would
+    (raises the `FahvError` of the first that cannot run, before anything runs)."""
+    if not isinstance(scenario, Scenario):
+        raise InvalidInputError(f"scenario: expected a fahv Scenario, got {type(scenario).__name__}", field="scenario")
+    scenario = copy.deepcopy(scenario)
+    controllers = (controllers,) if isinstance(controllers, str) else _sequence(controllers, "controllers")
     for c in controllers:
-        if c not in CONTROLLERS:
+        if not isinstance(c, str) or c not in CONTROLLERS:
             raise UnknownNameError(f"controllers: unknown controller {c!r}; expected from {list(CONTROLLERS)}",
                                    field="controllers")
-    dts = tuple(dts) if dts is not None else (scenario.dt, scenario.dt / 2)
-    results: dict[tuple, SimulationResult] = {}
+    dts = tuple(_step(d) for d in _sequence(dts, "dts")) if dts is not None else (scenario.dt, scenario.dt / 2)
+    plans = {}
     for dt in dts:
         for c in controllers:
             # Same recorded sample times at every dt.
             every = max(1, round(scenario.record_every * scenario.dt / dt))
-            results[(c, dt)] = simulate(scenario.copy(controller=c, dt=dt, record_every=every))
-    return Comparison(scenario, tuple(controllers), dts, results)
+            plans[(c, dt)] = sc = scenario.copy(controller=c, dt=dt, record_every=every)
+            sc.validate()
+    return plans
+
+
+def compare(scenario: Scenario, controllers: Sequence[str] = ("hosm_smdo", "hosm", "smc_sign", "smc_sat"),
+            dts: Optional[Sequence[float]] = None) -> Comparison:
+    """Run every controller at every step size (default dt and dt/2) on copies of `scenario`;
+    every run is checked before the first starts.
+
+    Chattering shows as total variation that doubles when dt is halved (a sign law switches
+    about every step), while a continuous law's total variation converges."""
+    plans = planned_runs(scenario, controllers, dts)
+    results: dict[tuple, SimulationResult] = {key: simulate(sc) for key, sc in plans.items()}
+    dts = tuple(dict.fromkeys(dt for _, dt in plans))
+    names = tuple(dict.fromkeys(c for c, _ in plans))
+    return Comparison(scenario, names, dts, results)
+
+
+def _sequence(value: object, field: str) -> tuple:
+    """A non-empty sequence argument as a tuple."""
+    if isinstance(value, (str, bytes, dict)) or not hasattr(value, "__iter__"):
+        raise InvalidInputError(f"{field}: expected a sequence, got {type(value).__name__}", field=field)
+    items = tuple(value)
+    if not items:
+        raise InvalidInputError(f"{field}: expected at least one, got none", field=field)
+    return items
+
+
+def _step(dt: object) -> float:
+    """A step of `dts`: a finite number > 0."""
+    if isinstance(dt, bool) or not isinstance(dt, (int, float, np.integer, np.floating)) or not math.isfinite(dt) or dt <= 0:
+        raise InvalidInputError(f"dts: every step must be a finite number > 0, got {dt!r}", field="dts")
+    return float(dt)

@@ -8,15 +8,18 @@ from typing import Any
 import numpy as np
 
 from .plant import INPUT_NAMES, STATE_NAMES
+from .scenario import owns_scenario
 
 REFERENCE_ORDERS = ("", "_dot", "_ddot", "_dddot", "_ddddot")
 SLIDING_NAMES = ("s1", "s1_dot", "s1_ddot", "s2", "s2_dot", "s2_ddot", "s2_dddot")
 
 
+@owns_scenario
 @dataclass
 class SimulationResult:
     """Recorded signals of a run. `states` is (13, n), `inputs` (2, n): rows are signals,
-    columns time points, as in python-control."""
+    columns time points, as in python-control. `scenario` is a copy of the scenario that ran,
+    which later edits of the caller's Scenario do not change (each read gives a new copy)."""
 
     time: np.ndarray
     states: np.ndarray
@@ -51,11 +54,11 @@ class SimulationResult:
         )
 
     def __repr__(self) -> str:
-        m = self.metrics
-        name = getattr(self.scenario, "name", "?")
+        m, sc = self.metrics, self.scenario
+        name = getattr(sc, "name", "?")
         return (f"<SimulationResult {name}: {'ok' if self.success else 'FAILED'} ({self.message}), "
                 f"{self.time.size} samples to t = {self.t_end:g} s, "
-                f"max |e_V| after {getattr(self.scenario, 'tracking_from', '?')} s = "
+                f"max |e_V| after {getattr(sc, 'tracking_from', '?')} s = "
                 f"{m.get('max_abs_err_V_after', np.nan):.3g} ft/s, "
                 f"max |e_h| = {m.get('max_abs_err_h_after', np.nan):.3g} ft>")
 

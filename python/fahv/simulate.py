@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import time
 
 from . import _core
@@ -18,6 +19,8 @@ def simulate(scenario: Scenario) -> SimulationResult:
     """
     if not isinstance(scenario, Scenario):
         raise InvalidInputError(f"scenario: expected a fahv Scenario, got {type(scenario).__name__}", field="scenario")
+    # The result keeps its own copy of the scenario that ran (taken before the run).
+    scenario = copy.deepcopy(scenario)
     spec, truth, design = scenario.native_args()
     t0 = time.perf_counter()
     out = _core.simulate(spec, truth, design)
