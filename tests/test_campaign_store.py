@@ -19,7 +19,8 @@ import zipfile
 import fahv
 import numpy as np
 import pytest
-from fahv import _core
+from fahv import _core, cli
+from fahv._json import jsonable
 
 # The files of a campaign folder (docs/reliability.md).
 MANIFEST, LOCK = "manifest.json", ".fahv-campaign.lock"
@@ -56,6 +57,36 @@ def run_files(folder):
 
 
 # ---- storing and resuming ------------------------------------------------------------------
+
+def test_the_cli_stores_each_run_as_it_finishes_and_resumes(tmp_path, capsys, monkeypatch):
+    """Ctrl-C (exit 130) used to lose every finished run of `fahv montecarlo --out`."""
+    import fahv.montecarlo as mc
+
+    real = mc.run_chunk
+    calls = []
+
+    def interrupted_in_the_second_chunk(*a, **k):
+        calls.append(1)
+        if len(calls) > 1:
+            raise KeyboardInterrupt
+        return real(*a, **k)
+
+    argv = ["montecarlo", "--runs", "6", "--duration", "2", "--seed", "4", "--workers", "1", "--json",
+            "--out", str(tmp_path)]
+    monkeypatch.setattr(mc, "run_chunk", interrupted_in_the_second_chunk)
+    assert cli.main(argv) == 130
+    # The first chunk (4 runs: 4 per worker) is stored.
+    assert run_files(tmp_path / "runs") == [f"run-{i:06d}.npz" for i in range(4)]
+    assert (tmp_path / "runs" / MANIFEST).exists()
+    monkeypatch.setattr(mc, "run_chunk", real)
+    capsys.readouterr()
+    assert cli.main(argv) == 0
+    captured = capsys.readouterr()
+    assert "4 stored in" in captured.err and "resuming" in captured.err
+    resumed = json.loads(captured.out)
+    fresh = fahv.monte_carlo(short(), runs=6, seed=4, workers=1, progress=False)
+    np.testing.assert_equal(resumed["summary"], json.loads(json.dumps(jsonable(fresh.summary))))
+
 
 @pytest.mark.parametrize("change", [
     {"dispersions": {"V0": 5.0}}, {"dispersions": {"mass": 0.01}}, {"controller_options": {"smdo_L": 3.5}},

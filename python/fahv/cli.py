@@ -11,14 +11,20 @@ Every command takes --json (machine-readable metrics on stdout) and most take --
 
 Exit codes: 0 success; 1 a run finished but failed (diverged, left the envelope, a
 Monte-Carlo run failed); 2 bad usage or invalid input (unknown name, malformed scenario
-file, no trim); 130 interrupted (Ctrl-C).
+file, no trim, an unusable --out); 130 interrupted (Ctrl-C).
+
+Every option and the scenario are checked, and --out is created and checked to be a
+writable folder, before any run and before any progress line. A reader that closes stdout
+early (`fahv simulate case1 --json | head`) ends the output quietly; the exit code stays the
+run's.
 """
 
 from __future__ import annotations
 
 import argparse
-import contextlib
 import json
+import math
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -38,9 +44,106 @@ def _say(msg: str) -> None:
     print(f"fahv: {msg}", file=sys.stderr, flush=True)
 
 
+class _QuietStdout:
+    """sys.stdout for a reader that may go away (`| head`): once the pipe is closed, the rest
+    of the output goes to the null device instead of raising BrokenPipeError."""
+
+    def __init__(self, stream: Any) -> None:
+        self._stream, self.closed_by_reader = stream, False
+
+    def _gone(self) -> None:
+        self.closed_by_reader = True
+        try:  # later writes and the interpreter's final flush of this descriptor go nowhere
+            null = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(null, self._stream.fileno())
+            os.close(null)
+        except (OSError, ValueError, AttributeError):
+            pass
+
+    def write(self, text: str) -> int:
+        if not self.closed_by_reader:
+            try:
+                return self._stream.write(text)
+            except BrokenPipeError:
+                self._gone()
+        return len(text)
+
+    def flush(self) -> None:
+        if not self.closed_by_reader:
+            try:
+                self._stream.flush()
+            except BrokenPipeError:
+                self._gone()
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._stream, name)
+
 
 def _print_json(obj: Any) -> None:
     print(json.dumps(jsonable(obj), indent=2))
+
+
+# ---- option types: a bad value is argparse's usage error (exit 2), never a traceback ------
+
+def _finite(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"invalid float value: {text!r}") from None
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"must be finite, got {text!r}")
+    return v
+
+
+def _positive(text: str) -> float:
+    v = _finite(text)
+    if not v > 0:
+        raise argparse.ArgumentTypeError(f"must be > 0, got {text!r}")
+    return v
+
+
+def _whole(minimum: int):
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"invalid int value: {text!r}") from None
+        if v < minimum:
+            raise argparse.ArgumentTypeError(f"must be >= {minimum}, got {v}")
+        return v
+    parse.__name__ = "int"
+    return parse
+
+
+def _items(text: str) -> list:
+    items = [x.strip() for x in text.split(",")]
+    if not text.strip() or any(not x for x in items):
+        raise argparse.ArgumentTypeError(f"expected a comma-separated list without empty items, got {text!r}")
+    return items
+
+
+def _steps(text: str) -> tuple:
+    return tuple(_positive(x) for x in _items(text))
+
+
+def _controllers(text: str) -> tuple:
+    from .scenario import CONTROLLERS
+
+    names = tuple(_items(text))
+    unknown = [c for c in names if c not in CONTROLLERS]
+    if unknown:
+        raise argparse.ArgumentTypeError(f"unknown controller(s) {unknown}; expected from {list(CONTROLLERS)}")
+    return names
+
+
+def _formats(text: str) -> list:
+    from .export import FORMATS
+
+    names = [x.strip() for x in text.split(",") if x.strip()]
+    unknown = [f for f in names if f not in FORMATS]
+    if unknown:
+        raise argparse.ArgumentTypeError(f"unknown format(s) {unknown}; expected from {list(FORMATS)}")
+    return names
 
 
 def _agg() -> None:
@@ -95,6 +198,7 @@ def _add_overrides(p: argparse.ArgumentParser, controller: bool = True) -> None:
     p.add_argument("--vehicle", help="shipped vehicle name or vehicle TOML path (default: the scenario's)")
     if controller:
         p.add_argument("--controller", help="hosm_smdo | hosm | smc_sign | smc_sat (default: the scenario's)")
+    # The core checks dt and duration (with the scenario), before any run.
     p.add_argument("--dt", type=float, help="integration step, s (default: the scenario's, 0.001)")
     p.add_argument("--duration", type=float, help="simulated time, s (default: the scenario's, 300)")
     p.add_argument("--json", action="store_true", help="print machine-readable metrics on stdout")
@@ -195,26 +299,33 @@ def _montecarlo(args) -> int:
     from .montecarlo import monte_carlo
 
     sc, sf = _load(args.scenario, args)
-    _warn_windows(sc)
     mc = dict(sf.montecarlo) if sf is not None else {}
     runs = args.runs if args.runs is not None else mc.get("runs", 200)
     seed = args.seed if args.seed is not None else mc.get("seed", 0)
     workers = args.workers if args.workers is not None else mc.get("workers")
     record_every = mc.get("record_every", 100)
-    _say(f"Monte-Carlo {sc.name}: {runs} runs of {sc.duration:g} s, seed {seed}")
+    out = _outdir(args.out) if args.out else None
+    store = out / "runs" if out is not None else None
     last = [0]
 
     def progress(done, total):
+        if done == 0:  # every argument, the scenario and the store checked: the runs start
+            _warn_windows(sc)
+            stored = f"; {runs - total} stored in {store}, resuming" if runs > total else ""
+            _say(f"Monte-Carlo {sc.name}: {runs} runs of {sc.duration:g} s, seed {seed}{stored}")
+            return
         step = max(1, total // 10)
         if done - last[0] >= step or done == total:
             last[0] = done
             _say(f"{done}/{total} runs")
 
-    camp = monte_carlo(sc, runs=runs, seed=seed, workers=workers, progress=progress, record_every=record_every)
+    camp = monte_carlo(sc, runs=runs, seed=seed, workers=workers, progress=progress, record_every=record_every,
+                       out=store, repair=args.repair)
+    if camp.discarded:
+        _say(f"discarded {len(camp.discarded)} damaged run file(s) of {store} and ran them again")
     written = []
-    if args.out:
+    if out is not None:
         _agg()
-        out = _outdir(args.out)
         written.append(_write_summary_csv(camp.summary, out / "summary.csv"))
         tr = camp.traces
         np.savez_compressed(out / "traces.npz", time=camp.time, **tr)
@@ -242,21 +353,21 @@ def _montecarlo(args) -> int:
 def _compare(args) -> int:
     import fahv
 
+    from .compare import planned_runs
+
     sc, sf = _load(args.scenario, args)
-    _warn_windows(sc)
     cfg = dict(sf.compare) if sf is not None else {}
-    controllers = tuple(args.controllers.split(",")) if args.controllers else cfg.get(
-        "controllers", ("hosm_smdo", "hosm", "smc_sign", "smc_sat"))
-    dts = tuple(float(x) for x in args.dts.split(",")) if args.dts else cfg.get("dts")
-    if dts is not None and any(not d > 0 for d in dts):
-        raise fahv.InvalidInputError(f"dts: every step must be > 0, got {list(dts)}")
+    controllers = args.controllers or cfg.get("controllers", ("hosm_smdo", "hosm", "smc_sign", "smc_sat"))
+    dts = args.dts or cfg.get("dts")
+    planned_runs(sc, controllers, dts)  # every run checked before the first
+    out = _outdir(args.out) if args.out else None
+    _warn_windows(sc)
     _say(f"comparing {', '.join(controllers)} on {sc.name} at dt = "
          f"{', '.join(f'{d:g}' for d in (dts or (sc.dt, sc.dt / 2)))} s")
     cmp = fahv.compare(sc, controllers=controllers, dts=dts)
     written = []
-    if args.out:
+    if out is not None:
         _agg()
-        out = _outdir(args.out)
         written.append(_write_summary_csv(cmp.table, out / "comparison.csv"))
         (out / "comparison.md").write_text(cmp.markdown_table() + "\n", encoding="utf-8")
         written.append(out / "comparison.md")
@@ -277,10 +388,7 @@ def _compare(args) -> int:
 def _reproduce(args) -> int:
     from . import report
 
-    if args.runs < 1:
-        raise _usage(f"--runs: must be >= 1, got {args.runs}")
-    if args.duration is not None and not args.duration > 0:
-        raise _usage(f"--duration: must be > 0, got {args.duration}")
+    _outdir(args.out)  # before hours of runs
     rep = report.run(vehicle=args.vehicle, runs=args.runs, seed=args.seed, duration=args.duration,
                      workers=args.workers, progress=_say)
     paths = report.write(rep, args.out, progress=_say)
@@ -322,8 +430,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     t = sub.add_parser("trim", help="level-flight trim and linearization at (V, h)", epilog=EXIT_CODES_HELP)
     t.add_argument("--vehicle", default="parker2007", help="shipped vehicle name or path to a vehicle TOML")
-    t.add_argument("--V", type=float, default=7710.0, help="speed, ft/s (default 7710)")
-    t.add_argument("--h", type=float, default=85000.0, help="altitude, ft (default 85000)")
+    t.add_argument("--V", type=_finite, default=7710.0, help="speed, ft/s (default 7710)")
+    t.add_argument("--h", type=_finite, default=85000.0, help="altitude, ft (default 85000)")
     t.add_argument("--json", action="store_true", help="machine-readable output")
     t.set_defaults(func=_trim)
 
@@ -332,21 +440,25 @@ def build_parser() -> argparse.ArgumentParser:
                                    "(see scenarios/*.toml and docs/api-guide.md).", epilog=EXIT_CODES_HELP)
     s.add_argument("scenario", metavar="SCENARIO", help="case1 | case2 | case3 | path/to/scenario.toml")
     _add_overrides(s)
-    s.add_argument("--record-every", dest="record_every", type=int, help="keep every n-th sample (default 10)")
-    s.add_argument("--format", type=lambda v: [x for x in v.split(",") if x], default=["csv", "npz"],
+    s.add_argument("--record-every", dest="record_every", type=_whole(1), help="keep every n-th sample (default 10)")
+    s.add_argument("--format", type=_formats, default=["csv", "npz"],
                    help="with --out: comma-separated export formats among csv, npz, parquet, mat (default csv,npz)")
     s.add_argument("--no-figures", action="store_true", help="with --out: write no PNG figures")
     s.set_defaults(func=_simulate)
 
     m = sub.add_parser("montecarlo", help="Monte-Carlo under the eq (4) uncertainty (Case 2, Fig 5)",
                        description="Run a scenario many times with C_L, C_D, C_M, C_T multiplied by draws from "
-                                   "U[0.9, 1.1]. Exit code 1 when any run failed.", epilog=EXIT_CODES_HELP)
+                                   "U[0.9, 1.1]. Exit code 1 when any run failed. With --out DIR every finished run "
+                                   "is stored in DIR/runs at once; the same command again resumes there (after "
+                                   "Ctrl-C, exit 130, or a crash).", epilog=EXIT_CODES_HELP)
     m.add_argument("scenario", metavar="SCENARIO", nargs="?", default="case2",
                    help="case1 | case2 | case3 | path/to/scenario.toml (default case2)")
     _add_overrides(m)
-    m.add_argument("--runs", type=int, help="number of runs (default 200 or the file's [montecarlo] runs)")
-    m.add_argument("--seed", type=int, help="random seed (default 0)")
-    m.add_argument("--workers", type=int, help="threads (default: all cores)")
+    m.add_argument("--runs", type=_whole(1), help="number of runs (default 200 or the file's [montecarlo] runs)")
+    m.add_argument("--seed", type=_whole(0), help="random seed (default 0)")
+    m.add_argument("--workers", type=_whole(1), help="threads (default: all cores)")
+    m.add_argument("--repair", action="store_true",
+                   help="with --out: discard damaged run files of DIR/runs and run them again")
     m.set_defaults(func=_montecarlo)
 
     c = sub.add_parser("compare", help="controllers side by side at dt and dt/2 (Case 3, Fig 6)",
@@ -355,8 +467,8 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("scenario", metavar="SCENARIO", nargs="?", default="case3",
                    help="case1 | case2 | case3 | path/to/scenario.toml (default case3)")
     _add_overrides(c, controller=False)
-    c.add_argument("--controllers", help="comma-separated (default hosm_smdo,hosm,smc_sign,smc_sat)")
-    c.add_argument("--dts", help="comma-separated step sizes, s (default: dt and dt/2)")
+    c.add_argument("--controllers", type=_controllers, help="comma-separated (default hosm_smdo,hosm,smc_sign,smc_sat)")
+    c.add_argument("--dts", type=_steps, help="comma-separated step sizes, s (default: dt and dt/2)")
     c.set_defaults(func=_compare)
 
     r = sub.add_parser("reproduce", help="the whole paper: Cases 1-3, every figure, report.md and report.html",
@@ -365,11 +477,11 @@ def build_parser() -> argparse.ArgumentParser:
                                    "a self-contained report.html and metrics.json into --out. Progress on stderr.",
                        epilog=EXIT_CODES_HELP)
     r.add_argument("--out", default="results", metavar="DIR", help="output folder (default: results)")
-    r.add_argument("--runs", type=int, default=200, help="Monte-Carlo runs (default 200, as the paper)")
+    r.add_argument("--runs", type=_whole(1), default=200, help="Monte-Carlo runs (default 200, as the paper)")
     r.add_argument("--vehicle", default="parker2007", help="vehicle name or file (default parker2007)")
-    r.add_argument("--seed", type=int, default=0, help="Monte-Carlo seed (default 0)")
-    r.add_argument("--workers", type=int, help="Monte-Carlo threads (default: all cores)")
-    r.add_argument("--duration", type=float,
+    r.add_argument("--seed", type=_whole(0), default=0, help="Monte-Carlo seed (default 0)")
+    r.add_argument("--workers", type=_whole(1), help="Monte-Carlo threads (default: all cores)")
+    r.add_argument("--duration", type=_positive,
                    help="shorten every case to this many seconds (quick checks; the paper's is 300)")
     r.add_argument("--json", action="store_true", help="print the report's metrics as JSON on stdout")
     r.set_defaults(func=_reproduce)
@@ -377,14 +489,25 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
-    from .errors import FahvError, InvalidInputError, TrimError, VehicleFileError
-    from .montecarlo import CampaignInterrupted
-
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
     except SystemExit as e:  # --help (0) or a usage error (2)
         return int(e.code) if isinstance(e.code, int) else EXIT_USAGE
+    stdout, sys.stdout = sys.stdout, _QuietStdout(sys.stdout)
+    try:
+        code = _run(args)
+        sys.stdout.flush()
+        return code
+    finally:
+        sys.stdout = stdout
+
+
+def _run(args) -> int:
+    """The command, its errors as messages and exit codes."""
+    from .errors import FahvError, InvalidInputError, TrimError, VehicleFileError
+    from .montecarlo import CampaignInterrupted
+
     try:
         return args.func(args)
     except (InvalidInputError, VehicleFileError, TrimError, _UsageError) as e:
@@ -393,13 +516,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     except FahvError as e:
         print(f"fahv {args.command}: error: {type(e).__name__}: {e}", file=sys.stderr)
         return EXIT_FAILED
+    except BrokenPipeError:  # the reader of stderr went away too
+        return EXIT_OK
     except OSError as e:
         print(f"fahv {args.command}: error: {e}", file=sys.stderr)
         return EXIT_USAGE
-    except BrokenPipeError:  # `fahv ... | head`: the reader went away
-        with contextlib.suppress(OSError):
-            sys.stdout = open(__import__("os").devnull, "w")  # noqa: SIM115  must outlive this block as sys.stdout
-        return EXIT_OK
     except (KeyboardInterrupt, CampaignInterrupted):
         print("fahv: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
