@@ -90,6 +90,18 @@ def test_the_limit_is_adjustable_at_run_time_and_by_environment():
     assert got.get("ok"), got  # set_limits overrides a malformed variable
 
 
+def test_a_batch_holds_its_records_together():
+    sc = fahv.scenarios.case1().copy(duration=0.5)
+    before = fahv.set_limits(max_record_bytes=sc.recorded_bytes())
+    try:
+        one = fahv._core.simulate_many([sc.native_args()], 1)
+        two = fahv._core.simulate_many([sc.native_args()] * 2, 2)
+    finally:
+        fahv.set_limits(max_record_bytes=before["max_record_bytes"])
+    assert isinstance(one[0], dict)
+    assert all(isinstance(r, fahv.InvalidInputError) and "the batch's 2 runs would record" in str(r) for r in two)
+
+
 @pytest.mark.parametrize("value", [0, -1, 1.5, True, "2GB", 2**64])
 def test_set_limits_checks_its_argument(value):
     before = fahv.limits()

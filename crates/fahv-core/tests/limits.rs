@@ -4,7 +4,7 @@
 
 use fahv_core::control::ControllerKind;
 use fahv_core::limits::{max_record_bytes, set_max_record_bytes, DEFAULT_MAX_RECORD_BYTES};
-use fahv_core::sim::{simulate, Record, Scenario};
+use fahv_core::sim::{simulate, simulate_many, Record, Scenario};
 use fahv_core::Vehicle;
 use std::sync::Mutex;
 
@@ -47,9 +47,16 @@ fn the_estimate_is_exact_and_the_limit_adjustable() {
     let refused = simulate(&sc, &|| false).map(|_| ()).unwrap_err();
     set_max_record_bytes(Some(bytes as u64)).unwrap();
     let fits = simulate(&sc, &|| false).map(|_| ());
+    // A batch holds its records together: two runs that fit one by one may not fit together.
+    let batch = simulate_many(&[sc.clone(), sc.clone()], 2, &|| false);
     set_max_record_bytes(None).unwrap();
     assert_eq!(refused.field(), Some("record_every"));
     assert!(fits.is_ok());
+    for r in batch {
+        let e = r.map(|_| ()).unwrap_err();
+        assert!(e.to_string().contains("the batch's 2 runs would record"), "{e}");
+    }
+    assert_eq!(simulate_many(&[sc.clone(), sc], 2, &|| false).iter().filter(|r| r.is_ok()).count(), 2);
     assert!(set_max_record_bytes(Some(0)).is_err());
 }
 

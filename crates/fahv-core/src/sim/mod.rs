@@ -15,6 +15,7 @@ pub use trace::{Record, Trace};
 
 use crate::control::{build, ControlOutput};
 use crate::error::Result;
+use crate::limits::human_bytes;
 use crate::num::MulAdd;
 use crate::plant::{INPUT_NAMES, NX};
 use integrate::{Loop, NA};
@@ -108,13 +109,18 @@ fn simulate_loop<M: MulAdd>(sc: &Scenario, should_stop: &dyn Fn() -> bool) -> Re
 }
 
 /// Run many scenarios on `workers` threads; results come back in input order, each one
-/// identical to a serial run.
+/// identical to a serial run. The records of a batch are held together, so a batch whose
+/// records would exceed the limit (`limits::max_record_bytes`) together is refused: every
+/// result is that error.
 pub fn simulate_many(
     scenarios: &[Scenario],
     workers: usize,
     should_stop: &(dyn Fn() -> bool + Sync),
 ) -> Vec<Result<Outcome>> {
     use rayon::prelude::*;
+    if let Err(e) = check_batch(scenarios) {
+        return scenarios.iter().map(|_| Err(e.clone())).collect();
+    }
     let run = || scenarios.par_iter().map(|s| simulate(s, should_stop)).collect();
     // More threads than runs (or than any machine has cores) only costs memory and time.
     let threads = workers.clamp(1, scenarios.len().clamp(1, 512));
@@ -122,4 +128,25 @@ pub fn simulate_many(
         Ok(pool) => pool.install(run),
         Err(_) => scenarios.iter().map(|s| simulate(s, should_stop)).collect(),
     }
+}
+
+/// The records of all the (valid) runs of a batch fit the limit together.
+fn check_batch(scenarios: &[Scenario]) -> Result<()> {
+    if scenarios.len() < 2 {
+        return Ok(()); // one run is checked by its own steps()
+    }
+    let total: f64 = scenarios.iter().filter_map(|s| s.recorded_samples().ok()).map(|(_, bytes)| bytes).sum();
+    let limit = crate::limits::max_record_bytes()?;
+    if total > limit as f64 {
+        let msg = format!(
+            "the batch's {} runs would record {} together, more than the limit of {} ({limit} bytes; set it with \
+             fahv.set_limits or {}): run fewer at once, or raise record_every",
+            scenarios.len(),
+            human_bytes(total),
+            human_bytes(limit as f64),
+            crate::limits::MAX_RECORD_BYTES_ENV,
+        );
+        return Err(crate::error::invalid("record_every", msg));
+    }
+    Ok(())
 }
