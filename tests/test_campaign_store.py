@@ -131,6 +131,19 @@ def test_the_vehicle_text_fahv_version_and_cpu_path_are_fingerprinted(tmp_path, 
         campaign(store, sc=short().copy(vehicle=str(veh)))
 
 
+def test_the_vehicle_file_is_read_once_per_campaign(tmp_path, reference):
+    """Editing (or deleting) a vehicle file while its campaign runs changes none of its runs."""
+    veh = tmp_path / "v.toml"
+    veh.write_text(fahv.vehicle("parker2007").text)
+
+    def vandal(done, total):
+        if done:
+            veh.write_text("not a vehicle [")
+
+    camp = campaign(tmp_path / "store", sc=short().copy(vehicle=str(veh)), progress=vandal, chunk_size=1)
+    assert bits(camp) == reference and camp.scenario.vehicle == str(veh)
+
+
 def test_run_files_without_a_manifest_are_refused_then_repaired(tmp_path, reference):
     campaign(tmp_path)
     (tmp_path / MANIFEST).unlink()

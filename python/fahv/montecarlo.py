@@ -10,6 +10,7 @@ inside the worker. With `out=`, every finished run is stored at once in a campai
 from __future__ import annotations
 
 import copy
+import dataclasses
 import math
 import os
 import sys
@@ -370,16 +371,19 @@ def monte_carlo(scenario: Scenario, runs: int = 200, seed: int = 0, workers: Opt
     """
     plan = _check_arguments(scenario, runs, seed, workers, executor, out, progress, record_every, bound,
                             chunk_size, repair)
-    run_scenario = plan.scenario.copy(record_every=plan.record_every)
-    run_scenario.validate()  # the campaign's scenario (dispersions included), before any work starts
-    _check_memory(plan, run_scenario)
+    given = plan.scenario
+    given.copy(record_every=plan.record_every).validate()  # dispersions included, before any work starts
+    # The vehicle files are read once: every run, the fingerprint and remote workers use these texts.
+    truth, design = given.vehicles()
+    plan = dataclasses.replace(plan, scenario=given.copy(vehicle=truth, design_vehicle=design))
+    _check_memory(plan, plan.scenario.copy(record_every=plan.record_every))
     t0 = time.perf_counter()
     store = None
     if plan.out is not None:
         store = CampaignStore(plan.out, fingerprint(plan.scenario, plan.seed, plan.bound, plan.record_every,
                                                     plan.runs), plan.repair)
     done: dict = store.open() if store is not None else {}
-    camp = Campaign(plan.scenario, plan.runs, plan.seed, plan.bound, plan.record_every,
+    camp = Campaign(given, plan.runs, plan.seed, plan.bound, plan.record_every,
                     discarded=list(store.discarded) if store is not None else [])
     todo = [i for i in range(plan.runs) if i not in done]
     bar = _Progress(len(todo), progress)
