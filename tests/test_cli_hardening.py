@@ -56,6 +56,8 @@ BAD = [
     (["trim", "--V", "nan"], "--V: must be finite"),
     (["reproduce", "--duration", "-1"], "--duration: must be > 0"),
     (["reproduce", "--seed", "-2"], "--seed: must be >= 0"),
+    (["reproduce", "--vehicle", "x-43"], "vehicle: unknown vehicle 'x-43'"),
+    (["simulate", "case1", "--vehicle", "/dev/zero"], "must be a regular file"),
 ]
 
 

@@ -387,8 +387,10 @@ def _compare(args) -> int:
 
 def _reproduce(args) -> int:
     from . import report
+    from .vehicle import vehicle
 
-    _outdir(args.out)  # before hours of runs
+    vehicle(args.vehicle)  # the vehicle and --out are checked before hours of runs
+    _outdir(args.out)
     rep = report.run(vehicle=args.vehicle, runs=args.runs, seed=args.seed, duration=args.duration,
                      workers=args.workers, progress=_say)
     paths = report.write(rep, args.out, progress=_say)
