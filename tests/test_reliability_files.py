@@ -227,3 +227,13 @@ def test_exports_to_a_folder_a_missing_folder_or_an_unwritable_place(tmp_path, r
     assert sorted(p.name for p in tmp_path.iterdir()) == ["file"]
     assert export(result, tmp_path / f"run.{fmt}").stat().st_size > 0
     assert sorted(p.name for p in tmp_path.iterdir()) == ["file", f"run.{fmt}"]
+
+
+def test_the_report_writer_checks_its_folder(tmp_path):
+    f = tmp_path / "a-file"
+    f.write_text("x")
+    with pytest.raises(fahv.InvalidInputError, match="is a file, not a folder") as info:
+        fahv.report.write(None, f)
+    assert info.value.field == "out"
+    with pytest.raises(fahv.InvalidInputError, match="is a file, not a folder"):
+        fahv.report.reproduce(f, runs=1, duration=1.0)

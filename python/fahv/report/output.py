@@ -10,6 +10,7 @@ import sys
 from pathlib import Path
 from typing import Optional, Union
 
+from .._files import writable_folder
 from .figures import FIGURES, figures
 from .render import html_document, markdown
 from .runner import Progress, Reproduction, _stderr_progress, run
@@ -33,8 +34,7 @@ def write(rep: Reproduction, out: Union[str, os.PathLike], dpi: int = 110,
     if "matplotlib.pyplot" not in sys.modules:
         matplotlib.use("Agg")
     say = progress or (lambda msg: None)
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = writable_folder(out, "out")  # a file, or a place fahv cannot write, is an InvalidInputError
     written: dict = {}
     for key, make in figures(rep).items():
         name = FIGURES[key][0]
@@ -56,6 +56,7 @@ def write(rep: Reproduction, out: Union[str, os.PathLike], dpi: int = 110,
 def reproduce(out: Union[str, os.PathLike] = "results", runs: int = 200, vehicle: str = "parker2007", seed: int = 0,
               duration: Optional[float] = None, workers: Optional[int] = None,
               progress: Progress = _stderr_progress) -> tuple[Reproduction, dict]:
-    """`run` then `write`: the whole of `fahv reproduce`."""
+    """`run` then `write`: the whole of `fahv reproduce` (`out` is checked before the runs)."""
+    writable_folder(out, "out")
     rep = run(vehicle=vehicle, runs=runs, seed=seed, duration=duration, workers=workers, progress=progress)
     return rep, write(rep, out, progress=progress)
