@@ -106,7 +106,7 @@ def test_data_nested_deeper_than_the_schema_is_invalid_input(field, value):
     sc = fahv.scenarios.case1().copy(**{field: value})
     with pytest.raises(fahv.InvalidInputError) as info:
         sc.to_spec()
-    assert info.value.field.startswith(field) and "nested deeper" in str(info.value)
+    assert info.value.field == field and str(info.value).startswith(f"{field}: nested deeper"), str(info.value)
 
 
 # ---- vehicle files ---------------------------------------------------------------------------
@@ -218,7 +218,7 @@ def test_exports_to_a_folder_a_missing_folder_or_an_unwritable_place(tmp_path, r
     with pytest.raises(fahv.InvalidInputError, match="does not exist"):
         export(result, tmp_path / "missing" / f"run.{fmt}")
     (tmp_path / "file").write_text("x")
-    with pytest.raises(fahv.InvalidInputError, match="is not a folder"):
+    with pytest.raises(fahv.InvalidInputError, match="file is a file, not a folder"):
         export(result, tmp_path / "file" / f"run.{fmt}")
     if sys.platform.startswith("linux"):
         with pytest.raises(fahv.InvalidInputError, match="cannot write"):

@@ -208,7 +208,7 @@ class CampaignStore:
         except _Damaged:
             raise
         except Exception as e:  # truncated, garbage, empty, not a zip, bad JSON: all damage
-            raise _Damaged(f"cannot be read: {type(e).__name__}: {e}") from None
+            raise _Damaged(f"not a complete run file: {type(e).__name__}") from None
         _check_record(meta, time, traces, run)
         if meta.get("campaign", self.sha if not require_campaign else None) != self.sha:
             raise _Damaged("written by another campaign")

@@ -37,9 +37,10 @@ def _target(path: Union[str, os.PathLike]) -> Path:
     if p.is_dir():
         raise InvalidInputError(f"path: {p} is a folder; give a file name in it, e.g. {p / 'run.csv'}", field="path")
     parent = p.parent
+    if parent.exists() and not parent.is_dir():
+        raise InvalidInputError(f"path: {parent} is a file, not a folder", field="path")
     if not parent.is_dir():
-        what = "is not a folder" if parent.exists() else "does not exist"
-        raise InvalidInputError(f"path: the folder {parent} {what}; create it first", field="path")
+        raise InvalidInputError(f"path: the folder {parent} does not exist; create it first", field="path")
     return p
 
 

@@ -178,7 +178,7 @@ def _plain(v: Any, field: str, depth: int = 0) -> Any:
     if isinstance(v, (list, tuple)):
         return [_plain(x, field, depth + 1) for x in v]
     if isinstance(v, dict):
-        return {k: _plain(x, f"{field}.{k}", depth + 1) for k, x in v.items()}
+        return {k: _plain(x, field, depth + 1) for k, x in v.items()}
     return v
 
 
