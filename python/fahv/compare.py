@@ -2,16 +2,20 @@
 
 from __future__ import annotations
 
+import copy
+import math
 import os
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Optional
 
+import numpy as np
+
 from . import _core
 from .errors import InvalidInputError, UnknownNameError
 from .result import SimulationResult
-from .scenario import CONTROLLERS, Scenario
+from .scenario import CONTROLLERS, Scenario, owns_scenario
 from .simulate import simulate
 
 TABLE_METRICS = (
@@ -20,8 +24,11 @@ TABLE_METRICS = (
 )
 
 
+@owns_scenario
 @dataclass
 class Comparison:
+    """The runs of `compare`: `results[(controller, dt)]`; `scenario` is a copy of the base scenario."""
+
     scenario: Scenario
     controllers: tuple
     dts: tuple
@@ -81,15 +88,40 @@ class Comparison:
         runs = [self.results[(c, dt)] for c in chosen]
         end = self.scenario.duration / 3 if zoom_at is None else zoom_at
         zoom = None
-        if end > 0.5 and all(r.scenario is not None for r in runs):
-            zoom = [simulate(r.scenario.copy(record_every=1, duration=end)) for r in runs]
+        scenarios = [r.scenario for r in runs]
+        if end > 0.5 and all(s is not None for s in scenarios):
+            zoom = [simulate(s.copy(record_every=1, duration=end)) for s in scenarios]
         return plot_comparison(runs, chosen, title=f"Traditional SMC vs continuous HOSM + SMDO (dt = {dt:g} s)",
                                zoom=zoom, ax=ax)
 
 
+def planned_runs(scenario: Scenario, controllers: Sequence[str] = ("hosm_smdo", "hosm", "smc_sign", "smc_sat"),
+                 dts: Optional[Sequence[float]] = None) -> dict:
+    """The scenarios `compare` runs, {(controller, dt): Scenario}, each checked as a run would
+    (raises the `FahvError` of the first that cannot run, before anything runs)."""
+    if not isinstance(scenario, Scenario):
+        raise InvalidInputError(f"scenario: expected a fahv Scenario, got {type(scenario).__name__}", field="scenario")
+    scenario = copy.deepcopy(scenario)
+    controllers = (controllers,) if isinstance(controllers, str) else _sequence(controllers, "controllers")
+    for c in controllers:
+        if not isinstance(c, str) or c not in CONTROLLERS:
+            raise UnknownNameError(f"controllers: unknown controller {c!r}; expected from {list(CONTROLLERS)}",
+                                   field="controllers")
+    dts = tuple(_step(d) for d in _sequence(dts, "dts")) if dts is not None else (scenario.dt, scenario.dt / 2)
+    plans = {}
+    for dt in dts:
+        for c in controllers:
+            # Same recorded sample times at every dt.
+            every = max(1, round(scenario.record_every * scenario.dt / dt))
+            plans[(c, dt)] = sc = scenario.copy(controller=c, dt=dt, record_every=every)
+            sc.validate()
+    return plans
+
+
 def compare(scenario: Scenario, controllers: Sequence[str] = ("hosm_smdo", "hosm", "smc_sign", "smc_sat"),
             dts: Optional[Sequence[float]] = None, workers: Optional[int] = None) -> Comparison:
-    """Run every controller at every step size on copies of `scenario` (Case 3).
+    """Run every controller at every step size on copies of `scenario` (Case 3); every run is
+    checked before the first starts.
 
     Chattering shows as total variation that doubles when dt is halved (a sign law switches
     about every step), while a continuous law's total variation converges.
@@ -119,32 +151,38 @@ def compare(scenario: Scenario, controllers: Sequence[str] = ("hosm_smdo", "hosm
     InvalidInputError
         For ``workers < 1``.
     """
-    for c in controllers:
-        if c not in CONTROLLERS:
-            raise UnknownNameError(f"controllers: unknown controller {c!r}; expected from {list(CONTROLLERS)}",
-                                   field="controllers")
+    plans = planned_runs(scenario, controllers, dts)
+    dts = tuple(dict.fromkeys(dt for _, dt in plans))
+    names = tuple(dict.fromkeys(c for c, _ in plans))
     workers = (os.cpu_count() or 1) if workers is None else int(workers)
     if workers < 1:
         raise InvalidInputError(f"workers: must be >= 1, got {workers}", field="workers")
-    dts = tuple(dts) if dts is not None else (scenario.dt, scenario.dt / 2)
-    keys, scs = [], []
-    for dt in dts:
-        for c in controllers:
-            # Same recorded sample times at every dt.
-            every = max(1, round(scenario.record_every * scenario.dt / dt))
-            keys.append((c, dt))
-            scs.append(scenario.copy(controller=c, dt=dt, record_every=every))
-    results: dict[tuple, SimulationResult] = {}
     if workers == 1:
-        for key, sc in zip(keys, scs):
-            results[key] = simulate(sc)
-        return Comparison(scenario, tuple(controllers), dts, results)
-    args = [sc.native_args() for sc in scs]
+        return Comparison(scenario, names, dts, {key: simulate(sc) for key, sc in plans.items()})
+    args = [sc.native_args() for sc in plans.values()]
     t0 = time.perf_counter()
     outs = _core.simulate_many(args, workers)
-    wall = (time.perf_counter() - t0) / max(len(scs), 1)
-    for key, sc, arg, out in zip(keys, scs, args, outs):
+    wall = (time.perf_counter() - t0) / max(len(plans), 1)
+    results: dict[tuple, SimulationResult] = {}
+    for (key, sc), arg, out in zip(plans.items(), args, outs):
         if isinstance(out, BaseException):
             raise out
         results[key] = SimulationResult.from_native(out, sc, wall, arg[1].parameters()["k_ec"])
-    return Comparison(scenario, tuple(controllers), dts, results)
+    return Comparison(scenario, names, dts, results)
+
+
+def _sequence(value: object, field: str) -> tuple:
+    """A non-empty sequence argument as a tuple."""
+    if isinstance(value, (str, bytes, dict)) or not hasattr(value, "__iter__"):
+        raise InvalidInputError(f"{field}: expected a sequence, got {type(value).__name__}", field=field)
+    items = tuple(value)
+    if not items:
+        raise InvalidInputError(f"{field}: expected at least one, got none", field=field)
+    return items
+
+
+def _step(dt: object) -> float:
+    """A step of `dts`: a finite number > 0."""
+    if isinstance(dt, bool) or not isinstance(dt, (int, float, np.integer, np.floating)) or not math.isfinite(dt) or dt <= 0:
+        raise InvalidInputError(f"dts: every step must be a finite number > 0, got {dt!r}", field="dts")
+    return float(dt)
