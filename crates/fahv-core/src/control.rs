@@ -245,6 +245,57 @@ impl Law {
     }
 }
 
+/// A sampled controller of the step loop: called once per sample with the time, the
+/// measurement and the step; its inputs are held over the coming step (zero-order hold).
+/// Generic over the kernels `M` so that the built-in laws compile into the loop.
+pub trait Control {
+    fn control<M: MulAdd>(&mut self, t: f64, m: &Measurement, dt: f64) -> Result<ControlOutput>;
+}
+
+impl Control for Law {
+    #[inline(always)]
+    fn control<M: MulAdd>(&mut self, _t: f64, m: &Measurement, dt: f64) -> Result<ControlOutput> {
+        self.update::<M>(m, dt)
+    }
+}
+
+/// A controller given as a function `(t, measurement) -> (phi_c, delta_e)` (a user's law, a
+/// Python callable in the bindings); its outputs pass `limits` like the built-in laws'.
+pub struct External<F> {
+    pub law: F,
+    pub limits: Option<Limits>,
+}
+
+impl<F: FnMut(f64, &Measurement) -> Result<[f64; 2]>> Control for External<F> {
+    fn control<M: MulAdd>(&mut self, t: f64, m: &Measurement, _dt: f64) -> Result<ControlOutput> {
+        held_output((self.law)(t, m)?, self.limits)
+    }
+}
+
+/// The output of given inputs (a user law's or an override): finite, then clamped to
+/// `limits`; the chains, estimates and surfaces a user law does not produce are NaN.
+pub fn held_output(u: [f64; 2], limits: Option<Limits>) -> Result<ControlOutput> {
+    if !u.iter().all(|v| v.is_finite()) {
+        return Err(invalid("controller", format!("returned a non-finite (phi_c, delta_e) = ({}, {})", u[0], u[1])));
+    }
+    let mut out = ControlOutput {
+        u,
+        chain_v: [f64::NAN; 3],
+        chain_h: [f64::NAN; 4],
+        d_hat: [f64::NAN; 2],
+        surface: [f64::NAN; 2],
+        saturated: false,
+    };
+    if let Some(l) = limits {
+        for (ui, lim) in out.u.iter_mut().zip([l.phi_c, l.delta_e]) {
+            let c = ui.clamp(lim[0], lim[1]);
+            out.saturated |= c != *ui;
+            *ui = c;
+        }
+    }
+    Ok(out)
+}
+
 /// Build the configured law; `de0` seeds the frozen elevator deflection (the initial trim).
 pub fn build(cfg: &ControllerConfig, design: &Vehicle, de0: f64) -> Result<Law> {
     check_config(cfg)?;

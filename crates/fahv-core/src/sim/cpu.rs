@@ -1,7 +1,10 @@
 //! Which step loop the processor runs: the baseline one, or the one compiled for x86-64-v3
 //! (AVX2 and FMA), chosen once per process.
 
-use super::{simulate_loop, Outcome, Scenario};
+use std::borrow::Borrow;
+
+use super::{simulate_loop, Outcome, Scenario, Stepper};
+use crate::control::{build, Control, ControlOutput, Measurement};
 use crate::error::Result;
 use crate::num::Unfused;
 
@@ -14,12 +17,41 @@ use crate::num::Unfused;
 /// along: on a 60-s Case 1 the states and inputs agree to 1.2e-11 of their range and the
 /// observer's estimate to 4e-10 (tested). `FAHV_CPU=baseline` forces the baseline loop.
 pub fn simulate(sc: &Scenario, should_stop: &dyn Fn() -> bool) -> Result<Outcome> {
+    sc.steps()?;
+    let law = build(&sc.controller, &sc.design, sc.u0[1])?;
+    simulate_with(sc, law, should_stop)
+}
+
+/// `simulate` with a given controller (a built-in `Law` or a user's `External` law).
+pub fn simulate_with<C: Control>(sc: &Scenario, ctrl: C, should_stop: &dyn Fn() -> bool) -> Result<Outcome> {
     #[cfg(target_arch = "x86_64")]
     if v3() {
         // SAFETY: the processor has the features `simulate_v3` is compiled for.
-        return unsafe { simulate_v3(sc, should_stop) };
+        return unsafe { simulate_v3(sc, ctrl, should_stop) };
     }
-    simulate_loop::<Unfused>(sc, should_stop)
+    simulate_loop::<Unfused, C>(sc, ctrl, should_stop)
+}
+
+/// One step of a step-wise run (`Stepper::advance`) on the loop `simulate` runs, so that
+/// stepping to the end gives bitwise the result of `simulate`.
+pub fn advance<S: Borrow<Scenario>, C: Control>(st: &mut Stepper<S, C>, u: Option<[f64; 2]>) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if v3() {
+        // SAFETY: the processor has the features `advance_v3` is compiled for.
+        return unsafe { advance_v3(st, u) };
+    }
+    st.advance::<Unfused>(u, &|| false)
+}
+
+/// One sample of a controller outside the loop (a built-in law used as a component), with
+/// the kernels the loop uses.
+pub fn control_once<C: Control>(c: &mut C, t: f64, m: &Measurement, dt: f64) -> Result<ControlOutput> {
+    #[cfg(target_arch = "x86_64")]
+    if v3() {
+        // SAFETY: the processor has the features `control_v3` is compiled for.
+        return unsafe { control_v3(c, t, m, dt) };
+    }
+    c.control::<Unfused>(t, m, dt)
 }
 
 /// The step loop this process runs: "x86-64-v3" or "baseline".
@@ -33,8 +65,20 @@ pub fn cpu_path() -> &'static str {
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx,avx2,bmi1,bmi2,fma,lzcnt,movbe,popcnt,f16c")]
-unsafe fn simulate_v3(sc: &Scenario, should_stop: &dyn Fn() -> bool) -> Result<Outcome> {
-    simulate_loop::<crate::num::Fused>(sc, should_stop)
+unsafe fn simulate_v3<C: Control>(sc: &Scenario, ctrl: C, should_stop: &dyn Fn() -> bool) -> Result<Outcome> {
+    simulate_loop::<crate::num::Fused, C>(sc, ctrl, should_stop)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx,avx2,bmi1,bmi2,fma,lzcnt,movbe,popcnt,f16c")]
+unsafe fn advance_v3<S: Borrow<Scenario>, C: Control>(st: &mut Stepper<S, C>, u: Option<[f64; 2]>) -> bool {
+    st.advance::<crate::num::Fused>(u, &|| false)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx,avx2,bmi1,bmi2,fma,lzcnt,movbe,popcnt,f16c")]
+unsafe fn control_v3<C: Control>(c: &mut C, t: f64, m: &Measurement, dt: f64) -> Result<ControlOutput> {
+    c.control::<crate::num::Fused>(t, m, dt)
 }
 
 /// True when the x86-64-v3 loop runs: the processor has its features and `FAHV_CPU` is

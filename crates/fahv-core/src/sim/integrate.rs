@@ -10,19 +10,18 @@ use crate::reference::FilterState;
 /// Augmented state of the RK4: plant, V and h filters, error integrals.
 pub(super) const NA: usize = NX + 4 + 4 + 2;
 
-pub(super) struct Loop<'a> {
-    sc: &'a Scenario,
+/// The loop's precomputed data of a scenario; every method takes that scenario.
+pub(super) struct Loop {
     coupling: Coupling,
 }
 
-impl<'a> Loop<'a> {
-    pub(super) fn new(sc: &'a Scenario) -> Self {
-        Loop { sc, coupling: Coupling::of(&sc.truth) }
+impl Loop {
+    pub(super) fn new(sc: &Scenario) -> Self {
+        Loop { coupling: Coupling::of(&sc.truth) }
     }
 
     /// The augmented state at t = 0: the initial plant state, filters at rest there.
-    pub(super) fn initial_state(&self) -> [f64; NA] {
-        let sc = self.sc;
+    pub(super) fn initial_state(&self, sc: &Scenario) -> [f64; NA] {
         let mut a = [0.0; NA];
         a[..NX].copy_from_slice(&sc.x0);
         a[NX..NX + 4].copy_from_slice(&sc.prefilter.rest(sc.x0[ix::V]));
@@ -37,17 +36,16 @@ impl<'a> Loop<'a> {
         (x, fv, fh, [a[NX + 8], a[NX + 9]])
     }
 
-    pub(super) fn measure(&self, a: &[f64; NA]) -> Measurement {
+    pub(super) fn measure(&self, sc: &Scenario, a: &[f64; NA]) -> Measurement {
         let (x, fv, fh, int_e) = Self::split(a);
-        let p = &self.sc.prefilter;
-        Measurement { x: *x, ref_v: p.output(&fv, self.sc.command[0]), ref_h: p.output(&fh, self.sc.command[1]), int_e }
+        let p = &sc.prefilter;
+        Measurement { x: *x, ref_v: p.output(&fv, sc.command[0]), ref_h: p.output(&fh, sc.command[1]), int_e }
     }
 
     /// The augmented state's rate at `a`, written into `out`.
     #[inline(always)]
-    fn rate<M: MulAdd>(&self, a: &[f64; NA], u: &[f64; NU], out: &mut [f64; NA]) {
+    fn rate<M: MulAdd>(&self, sc: &Scenario, a: &[f64; NA], u: &[f64; NU], out: &mut [f64; NA]) {
         let (x, fv, fh, _) = Self::split(a);
-        let sc = self.sc;
         let dx = derivatives_with::<M, f64>(&sc.truth, self.coupling, x, u, &sc.uncertainty);
         let p = &sc.prefilter;
         let (rv, rh) = (p.rate(&fv, sc.command[0]), p.rate(&fh, sc.command[1]));
@@ -64,6 +62,7 @@ impl<'a> Loop<'a> {
     #[inline(always)]
     pub(super) fn rk4<M: MulAdd>(
         &self,
+        sc: &Scenario,
         a: &[f64; NA],
         u: &[f64; NU],
         dt: f64,
@@ -78,13 +77,13 @@ impl<'a> Loop<'a> {
                 y[i] = fma(h, k[i], a[i]);
             }
         };
-        self.rate::<M>(a, u, k1);
+        self.rate::<M>(sc, a, u, k1);
         stage(next, 0.5 * dt, k1);
-        self.rate::<M>(next, u, k2);
+        self.rate::<M>(sc, next, u, k2);
         stage(next, 0.5 * dt, k2);
-        self.rate::<M>(next, u, k3);
+        self.rate::<M>(sc, next, u, k3);
         stage(next, dt, k3);
-        self.rate::<M>(next, u, k4);
+        self.rate::<M>(sc, next, u, k4);
         for i in 0..NA {
             next[i] = fma(dt / 6.0, fma(2.0, k2[i] + k3[i], k1[i]) + k4[i], a[i]);
         }
@@ -94,8 +93,8 @@ impl<'a> Loop<'a> {
     /// step loop's test, one conjunction kept apart from the reason (`domain_violation`, cold)
     /// so that the hot path stays a few compares (docs/performance.md).
     #[inline(always)]
-    pub(super) fn in_domain(&self, x: &[f64; NX]) -> bool {
-        let e = &self.sc.truth.envelope;
+    pub(super) fn in_domain(sc: &Scenario, x: &[f64; NX]) -> bool {
+        let e = &sc.truth.envelope;
         let (v, h, a) = (x[ix::V], x[ix::H], x[ix::ALPHA]);
         x.iter().all(|v| v.is_finite())
             && v > e.v_min
@@ -108,8 +107,8 @@ impl<'a> Loop<'a> {
 
     /// Why the state is outside the model's domain, if it is.
     #[cold]
-    pub(super) fn domain_violation(&self, x: &[f64; NX]) -> Option<String> {
-        let e = &self.sc.truth.envelope;
+    pub(super) fn domain_violation(sc: &Scenario, x: &[f64; NX]) -> Option<String> {
+        let e = &sc.truth.envelope;
         if let Some(i) = x.iter().position(|v| !v.is_finite()) {
             return Some(format!("state {} is not finite", crate::plant::STATE_NAMES[i]));
         }

@@ -85,6 +85,7 @@ impl Metrics {
 }
 
 /// The running sums behind the metrics, updated at every sample of the step loop.
+#[derive(Clone)]
 pub(super) struct MetricsAccumulator {
     mt: Metrics,
     cfg: SimConfig,

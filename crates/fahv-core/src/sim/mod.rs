@@ -6,19 +6,18 @@ mod cpu;
 mod integrate;
 mod metrics;
 mod scenario;
+mod stepper;
 mod trace;
 
-pub use cpu::{cpu_path, simulate};
+pub use cpu::{advance, control_once, cpu_path, simulate, simulate_with};
 pub use metrics::Metrics;
 pub use scenario::{Scenario, SimConfig};
+pub use stepper::Stepper;
 pub use trace::{Record, Trace};
 
-use crate::control::{build, ControlOutput};
+use crate::control::Control;
 use crate::error::Result;
 use crate::num::MulAdd;
-use crate::plant::NX;
-use integrate::{Loop, NA};
-use metrics::MetricsAccumulator;
 
 #[derive(Clone, Debug)]
 pub struct Outcome {
@@ -34,67 +33,10 @@ pub struct Outcome {
 
 /// The step loop: sample, control, record, integrate, until the end, a failure or a stop.
 #[inline(always)]
-fn simulate_loop<M: MulAdd>(sc: &Scenario, should_stop: &dyn Fn() -> bool) -> Result<Outcome> {
-    let steps = sc.steps()?;
-    let cfg = &sc.sim;
-    let dt = cfg.dt;
-    let mut ctrl = build(&sc.controller, &sc.design, sc.u0[1])?;
-    let lp = Loop::new(sc);
-    let mut a = lp.initial_state();
-    // Exactly the samples of a complete run: every record_every-th step and the last.
-    let mut rec = Record::with_capacity(steps / cfg.record_every + 1 + usize::from(steps % cfg.record_every != 0));
-    let mut metrics = MetricsAccumulator::new(cfg, sc.sim.duration);
-    if let Some(why) = lp.domain_violation(&sc.x0) {
-        // Nothing to integrate: keep the initial sample so the result is not empty.
-        rec.push(0.0, &sc.x0, &lp.measure(&a), &ControlOutput { u: sc.u0, ..Default::default() });
-        let message = format!("started outside the model's domain at t = 0 s: {why}");
-        let metrics = metrics.initial();
-        return Ok(Outcome { record: rec, metrics, success: false, message, t_end: 0.0, steps: 0, interrupted: false });
-    }
-    let (mut success, mut message, mut interrupted) = (true, String::from("completed"), false);
-    let (mut k_buf, mut next) = ([[0.0; NA]; 4], [0.0; NA]);
-    let mut k = 0usize;
-    loop {
-        let t = k as f64 * dt;
-        let m = lp.measure(&a);
-        let out = match ctrl.update::<M>(&m, dt) {
-            Ok(o) => o,
-            Err(e) => {
-                success = false;
-                message = format!("controller failed at t = {t} s: {e}");
-                break;
-            }
-        };
-        let x: [f64; NX] = a[..NX].try_into().unwrap();
-        metrics.observe(t, &x, &m, &out);
-        if k.is_multiple_of(cfg.record_every) || k == steps {
-            rec.push(t, &x, &m, &out);
-        }
-        if k == steps {
-            break;
-        }
-        if k.is_multiple_of(4096) && should_stop() {
-            success = false;
-            interrupted = true;
-            message = format!("interrupted at t = {t} s");
-            break;
-        }
-        lp.rk4::<M>(&a, &out.u, dt, &mut k_buf, &mut next);
-        let xn: &[f64; NX] = next[..NX].try_into().unwrap();
-        if let Some(why) = if lp.in_domain(xn) { None } else { lp.domain_violation(xn) } {
-            success = false;
-            message = format!("left the model's domain at t = {:.3} s: {why}", t + dt);
-            // Keep the last good sample in the record.
-            if rec.time.last() != Some(&t) {
-                rec.push(t, &x, &m, &out);
-            }
-            break;
-        }
-        a = next;
-        k += 1;
-    }
-    let t = k as f64 * dt;
-    Ok(Outcome { record: rec, metrics: metrics.finish(t), success, message, t_end: t, steps: k, interrupted })
+fn simulate_loop<M: MulAdd, C: Control>(sc: &Scenario, ctrl: C, should_stop: &dyn Fn() -> bool) -> Result<Outcome> {
+    let mut st = Stepper::new(sc, ctrl)?;
+    while st.advance::<M>(None, should_stop) {}
+    Ok(st.finish())
 }
 
 /// Run many scenarios on `workers` threads; results come back in input order, each one

@@ -1,0 +1,207 @@
+//! The resumable step loop: sample, control, record, integrate, one step at a time. Both
+//! `simulate` and the bindings' step-wise `Simulator` run this code, so they cannot diverge.
+
+use std::borrow::Borrow;
+
+use super::integrate::{Loop, NA};
+use super::metrics::MetricsAccumulator;
+use super::{Outcome, Record, Scenario};
+use crate::control::{held_output, Control, ControlOutput, Measurement};
+use crate::error::Result;
+use crate::num::MulAdd;
+use crate::plant::NX;
+
+/// A closed-loop run in progress. `S` is the scenario (owned or borrowed), `C` the controller.
+pub struct Stepper<S: Borrow<Scenario>, C: Control> {
+    sc: S,
+    lp: Loop,
+    ctrl: C,
+    a: [f64; NA],
+    k: usize,
+    steps: usize,
+    k_buf: [[f64; NA]; 4],
+    next: [f64; NA],
+    /// The sample taken at step k: its measurement and the output held over the next step.
+    held: Option<(Measurement, ControlOutput)>,
+    rec: Record,
+    metrics: MetricsAccumulator,
+    /// Why the run stopped (failure or interruption), None while it can go on.
+    stopped: Option<String>,
+    interrupted: bool,
+    /// Started outside the model's domain: nothing was integrated.
+    never_stepped: bool,
+}
+
+impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
+    /// A run at t = 0 (checks the scenario's step settings first).
+    pub fn new(sc: S, ctrl: C) -> Result<Self> {
+        let s = sc.borrow();
+        let steps = s.steps()?;
+        let cfg = &s.sim;
+        let lp = Loop::new(s);
+        let a = lp.initial_state(s);
+        // Exactly the samples of a complete run: every record_every-th step and the last.
+        let n = steps / cfg.record_every + 1 + usize::from(steps % cfg.record_every != 0);
+        let (mut rec, metrics) = (Record::with_capacity(n), MetricsAccumulator::new(cfg, cfg.duration));
+        let (mut stopped, mut never_stepped) = (None, false);
+        if let Some(why) = Loop::domain_violation(s, &s.x0) {
+            // Nothing to integrate: keep the initial sample so the result is not empty.
+            rec.push(0.0, &s.x0, &lp.measure(s, &a), &ControlOutput { u: s.u0, ..Default::default() });
+            stopped = Some(format!("started outside the model's domain at t = 0 s: {why}"));
+            never_stepped = true;
+        }
+        let (k_buf, next) = ([[0.0; NA]; 4], [0.0; NA]);
+        let interrupted = false;
+        Ok(Stepper {
+            sc,
+            lp,
+            ctrl,
+            a,
+            k: 0,
+            steps,
+            k_buf,
+            next,
+            held: None,
+            rec,
+            metrics,
+            stopped,
+            interrupted,
+            never_stepped,
+        })
+    }
+
+    pub fn scenario(&self) -> &Scenario {
+        self.sc.borrow()
+    }
+
+    pub fn time(&self) -> f64 {
+        self.k as f64 * self.scenario().sim.dt
+    }
+
+    /// Steps taken, and the steps of the horizon.
+    pub fn steps(&self) -> (usize, usize) {
+        (self.k, self.steps)
+    }
+
+    /// The plant's state now.
+    pub fn state(&self) -> [f64; NX] {
+        self.a[..NX].try_into().unwrap()
+    }
+
+    /// What the controller sees now (state, reference, error integrals).
+    pub fn measurement(&self) -> Measurement {
+        self.lp.measure(self.scenario(), &self.a)
+    }
+
+    pub fn controller(&self) -> &C {
+        &self.ctrl
+    }
+
+    /// Why the run stopped, if it failed or was interrupted.
+    pub fn stopped(&self) -> Option<&str> {
+        self.stopped.as_deref()
+    }
+
+    /// Move the horizon to `steps` steps (never before the current step): a finished run
+    /// continues with its prefilter, observer and clock.
+    pub fn extend_to(&mut self, steps: usize) {
+        self.steps = self.steps.max(steps).max(self.k);
+    }
+
+    /// One step of dt: sample (unless step k's sample was taken), then integrate. `u`
+    /// replaces the controller's output at this sample (through the limits). Returns false
+    /// when the run is at its horizon, failed, or `should_stop` (polled every 4096 steps) said so.
+    #[inline(always)]
+    pub fn advance<M: MulAdd>(&mut self, u: Option<[f64; 2]>, should_stop: &dyn Fn() -> bool) -> bool {
+        if self.stopped.is_some() {
+            return false;
+        }
+        let (m, out) = match self.held {
+            Some(h) => h,
+            None => match self.sample::<M>(u) {
+                Some(h) => h,
+                None => return false,
+            },
+        };
+        if self.k == self.steps {
+            return false;
+        }
+        if self.k.is_multiple_of(4096) && should_stop() {
+            self.interrupted = true;
+            self.stopped = Some(format!("interrupted at t = {} s", self.time()));
+            return false;
+        }
+        self.integrate::<M>(&m, &out)
+    }
+
+    /// Take the sample at step k: control, metrics, record.
+    #[inline(always)]
+    fn sample<M: MulAdd>(&mut self, u: Option<[f64; 2]>) -> Option<(Measurement, ControlOutput)> {
+        let sc = self.sc.borrow();
+        let (cfg, t) = (&sc.sim, self.k as f64 * sc.sim.dt);
+        let m = self.lp.measure(sc, &self.a);
+        let out = match u {
+            None => self.ctrl.control::<M>(t, &m, cfg.dt),
+            Some(u) => held_output(u, sc.controller.limits),
+        };
+        let out = match out {
+            Ok(o) => o,
+            Err(e) => {
+                self.stopped = Some(format!("controller failed at t = {t} s: {e}"));
+                return None;
+            }
+        };
+        let x: [f64; NX] = self.a[..NX].try_into().unwrap();
+        self.metrics.observe(t, &x, &m, &out);
+        if self.k.is_multiple_of(cfg.record_every) || self.k == self.steps {
+            self.rec.push(t, &x, &m, &out);
+        }
+        self.held = Some((m, out));
+        self.held
+    }
+
+    /// Integrate over [t, t + dt] with the held output; false when the state left the domain.
+    #[inline(always)]
+    fn integrate<M: MulAdd>(&mut self, m: &Measurement, out: &ControlOutput) -> bool {
+        let sc = self.sc.borrow();
+        let (dt, t) = (sc.sim.dt, self.k as f64 * sc.sim.dt);
+        self.lp.rk4::<M>(sc, &self.a, &out.u, dt, &mut self.k_buf, &mut self.next);
+        let xn: &[f64; NX] = self.next[..NX].try_into().unwrap();
+        if let Some(why) = if Loop::in_domain(sc, xn) { None } else { Loop::domain_violation(sc, xn) } {
+            self.stopped = Some(format!("left the model's domain at t = {:.3} s: {why}", t + dt));
+            // Keep the last good sample in the record.
+            if self.rec.time.last() != Some(&t) {
+                let x: [f64; NX] = self.a[..NX].try_into().unwrap();
+                self.rec.push(t, &x, m, out);
+            }
+            return false;
+        }
+        self.a = self.next;
+        self.k += 1;
+        self.held = None;
+        true
+    }
+
+    /// The outcome so far, the run left as it is (the record and metrics are copied).
+    pub fn outcome(&self) -> Outcome {
+        self.outcome_of(self.rec.clone(), self.metrics.clone())
+    }
+
+    /// The outcome of the run, ending it.
+    pub fn finish(mut self) -> Outcome {
+        let rec = std::mem::take(&mut self.rec);
+        let metrics = self.metrics.clone();
+        self.outcome_of(rec, metrics)
+    }
+
+    fn outcome_of(&self, record: Record, metrics: MetricsAccumulator) -> Outcome {
+        let t = self.time();
+        let metrics = if self.never_stepped { metrics.initial() } else { metrics.finish(t) };
+        let (success, message) = match &self.stopped {
+            Some(why) => (false, why.clone()),
+            None if self.k >= self.steps => (true, String::from("completed")),
+            None => (true, format!("in progress at t = {t} s")),
+        };
+        Outcome { record, metrics, success, message, t_end: t, steps: self.k, interrupted: self.interrupted }
+    }
+}
