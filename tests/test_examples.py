@@ -18,6 +18,7 @@ EXPECT = {
     "03_monte_carlo.py": "4/4 runs finished",
     "04_compare.py": "smc_sign: total variation of delta_e at dt/2 over dt = ",
     "05_reproduce.py": "report:",
+    "07_user_controller.py": "Simulator gives the same bits: True",
 }
 
 

@@ -3,7 +3,7 @@
 Implements Wang, Zong, Su & Tian, ISA Transactions 53 (2014) 690-698, on a Rust core.
 """
 
-from . import errors, export, report, scenario_file, scenarios
+from . import controllers, errors, export, report, scenario_file, scenarios
 from ._core import __version__
 from .compare import Comparison, compare
 from .errors import (
@@ -26,6 +26,7 @@ from .result import SimulationResult
 from .scenario import CONTROLLERS, ControllerOptions, Scenario
 from .scenario_file import load_scenario
 from .simulate import simulate
+from .simulator import Simulator
 from .trim import Trim, trim
 from .vehicle import Vehicle, vehicle, vehicles
 
@@ -48,6 +49,7 @@ __all__ = [
     "ScenarioFileError",
     "ScenarioValueError",
     "SimulationResult",
+    "Simulator",
     "SingularMatrixError",
     "Trim",
     "TrimError",
@@ -56,6 +58,7 @@ __all__ = [
     "VehicleFileError",
     "__version__",
     "compare",
+    "controllers",
     "envelope_map",
     "errors",
     "export",

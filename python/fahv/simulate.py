@@ -5,21 +5,31 @@ from __future__ import annotations
 import time
 
 from . import _core
+from .controllers import as_callable
 from .errors import InvalidInputError
 from .result import SimulationResult
 from .scenario import Scenario
 
 
-def simulate(scenario: Scenario) -> SimulationResult:
+def simulate(scenario: Scenario, controller=None) -> SimulationResult:
     """Run the closed loop of `scenario` and return its recorded signals and metrics.
+
+    `controller` replaces the scenario's built-in law: a callable
+    ``fn(t, x, ref) -> (phi_c, delta_e)`` called once per sample, or an object with such an
+    ``update`` method (`fahv.controllers`); see `fahv.controllers` for its arguments. Its
+    outputs pass ``controller_options.limits``; the recorded sliding variables, surfaces and
+    disturbance estimates are NaN (a user law has none). An exception it raises is re-raised
+    here; a non-finite output ends the run with ``success=False``. The run then holds the
+    GIL (the controller needs it); the built-in law's run releases it.
 
     A run that leaves the model's domain returns `success=False` with the reason and the
     data up to that point; invalid settings raise `InvalidInputError`.
     """
     if not isinstance(scenario, Scenario):
         raise InvalidInputError(f"scenario: expected a fahv Scenario, got {type(scenario).__name__}", field="scenario")
+    fn = as_callable(controller)
     spec, truth, design = scenario.native_args()
     t0 = time.perf_counter()
-    out = _core.simulate(spec, truth, design)
+    out = _core.simulate(spec, truth, design, fn)
     k_ec = truth.parameters()["k_ec"]
     return SimulationResult.from_native(out, scenario, time.perf_counter() - t0, k_ec)

@@ -259,6 +259,14 @@ impl Control for Law {
     }
 }
 
+/// A borrowed controller (the caller keeps it, e.g. to read its state after the run).
+impl<C: Control> Control for &mut C {
+    #[inline(always)]
+    fn control<M: MulAdd>(&mut self, t: f64, m: &Measurement, dt: f64) -> Result<ControlOutput> {
+        (**self).control::<M>(t, m, dt)
+    }
+}
+
 /// A controller given as a function `(t, measurement) -> (phi_c, delta_e)` (a user's law, a
 /// Python callable in the bindings); its outputs pass `limits` like the built-in laws'.
 pub struct External<F> {

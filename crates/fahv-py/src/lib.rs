@@ -10,10 +10,11 @@ use pyo3::exceptions::PyKeyboardInterrupt;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-use fahv_core::control::ControllerKind;
+use fahv_core::control::{build, held_output, Control, ControlOutput, ControllerKind, Law, Limits, Measurement};
 use fahv_core::iolin::{decoupling_matrix, io_linearization, ElevatorLift};
+use fahv_core::num::MulAdd;
 use fahv_core::schema::{ScenarioDocument, ScenarioSpec};
-use fahv_core::sim::{Metrics, Outcome, Scenario, Trace};
+use fahv_core::sim::{Metrics, Outcome, Scenario, Stepper, Trace};
 use fahv_core::smdo::{Smdo, SmdoGains};
 use fahv_core::tomlfile::strip_index;
 use fahv_core::{hosm::HongLaw, plant, Error, Uncertainty, Vehicle, NU, NX};
@@ -581,15 +582,19 @@ fn run_detached(py: Python<'_>, scenarios: Vec<Scenario>, workers: usize) -> PyR
 /// Run one scenario: `spec` from `fahv.Scenario.to_spec()`, the truth vehicle and the design
 /// model (None: the nominal truth).
 #[pyfunction]
-#[pyo3(signature = (spec, truth, design=None))]
+#[pyo3(signature = (spec, truth, design=None, controller=None))]
 fn simulate<'py>(
     py: Python<'py>,
     spec: &Bound<'py, PyAny>,
     truth: &Bound<'py, PyAny>,
     design: Option<&Bound<'py, PyAny>>,
+    controller: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     guard(|| {
         let sc = resolved(spec, truth, design)?;
+        if let Some(f) = controller.filter(|c| !c.is_none()) {
+            return simulate_python(py, &sc, f);
+        }
         let mut out = run_detached(py, vec![sc], 1)?;
         let o = out.pop().expect("one result").map_err(to_py)?;
         if o.interrupted {
@@ -597,6 +602,268 @@ fn simulate<'py>(
         }
         outcome_dict(py, o)
     })
+}
+
+// ---- user controllers and step-wise runs ---------------------------------------------------
+
+/// The keys of `ref` a Python controller gets: the reference and its derivatives (as in
+/// `SimulationResult.references`), then the loop's error integrals.
+const REF_KEYS: [[&str; 5]; 2] = [
+    ["V_d", "V_d_dot", "V_d_ddot", "V_d_dddot", "V_d_ddddot"],
+    ["h_d", "h_d_dot", "h_d_ddot", "h_d_dddot", "h_d_ddddot"],
+];
+
+fn reference_dict<'py>(py: Python<'py>, m: &Measurement) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    for (keys, vals) in REF_KEYS.iter().zip([&m.ref_v, &m.ref_h]) {
+        for (k, v) in keys.iter().zip(vals.iter()) {
+            d.set_item(*k, *v)?;
+        }
+    }
+    d.set_item("int_e_V", m.int_e[0])?;
+    d.set_item("int_e_h", m.int_e[1])?;
+    Ok(d)
+}
+
+/// A Python callable `f(t, x, ref) -> (phi_c, delta_e)` as the loop's controller. The first
+/// exception it raises (or a result that is not two numbers) stops the run and is kept to be
+/// raised to the caller.
+struct PyLaw {
+    f: Py<PyAny>,
+    limits: Option<Limits>,
+    err: Option<PyErr>,
+}
+
+impl PyLaw {
+    fn call(&self, py: Python<'_>, t: f64, m: &Measurement) -> PyResult<[f64; 2]> {
+        let x = PyArray1::from_slice(py, &m.x);
+        let r = self.f.bind(py).call1((t, x, reference_dict(py, m)?))?;
+        let bad = || invalid("controller", format!("must return (phi_c, delta_e), two numbers; got {}", describe(&r)));
+        let v: Vec<f64> = r.extract().map_err(|_| bad())?;
+        v.try_into().map_err(|_| bad())
+    }
+}
+
+impl Control for PyLaw {
+    fn control<M: MulAdd>(&mut self, t: f64, m: &Measurement, _dt: f64) -> fahv_core::Result<ControlOutput> {
+        match Python::attach(|py| self.call(py, t, m)) {
+            Ok(u) => held_output(u, self.limits),
+            Err(e) => {
+                let msg = Python::attach(|py| format!("the Python controller raised {}", e.value(py)));
+                self.err.get_or_insert(e);
+                Err(fahv_core::error::invalid("controller", msg))
+            }
+        }
+    }
+}
+
+/// A step-wise run's controller: the scenario's built-in law or a Python callable.
+#[allow(clippy::large_enum_variant)]
+enum AnyLaw {
+    Builtin(Law),
+    Python(PyLaw),
+}
+
+impl Control for AnyLaw {
+    #[inline(always)]
+    fn control<M: MulAdd>(&mut self, t: f64, m: &Measurement, dt: f64) -> fahv_core::Result<ControlOutput> {
+        match self {
+            AnyLaw::Builtin(l) => l.control::<M>(t, m, dt),
+            AnyLaw::Python(l) => l.control::<M>(t, m, dt),
+        }
+    }
+}
+
+fn any_law(sc: &Scenario, controller: Option<&Bound<'_, PyAny>>) -> PyResult<AnyLaw> {
+    match controller.filter(|c| !c.is_none()) {
+        Some(f) => Ok(AnyLaw::Python(python_law(sc, f)?)),
+        None => Ok(AnyLaw::Builtin(build(&sc.controller, &sc.design, sc.u0[1]).map_err(to_py)?)),
+    }
+}
+
+fn python_law(sc: &Scenario, f: &Bound<'_, PyAny>) -> PyResult<PyLaw> {
+    if !f.is_callable() {
+        return Err(invalid("controller", format!("must be callable as f(t, x, ref), got {}", describe(f))));
+    }
+    Ok(PyLaw { f: f.clone().unbind(), limits: sc.controller.limits, err: None })
+}
+
+/// One run with a Python controller, on the calling thread with the GIL held (the
+/// controller needs it at every sample); Ctrl-C is polled every 4096 steps.
+fn simulate_python<'py>(py: Python<'py>, sc: &Scenario, f: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
+    let mut law = python_law(sc, f)?;
+    let signal = std::cell::RefCell::new(None);
+    let stop = || match py.check_signals() {
+        Ok(()) => false,
+        Err(e) => {
+            signal.borrow_mut().replace(e);
+            true
+        }
+    };
+    let o = fahv_core::sim::simulate_with(sc, &mut law, &stop).map_err(to_py)?;
+    if let Some(e) = law.err.take().or(signal.into_inner()) {
+        return Err(e);
+    }
+    outcome_dict(py, o)
+}
+
+/// A closed-loop run taken a step at a time (`fahv.Simulator`).
+#[pyclass(name = "Simulator", module = "fahv._core")]
+struct PySimulator {
+    st: Stepper<Scenario, AnyLaw>,
+}
+
+impl PySimulator {
+    /// The controller's kept exception, if it raised.
+    fn raised(&mut self) -> PyResult<()> {
+        match controller_error(&mut self.st) {
+            Some(e) => Err(e),
+            None => Ok(()),
+        }
+    }
+}
+
+fn controller_error(st: &mut Stepper<Scenario, AnyLaw>) -> Option<PyErr> {
+    match st.controller_mut() {
+        AnyLaw::Python(l) => l.err.take(),
+        AnyLaw::Builtin(_) => None,
+    }
+}
+
+#[pymethods]
+impl PySimulator {
+    #[new]
+    #[pyo3(signature = (spec, truth, design=None, controller=None))]
+    fn new(
+        spec: &Bound<'_, PyAny>,
+        truth: &Bound<'_, PyAny>,
+        design: Option<&Bound<'_, PyAny>>,
+        controller: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        guard(|| {
+            let sc = resolved(spec, truth, design)?;
+            let law = any_law(&sc, controller)?;
+            Ok(PySimulator { st: Stepper::new(sc, law).map_err(to_py)? })
+        })
+    }
+    #[getter]
+    fn t(&self) -> f64 {
+        self.st.time()
+    }
+    /// (steps taken, steps of the horizon).
+    #[getter]
+    fn steps(&self) -> (usize, usize) {
+        self.st.steps()
+    }
+    #[getter]
+    fn state<'py>(&self, py: Python<'py>) -> Vector<'py> {
+        PyArray1::from_slice(py, &self.st.state())
+    }
+    #[getter]
+    fn reference<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        reference_dict(py, &self.st.measurement())
+    }
+    /// Why the run stopped (failure), or None.
+    #[getter]
+    fn stopped(&self) -> Option<String> {
+        self.st.stopped().map(str::to_string)
+    }
+    /// One step of dt; `u` replaces the controller's output at this sample.
+    #[pyo3(signature = (u=None))]
+    fn step(&mut self, u: Option<&Bound<'_, PyAny>>) -> PyResult<bool> {
+        let u =
+            match u.filter(|u| !u.is_none()) {
+                Some(u) => Some(u.extract::<[f64; 2]>().map_err(|_| {
+                    invalid("u", format!("expected (phi_c, delta_e), two numbers; got {}", describe(u)))
+                })?),
+                None => None,
+            };
+        let more = guard(|| Ok(fahv_core::sim::advance(&mut self.st, u)))?;
+        self.raised()?;
+        Ok(more)
+    }
+    /// Step until `steps` steps were taken (moving the horizon there if it is earlier);
+    /// returns whether the run can go on. Ctrl-C is polled every 4096 steps.
+    fn run(&mut self, py: Python<'_>, steps: usize) -> PyResult<bool> {
+        self.st.extend_to(steps);
+        let mut more = true;
+        while more && self.st.steps().0 < steps {
+            more = guard(|| Ok(fahv_core::sim::advance(&mut self.st, None)))?;
+            self.raised()?;
+            if self.st.steps().0.is_multiple_of(4096) {
+                py.check_signals()?;
+            }
+        }
+        Ok(more && self.st.stopped().is_none())
+    }
+    /// The outcome so far (the run can go on). At the horizon the final sample is taken
+    /// first, as `simulate` takes it.
+    fn result<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let (k, n) = self.st.steps();
+        if k == n && self.st.stopped().is_none() {
+            guard(|| Ok(fahv_core::sim::advance(&mut self.st, None)))?;
+            self.raised()?;
+        }
+        outcome_dict(py, self.st.outcome())
+    }
+}
+
+/// A built-in law as a component: `update(t, x, ref)` steps it once (`fahv.controllers`).
+#[pyclass(name = "BuiltinLaw", module = "fahv._core")]
+struct PyBuiltinLaw {
+    law: Law,
+    dt: f64,
+    /// The error integrals when `ref` does not carry them (forward Euler).
+    int_e: [f64; 2],
+    last: ControlOutput,
+}
+
+#[pymethods]
+impl PyBuiltinLaw {
+    #[new]
+    #[pyo3(signature = (spec, truth, design=None))]
+    fn new(spec: &Bound<'_, PyAny>, truth: &Bound<'_, PyAny>, design: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+        guard(|| {
+            let sc = resolved(spec, truth, design)?;
+            let law = build(&sc.controller, &sc.design, sc.u0[1]).map_err(to_py)?;
+            Ok(PyBuiltinLaw { law, dt: sc.sim.dt, int_e: [0.0; 2], last: ControlOutput::default() })
+        })
+    }
+    /// One sample: (phi_c, delta_e) after the scenario's limits.
+    fn update(&mut self, t: f64, x: &Bound<'_, PyAny>, r: &Bound<'_, PyAny>) -> PyResult<(f64, f64)> {
+        let x = arr::<NX>(x, "x")?;
+        let get = |k: &str| -> PyResult<f64> {
+            let v = r.get_item(k).map_err(|_| invalid("ref", format!("has no key {k:?}")))?;
+            num(&v, &format!("ref[{k:?}]"))
+        };
+        let (mut ref_v, mut ref_h) = ([0.0; 5], [0.0; 5]);
+        for (out, keys) in [&mut ref_v, &mut ref_h].into_iter().zip(REF_KEYS.iter()) {
+            for (o, k) in out.iter_mut().zip(keys) {
+                *o = get(k)?;
+            }
+        }
+        let given = [get("int_e_V").ok(), get("int_e_h").ok()];
+        let int_e = match given {
+            [Some(a), Some(b)] => [a, b],
+            _ => self.int_e,
+        };
+        let m = Measurement { x, ref_v, ref_h, int_e };
+        let out = guard(|| fahv_core::sim::control_once(&mut self.law, t, &m, self.dt).map_err(to_py))?;
+        self.int_e[0] += self.dt * (x[plant::ix::V] - ref_v[0]);
+        self.int_e[1] += self.dt * (x[plant::ix::H] - ref_h[0]);
+        self.last = out;
+        Ok((out.u[0], out.u[1]))
+    }
+    /// The observer's disturbance estimates at the last update.
+    #[getter]
+    fn d_hat(&self) -> (f64, f64) {
+        (self.last.d_hat[0], self.last.d_hat[1])
+    }
+    /// The switching variables (s-chain tops) at the last update.
+    #[getter]
+    fn surface(&self) -> (f64, f64) {
+        (self.last.surface[0], self.last.surface[1])
+    }
 }
 
 /// Run a batch of (spec, truth, design) triples; returns one dict per run, or an exception
@@ -661,6 +928,8 @@ fn simulate_many<'py>(
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyVehicle>()?;
+    m.add_class::<PySimulator>()?;
+    m.add_class::<PyBuiltinLaw>()?;
     m.add("STATE_NAMES", plant::STATE_NAMES.to_vec())?;
     m.add("INPUT_NAMES", plant::INPUT_NAMES.to_vec())?;
     m.add("CONTROLLERS", ControllerKind::NAMES.to_vec())?;

@@ -97,6 +97,10 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
         &self.ctrl
     }
 
+    pub fn controller_mut(&mut self) -> &mut C {
+        &mut self.ctrl
+    }
+
     /// Why the run stopped, if it failed or was interrupted.
     pub fn stopped(&self) -> Option<&str> {
         self.stopped.as_deref()
