@@ -19,6 +19,7 @@ EXPECT = {
     "04_compare.py": "smc_sign: total variation of delta_e at dt/2 over dt = ",
     "05_reproduce.py": "report:",
     "06_sweep_and_control.py": "sweep: 6 runs, best lambda_h = ",
+    "07_user_controller.py": "Simulator gives the same bits: True",
 }
 
 
