@@ -57,17 +57,23 @@ def load_physics():
 
 # ----------------------------------------------------------------------------- sampling
 
+def design(n=N_SAMPLES, seed=SEED, envelope=None):
+    """The fit's sample points: a Latin-hypercube design over `envelope` (default ENVELOPE;
+    stratified in every variable) with a fixed seed; returns (keys, points)."""
+    envelope = ENVELOPE if envelope is None else envelope
+    rng = np.random.default_rng(seed)
+    keys = list(envelope)
+    lo = np.array([envelope[k][0] for k in keys])
+    hi = np.array([envelope[k][1] for k in keys])
+    u = (rng.permuted(np.tile(np.arange(n), (len(keys), 1)), axis=1).T
+         + rng.random((n, len(keys)))) / n
+    return keys, lo + u * (hi - lo)
+
+
 def sample(n=N_SAMPLES, seed=SEED):
     P = load_physics()
     model = P.TruthModel()
-    rng = np.random.default_rng(seed)
-    keys = list(ENVELOPE)
-    lo = np.array([ENVELOPE[k][0] for k in keys])
-    hi = np.array([ENVELOPE[k][1] for k in keys])
-    # Latin-hypercube design (stratified in every variable), fixed seed
-    u = (rng.permuted(np.tile(np.arange(n), (len(keys), 1)), axis=1).T
-         + rng.random((n, len(keys)))) / n
-    X = lo + u * (hi - lo)
+    keys, X = design(n, seed)
     rows = []
     n_choked = 0
     for x in X:

@@ -98,13 +98,7 @@ def sample(n=N_SAMPLES, seed=SEED, model=None):
     its eta and at eta = 0; returns (model, data) with the increments dL, dD, dT, dM."""
     P = FD.load_physics()
     model = physics_model() if model is None else model
-    rng = np.random.default_rng(seed)
-    keys = list(ENVELOPE)
-    lo = np.array([ENVELOPE[k][0] for k in keys])
-    hi = np.array([ENVELOPE[k][1] for k in keys])
-    u = (rng.permuted(np.tile(np.arange(n), (len(keys), 1)), axis=1).T
-         + rng.random((n, len(keys)))) / n
-    X = lo + u * (hi - lo)
+    keys, X = FD.design(n, seed, ENVELOPE)
     rows = []
     for x in X:
         s = dict(zip(keys, x))
