@@ -5,10 +5,10 @@
 use crate::discretization::Discretization;
 use crate::error::{check_positive, invalid, Error, Result};
 use crate::hosm::{implicit_controls, HongLaw, HongState};
-use crate::iolin::{design_state, io_linearization, io_linearization_with, ElevatorLift, IoLinearization};
+use crate::iolin::{design_state, io_linearization_with, ElevatorLift, IoLinearization};
+use crate::measured::MeasuredChains;
 use crate::num::MulAdd;
 use crate::plant::{ix, NX};
-use crate::red::Red;
 use crate::smdo::{Smdo, SmdoGains};
 use crate::vehicle::Vehicle;
 
@@ -204,16 +204,8 @@ pub struct HosmController {
     law_step: Discretization,
     observer: Option<[Smdo; 2]>,
     use_observer: bool,
-    /// `hosm_red`: the differentiators' L, and the differentiators once the first sample came.
-    red_lipschitz: Option<[f64; 2]>,
-    red: Option<(Red<5>, Red<6>)>,
-    /// The inputs applied over the last interval (`hosm_red`'s jumps).
-    last_u: [f64; 2],
-    /// `hosm_red`: low-passed model errors of V', V'', h', h'', h''' and their time constant.
-    red_corr: [f64; 5],
-    red_tau: f64,
-    red_dhat: [f64; 2],
-    red_tau_d: f64,
+    /// `hosm_red`: the chains from the measured V and h (None: from the design model).
+    measured: Option<MeasuredChains>,
 }
 
 /// Traditional sliding-mode control on the same linearization: a non-adaptive version of
@@ -323,13 +315,8 @@ pub fn build(cfg: &ControllerConfig, design: &Vehicle, de0: f64) -> Result<Law> 
                 law_step: cfg.law_step,
                 observer: None,
                 use_observer: cfg.kind == ControllerKind::HosmSmdo,
-                red_lipschitz: (cfg.kind == ControllerKind::HosmRed).then_some(cfg.red_lipschitz),
-                red: None,
-                last_u: [f64::NAN, de0],
-                red_corr: [0.0; 5],
-                red_dhat: [0.0; 2],
-                red_tau_d: cfg.red_tau[1],
-                red_tau: cfg.red_tau[0],
+                measured: (cfg.kind == ControllerKind::HosmRed)
+                    .then(|| MeasuredChains::new(cfg.red_lipschitz, cfg.red_tau, de0)),
             })
         }
         ControllerKind::SmcSign | ControllerKind::SmcSat => {
@@ -401,9 +388,12 @@ impl HosmController {
     #[inline(always)]
     fn update<M: MulAdd>(&mut self, m: &Measurement, dt: f64) -> Result<ControlOutput> {
         let io = self.base.evaluate::<M>(m);
-        let e = match self.red_lipschitz {
+        let e = match self.measured.as_mut() {
             None => errors(m, &io),
-            Some(l) => self.measured_errors(m, &io, l, dt),
+            Some(chains) => {
+                let (v, h) = chains.errors(&m.x, &m.ref_v, &m.ref_h, &io, dt);
+                Errors { v, h }
+            }
         };
         let (zv, zh) = paper_chains(&e, m.int_e, self.lambda);
         let (lv, lh) = (self.lambda[0], self.lambda[1]);
@@ -423,13 +413,8 @@ impl HosmController {
             }
             None => {}
         }
-        let d_hat = match &self.red {
-            Some((rv, rh)) => {
-                let a = dt / (self.red_tau_d + dt);
-                self.red_dhat[0] += a * (rv.z[3] - self.red_dhat[0]);
-                self.red_dhat[1] += a * (rh.z[4] - self.red_dhat[1]);
-                self.red_dhat
-            }
+        let d_hat = match self.measured.as_mut() {
+            Some(chains) => chains.disturbance(dt),
             None => self.observer.map_or([0.0; 2], |o| [o[0].estimate(), o[1].estimate()]),
         };
         let w = match self.law_step {
@@ -447,70 +432,10 @@ impl HosmController {
                 obs[i].hold(s[i], a[i], bu[i], dt);
             }
         }
-        if self.red.is_some() {
-            self.hold_known(m, &io, u, bu);
+        if let Some(chains) = self.measured.as_mut() {
+            chains.hold(&self.base.design, &m.x, &io, u, bu);
         }
         Ok(ControlOutput { u, chain_v: zv, chain_h: zh, d_hat, surface: s, saturated })
-    }
-
-    /// `hosm_red`'s known inputs. The applied inputs change at the sample, and with them the
-    /// true V', V'', h'' and h''' through the elevator's lift and drag (the path the design
-    /// model leaves out), and the part of V''' and h'''' the design model's B u does not
-    /// carry: the differentiators take these jumps from the model with the elevator's lift at
-    /// the new and at the old inputs. Over the coming interval the known top of each chain
-    /// is the design model's f + B u.
-    #[inline(always)]
-    fn hold_known(&mut self, m: &Measurement, io: &IoLinearization, u: [f64; 2], bu: [f64; 2]) {
-        let x = design_state(&m.x);
-        // The first interval starts from the trim's elevator (phi_c's change only enters f + B u).
-        let old_u = [if self.last_u[0].is_nan() { u[0] } else { self.last_u[0] }, self.last_u[1]];
-        let new = io_linearization(&self.base.design, &x, ElevatorLift::Frozen(u[1]));
-        let old = io_linearization(&self.base.design, &x, ElevatorLift::Frozen(old_u[1]));
-        self.last_u = u;
-        // The top derivative with the elevator's lift at the applied deflection: f + B u.
-        let top = |io: &IoLinearization, u: [f64; 2], i: usize| io.f[i] + io.b[i][0] * u[0] + io.b[i][1] * u[1];
-        let du = [u[0] - old_u[0], u[1] - old_u[1]];
-        let known_step = |i: usize| io.b[i][0] * du[0] + io.b[i][1] * du[1];
-        let delta_jump = |i: usize| top(&new, u, i) - top(&old, old_u, i) - known_step(i);
-        if let Some((rv, rh)) = self.red.as_mut() {
-            rv.jump([0.0, new.v_dot - old.v_dot, new.v_ddot - old.v_ddot, delta_jump(0), 0.0]);
-            rh.jump([0.0, 0.0, new.h_ddot - old.h_ddot, new.h_dddot - old.h_dddot, delta_jump(1), 0.0]);
-            rv.hold([0.0, 0.0, io.f[0] + bu[0], 0.0, 0.0]);
-            rh.hold([0.0, 0.0, 0.0, io.f[1] + bu[1], 0.0, 0.0]);
-        }
-    }
-
-    /// `hosm_red`'s output errors: V and h as measured, their derivatives from the Levant
-    /// differentiators (started at the design model's values at the first sample).
-    #[inline(always)]
-    fn measured_errors(&mut self, m: &Measurement, io: &IoLinearization, l: [f64; 2], dt: f64) -> Errors {
-        let (v, h) = (m.x[ix::V], m.x[ix::H]);
-        let (rv, rh) = self.red.get_or_insert_with(|| {
-            (
-                Red::new(l[0], [v, io.v_dot, io.v_ddot, 0.0, 0.0]),
-                Red::new(l[1], [h, io.h_dot, io.h_ddot, io.h_dddot, 0.0, 0.0]),
-            )
-        });
-        rv.sample(v, dt);
-        rh.sample(h, dt);
-        // The measured model error of each lower derivative, low-passed: model errors are slow,
-        // and the filter keeps the differentiators' fast transients out of the loop.
-        let raw =
-            [rv.z[1] - io.v_dot, rv.z[2] - io.v_ddot, rh.z[1] - io.h_dot, rh.z[2] - io.h_ddot, rh.z[3] - io.h_dddot];
-        let a = dt / (self.red_tau + dt);
-        for (c, r) in self.red_corr.iter_mut().zip(raw) {
-            *c += a * (r - *c);
-        }
-        let c = self.red_corr;
-        Errors {
-            v: [v - m.ref_v[0], io.v_dot + c[0] - m.ref_v[1], io.v_ddot + c[1] - m.ref_v[2]],
-            h: [
-                h - m.ref_h[0],
-                io.h_dot + c[2] - m.ref_h[1],
-                io.h_ddot + c[3] - m.ref_h[2],
-                io.h_dddot + c[4] - m.ref_h[3],
-            ],
-        }
     }
 }
 

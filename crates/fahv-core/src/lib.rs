@@ -9,6 +9,7 @@ pub mod hosm;
 pub mod iolin;
 pub mod limits;
 pub mod linearize;
+pub mod measured;
 pub mod num;
 pub mod plant;
 pub mod red;
