@@ -6,7 +6,7 @@ import pickle
 import fahv
 import numpy as np
 import pytest
-import tomllib
+from fahv._toml import tomllib
 from fahv.vehicle import VEHICLE_DIR
 
 

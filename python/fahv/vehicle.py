@@ -3,19 +3,14 @@
 from __future__ import annotations
 
 import os
-import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Union
 
 from . import _core
 from ._files import check_text, read_text_file
+from ._toml import tomllib
 from .errors import InvalidInputError, UnknownNameError, VehicleFileError
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
 
 VEHICLE_DIR = Path(__file__).parent / "vehicles"
 

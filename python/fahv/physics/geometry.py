@@ -19,8 +19,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import tomllib
 
+from .._toml import tomllib
 from . import gasdynamics as gd
 from .structure import BeamModes, MassModel, vehicle_modes
 
