@@ -8,15 +8,21 @@ from typing import Optional
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def load_fit_script():
-    """tools/fit_derived.py as a module (it is a script, not part of the package)."""
-    name = "fahv_fit_derived_script"
+def load_script(filename: str):
+    """tools/`filename` as a module (the tools are scripts, not part of the package), loaded
+    once under the name the tools themselves use for each other (fahv_<stem>_script)."""
+    name = f"fahv_{Path(filename).stem}_script"
     if name not in sys.modules:
-        spec = importlib.util.spec_from_file_location(name, ROOT / "tools" / "fit_derived.py")
+        spec = importlib.util.spec_from_file_location(name, ROOT / "tools" / filename)
         mod = importlib.util.module_from_spec(spec)
         sys.modules[name] = mod
         spec.loader.exec_module(mod)
     return sys.modules[name]
+
+
+def load_fit_script():
+    """tools/fit_derived.py as a module."""
+    return load_script("fit_derived.py")
 
 
 def run_python(code: str, timeout: float = 120, env: Optional[dict] = None, **kw):

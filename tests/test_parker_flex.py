@@ -2,32 +2,21 @@
 tools/fit_parker_flex.py produces, its rigid part is parker2007 unchanged, it trims with the
 elastic equilibrium, flies Case 1, and the doc block quoting it is current."""
 
-import importlib.util
 import math
-import sys
 from pathlib import Path
 
 import fahv
 import numpy as np
 import pytest
-import tomllib
+from _support import load_script
+from fahv._toml import tomllib
 
 ROOT = Path(__file__).resolve().parents[1]
 FLEX = ROOT / "python" / "fahv" / "vehicles" / "parker2007-flex.toml"
 PARKER = ROOT / "python" / "fahv" / "vehicles" / "parker2007.toml"
 
 
-def _script():
-    name = "fahv_fit_parker_flex_script"
-    if name not in sys.modules:
-        spec = importlib.util.spec_from_file_location(name, ROOT / "tools" / "fit_parker_flex.py")
-        mod = importlib.util.module_from_spec(spec)
-        sys.modules[name] = mod
-        spec.loader.exec_module(mod)
-    return sys.modules[name]
-
-
-FP = _script()
+FP = load_script("fit_parker_flex.py")
 #: coefficients that parker2007-flex adds or replaces; everything else is parker2007's
 NEW = {("lift", "CL_eta"), ("drag", "CD_eta"), ("moment", "CM_eta"), ("thrust", "CT_eta"),
        ("modes", "omega"), ("modes", "zeta"), ("modes", "N_alpha2"), ("modes", "N_alpha"),
