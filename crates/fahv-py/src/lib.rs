@@ -452,6 +452,11 @@ fn spec_from(obj: &Bound<'_, PyAny>) -> PyResult<ScenarioSpec> {
     })
 }
 
+/// A serializable core value as plain Python data (dicts, lists, numbers); a failure is a bug.
+fn to_python<'py>(py: Python<'py>, value: &impl serde::Serialize) -> PyResult<Bound<'py, PyAny>> {
+    pythonize::pythonize(py, value).map_err(|e| raise("InternalError", e.to_string()))
+}
+
 /// The core scenario of (spec, truth, design) arguments.
 fn resolved(
     spec: &Bound<'_, PyAny>,
@@ -470,14 +475,14 @@ fn resolved(
 /// The defaults of every scenario field (what `fahv.Scenario()` starts from).
 #[pyfunction]
 fn scenario_defaults(py: Python<'_>) -> PyResult<Bound<'_, PyAny>> {
-    pythonize::pythonize(py, &ScenarioSpec::default()).map_err(|e| raise("InternalError", e.to_string()))
+    to_python(py, &ScenarioSpec::default())
 }
 
 /// The complete spec (every field, defaults filled in) of a partial one; wrong types and
 /// unknown keys raise `InvalidInputError` naming the field.
 #[pyfunction]
 fn normalize_scenario<'py>(py: Python<'py>, spec: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
-    guard(|| pythonize::pythonize(py, &spec_from(spec)?).map_err(|e| raise("InternalError", e.to_string())))
+    guard(|| to_python(py, &spec_from(spec)?))
 }
 
 /// Check a scenario as a run would and return its initial (state, inputs).
@@ -525,7 +530,7 @@ fn set_max_record_bytes(bytes: Option<u64>) -> PyResult<()> {
 fn parse_scenario_file<'py>(py: Python<'py>, text: &str, file: &str) -> PyResult<Bound<'py, PyAny>> {
     guard(|| {
         let doc = ScenarioDocument::from_toml_str(text, file).map_err(|e| to_py_in(e, FileKind::Scenario))?;
-        pythonize::pythonize(py, &doc).map_err(|e| raise("InternalError", e.to_string()))
+        to_python(py, &doc)
     })
 }
 
