@@ -40,6 +40,8 @@ LOCK = ".fahv-campaign.lock"
 FORMAT = 2
 TRACE_SIGNALS = ("V", "h", "phi_c", "delta_e", "alpha", "gamma", "V_d", "h_d")
 RUN_KEYS = ("V0", "h0", "mass_scale", "inertia_scale")
+#: What a run file's metadata holds.
+META_KEYS = ("run", *UNCERTAINTY_KEYS, *RUN_KEYS, "success", "message", "t_end", "metrics")
 _RUN_FILE = re.compile(r"run-(\d+)\.npz")
 _TEMP_FILE = re.compile(r"\..+\.\d+\.\d+\.\d+\.tmp")
 _FINGERPRINT_KEYS = ("seed", "bound", "record_every", "runs", "fahv_version", "cpu_path")
@@ -217,7 +219,7 @@ class CampaignStore:
 
     def save(self, rec: dict) -> None:
         """Store a finished run (atomically; durable before it counts as done)."""
-        meta = {k: rec[k] for k in ("run", *UNCERTAINTY_KEYS, *RUN_KEYS, "success", "message", "t_end", "metrics")}
+        meta = {k: rec[k] for k in META_KEYS}
         meta["campaign"] = self.sha
         arrays = {f"trace_{k}": v for k, v in rec["traces"].items()}
         path = self.folder / run_name(rec["run"])
@@ -270,7 +272,7 @@ def _check_record(meta: Any, time: np.ndarray, traces: dict, run: int) -> None:
     """`_Damaged` unless the pieces are a run record of run `run`."""
     if not isinstance(meta, dict):
         raise _Damaged("its metadata is not a JSON object")
-    missing = [k for k in ("run", *UNCERTAINTY_KEYS, *RUN_KEYS, "success", "message", "t_end", "metrics") if k not in meta]
+    missing = [k for k in META_KEYS if k not in meta]
     if missing:
         raise _Damaged(f"its metadata lacks {', '.join(missing)}")
     if meta["run"] != run or isinstance(meta["run"], bool):
