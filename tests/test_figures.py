@@ -14,13 +14,13 @@ SHORT = fahv.scenarios.case1().copy(duration=20.0)
 def test_a_settle_time_never_reached_is_nan_not_the_run_length():
     r = fahv.simulate(SHORT)  # 20 s: the chains are still far above 1e-3
     assert math.isnan(r.metrics["settle_time_s1"]) and math.isnan(r.metrics["settle_time_s2"])
-    from fahv.report._text import metric_value
+    from fahv._tables import metric_value
 
     assert metric_value("settle_time_s1", r.metrics["settle_time_s1"]) == "not reached"
 
 
 def test_tables_show_angles_in_degrees():
-    from fahv.report._text import metric_unit, metric_value
+    from fahv._tables import metric_unit, metric_value
 
     assert metric_unit("max_abs_delta_e") == "deg" and metric_unit("tv_delta_e") == "deg/s"
     assert metric_value("max_abs_alpha", math.radians(2.0)) == "2"

@@ -231,7 +231,7 @@ def _trim(args) -> int:
 
 
 def _print_metrics(metrics: dict, indent: str = "  ") -> None:
-    from .report import METRIC_INFO, _fmt
+    from ._tables import METRIC_INFO, _fmt
 
     for k, v in metrics.items():
         unit = METRIC_INFO.get(k, ("",))[0]
@@ -341,7 +341,7 @@ def _montecarlo(args) -> int:
                      "summary": camp.summary, "files": [str(p) for p in written]})
     else:
         print(f"{sc.name}: {camp.n_success}/{camp.runs} runs succeeded in {camp.wall_time:.1f} s (seed {seed})")
-        from .report import METRIC_INFO, _fmt
+        from ._tables import METRIC_INFO, _fmt
         for k in ("max_abs_err_V_after", "max_abs_err_h_after", "final_abs_err_V", "final_abs_err_h", "max_abs_alpha"):
             if k in worst:
                 print(f"  worst {k:<22}{_fmt(worst[k]['value']):>12} {METRIC_INFO.get(k, ('',))[0]:<6} (run {worst[k]['run']})")

@@ -62,7 +62,7 @@ class Comparison:
 
     def markdown_table(self) -> str:
         """The metrics table, each column with its unit (angles in degrees)."""
-        from .report._text import metric_unit, metric_value
+        from ._tables import metric_unit, metric_value
 
         head = ["controller", "dt [s]", *(f"{k} [{metric_unit(k)}]" for k in TABLE_METRICS)]
         lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]

@@ -154,7 +154,7 @@ class Campaign:
             import pandas as pd
         except ImportError:
             raise ImportError("to_pandas() needs pandas: pip install 'fahv[pandas]'") from None
-        from .report._text import METRIC_INFO
+        from ._tables import METRIC_INFO
 
         df = pd.DataFrame(self.summary).set_index("run")
         units = {**dict.fromkeys(UNCERTAINTY_KEYS, "-"), "V0": "ft/s", "h0": "ft", "mass_scale": "-",
@@ -164,7 +164,7 @@ class Campaign:
 
     def _repr_html_(self) -> str:
         """A small HTML table for notebooks: runs, successes, duration and the worst metrics."""
-        from .report._text import metric_unit, metric_value
+        from ._tables import metric_unit, metric_value
         from .result import HTML_METRICS, _esc, html_table
 
         rows = [("scenario", _esc(getattr(self.scenario, "name", "?"))),

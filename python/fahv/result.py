@@ -134,7 +134,7 @@ class SimulationResult:
 
     def _repr_html_(self) -> str:
         """A small HTML table for notebooks: success, duration and the key metrics."""
-        from .report._text import metric_unit, metric_value
+        from ._tables import metric_unit, metric_value
 
         rows = [("scenario", _esc(getattr(self.scenario, "name", "?"))),
                 ("success", "yes" if self.success else f"<b>no</b>: {_esc(self.message)}"),

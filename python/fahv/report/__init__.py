@@ -17,11 +17,12 @@ The package, one concept a module:
     figures.py     the figures: file names, captions, the plot that makes each
     render.py      the report's Markdown, and HTML from it (markdown-it-py) with its CSS
     output.py      write() the files of a reproduction; reproduce() = run() + write()
-    _text.py       metric units and meanings, number formatting (shared with the CLI)
+
+Metric units, meanings and number formatting are fahv._tables (shared with the CLI, results,
+campaigns and comparisons).
 """
 
-from ._text import CASE1_METRICS, CASE2_METRICS, METRIC_INFO
-from ._text import _fmt as _fmt  # the CLI formats its numbers with it
+from .._tables import CASE1_METRICS, CASE2_METRICS, METRIC_INFO
 from .claims import PAPER_TABLE1, claims
 from .figures import FIGURES, figures
 from .output import reproduce, write

@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Any, Optional
 
 import numpy as np
 
-from ._text import _fmt
+from .._tables import _fmt
 
 if TYPE_CHECKING:
     from .runner import Reproduction

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ._text import _cell, _value
+from .._tables import _cell, _value
 
 PACKAGE_DATA = Path(__file__).resolve().parents[1] / "data"
 #: docs/paper-deviations.md when fahv runs from a checkout (python/fahv/report/ -> root).

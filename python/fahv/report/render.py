@@ -9,7 +9,7 @@ import platform
 import re
 from typing import TYPE_CHECKING, Optional
 
-from ._text import CASE1_METRICS, CASE2_METRICS, METRIC_INFO, _cell, _fmt, metric_unit, metric_value
+from .._tables import CASE1_METRICS, CASE2_METRICS, METRIC_INFO, _cell, _fmt, metric_unit, metric_value
 from .claims import PAPER_TABLE1, claims
 from .figures import FIGURES
 from .provenance import deviations_markdown, provenance_markdown, tag_legend_markdown

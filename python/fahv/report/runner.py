@@ -11,7 +11,7 @@ from typing import Any, Callable, Optional
 import numpy as np
 
 from .._json import jsonable
-from ._text import CASE2_METRICS
+from .._tables import CASE2_METRICS
 from .claims import PAPER_TABLE1, claims
 
 Progress = Optional[Callable[[str], None]]

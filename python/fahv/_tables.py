@@ -1,5 +1,6 @@
-"""What the report's tables share with the CLI: the metrics' units and meanings, the metric
-sets of Cases 1 and 2, and the number and cell formatting of the Markdown tables."""
+"""The metrics' units and meanings, the metric sets of Cases 1 and 2, and the number and
+cell formatting of tables: shared by the report, the CLI, results, campaigns and
+comparisons."""
 
 from __future__ import annotations
 
