@@ -5,6 +5,7 @@
 pub mod control;
 pub mod discretization;
 pub mod error;
+pub mod exogenous;
 pub mod hosm;
 pub mod iolin;
 pub mod limits;

@@ -235,6 +235,12 @@ pub fn derivatives_with<M: MulAdd, T: Scalar>(
 ) -> [T; NX] {
     let f = truth_forces_with::<M, T>(v, c, x, u, unc);
     let r = rigid_rates::<M, T>(v, x[ix::V], x[ix::GAMMA], x[ix::ALPHA], x[ix::Q], &f);
+    assemble(v, x, u, &f, r)
+}
+
+/// The 13 rates from the rigid-body rates `r` and the forces' generalized forces.
+#[inline(always)]
+fn assemble<T: Scalar>(v: &Vehicle, x: &[T; NX], u: &[T; NU], f: &Forces<T>, r: [T; 5]) -> [T; NX] {
     let mut dx = [T::cst(0.0); NX];
     dx[..5].copy_from_slice(&r);
     dx[ix::PHI] = x[ix::PHI_DOT];
@@ -245,6 +251,32 @@ pub fn derivatives_with<M: MulAdd, T: Scalar>(
         dx[ix::ETA_DOT[i]] = f.n[i] - ed * (2.0 * v.zeta[i] * v.omega[i]) - e * (v.omega[i] * v.omega[i]);
     }
     dx
+}
+
+/// [`derivatives_with`] under exogenous inputs `d` = (d_V, d_gamma, d_Q, w): d_V, d_gamma and
+/// d_Q are added to V', gamma' and Q' (so alpha' = Q - gamma' sees d_gamma), and the
+/// aerodynamic and propulsive coefficients see alpha + atan(w / V) for a vertical gust of w
+/// ft/s (up positive). The small-gust approximation: the forces keep the inertial flight path
+/// as their axes.
+#[inline(always)]
+pub fn derivatives_disturbed<M: MulAdd>(
+    v: &Vehicle,
+    c: Coupling,
+    x: &[f64; NX],
+    u: &[f64; NU],
+    unc: &Uncertainty,
+    d: &[f64; 4],
+) -> [f64; NX] {
+    let eta = [x[ix::ETA[0]], x[ix::ETA[1]], x[ix::ETA[2]]];
+    let surf = Surfaces { lift_drag: Some(u[1]), moment: u[1] };
+    let alpha_aero = x[ix::ALPHA] + (d[3] / x[ix::V]).atan();
+    let f = forces::<M, f64>(v, c, x[ix::V], x[ix::H], alpha_aero, x[ix::PHI], surf, eta, unc);
+    let mut r = rigid_rates::<M, f64>(v, x[ix::V], x[ix::GAMMA], x[ix::ALPHA], x[ix::Q], &f);
+    r[0] += d[0];
+    r[1] += d[1];
+    r[2] -= d[1];
+    r[3] += d[2];
+    assemble(v, x, u, &f, r)
 }
 
 #[cfg(test)]

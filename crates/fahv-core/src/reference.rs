@@ -55,6 +55,23 @@ impl Prefilter {
         }
     }
 
+    /// [`Prefilter::output`] under a ramping command: `r` with slope `r_dot` (r'' = 0, as
+    /// between the knots of a piecewise-linear command). Only the second-order filter's third
+    /// and fourth derivatives see the slope; the cascade's first stage absorbs it.
+    #[inline(always)]
+    pub fn output_ramp(&self, s: &FilterState, r: f64, r_dot: f64) -> [f64; 5] {
+        match self.order {
+            PrefilterOrder::Second => {
+                let (w2, c) = (self.omega * self.omega, 2.0 * self.zeta * self.omega);
+                let y2 = w2 * (r - s[0]) - c * s[1];
+                let y3 = w2 * (r_dot - s[1]) - c * y2;
+                let y4 = -w2 * y2 - c * y3;
+                [s[0], s[1], y2, y3, y4]
+            }
+            PrefilterOrder::Fourth => self.output(s, r),
+        }
+    }
+
     /// Reference and its derivatives (y, y', y'', y''', y'''') under command `r`.
     #[inline(always)]
     pub fn output(&self, s: &FilterState, r: f64) -> [f64; 5] {

@@ -12,9 +12,10 @@ use serde::{Deserialize, Serialize};
 use crate::control::{ControllerConfig, ControllerKind, LiftTreatment, Limits, SmcGains};
 use crate::discretization::Discretization;
 use crate::error::{check_finite, check_number, check_positive, invalid, Error, Result};
+use crate::exogenous::{ActuatorSpec, Disturbances, ReferenceSpec, SensorSpec};
 use crate::plant::{ix, Uncertainty, NU, NX};
 use crate::reference::{Prefilter, PrefilterOrder};
-use crate::sim::{Scenario, SimConfig};
+use crate::sim::{Exogenous, Scenario, SimConfig};
 use crate::smdo::SmdoGains;
 use crate::vehicle::Vehicle;
 
@@ -60,6 +61,15 @@ pub struct ScenarioSpec {
     pub final_window: f64,
     pub settle_eps: f64,
     pub highpass_hz: f64,
+    /// The command: the paper's steps (dV, dh), a piecewise-linear table through the same
+    /// prefilter, or sampled references (`fahv.Reference`).
+    pub reference: ReferenceSpec,
+    /// Additive disturbances on V', gamma', Q' and a vertical gust; none by default.
+    pub disturbances: Disturbances,
+    /// A second-order elevator actuator with rate and position limits; none by default.
+    pub actuator: Option<ActuatorSpec>,
+    /// What the controller measures: delay and seeded noise; ideal by default.
+    pub sensor: SensorSpec,
 }
 
 impl Default for ScenarioSpec {
@@ -90,6 +100,10 @@ impl Default for ScenarioSpec {
             final_window: 10.0,
             settle_eps: 1e-3,
             highpass_hz: 1.0,
+            reference: ReferenceSpec::Step,
+            disturbances: Disturbances::default(),
+            actuator: None,
+            sensor: SensorSpec::default(),
         }
     }
 }
@@ -285,6 +299,12 @@ impl ScenarioSpec {
             },
             controller: self.controller_options.config(kind),
             sim: self.sim_config(),
+            exogenous: Exogenous {
+                reference: self.reference.clone(),
+                disturbances: self.disturbances.clone(),
+                actuator: self.actuator,
+                sensor: self.sensor.clone(),
+            },
         };
         sc.validate()?;
         Ok(sc)

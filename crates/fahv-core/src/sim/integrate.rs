@@ -3,12 +3,20 @@
 
 use super::Scenario;
 use crate::control::Measurement;
+use crate::exogenous::ReferenceSpec;
 use crate::num::MulAdd;
-use crate::plant::{derivatives_with, ix, Coupling, NU, NX};
+use crate::plant::{derivatives_disturbed, derivatives_with, ix, Coupling, NU, NX};
 use crate::reference::FilterState;
 
 /// Augmented state of the RK4: plant, V and h filters, error integrals.
 pub(super) const NA: usize = NX + 4 + 4 + 2;
+
+/// The plant inputs at each RK4 stage (they differ only behind an elevator actuator), and
+/// the measured (V, h) the error integrals take when a sensor model is on.
+pub(super) struct StageInputs {
+    pub u: [[f64; NU]; 4],
+    pub measured: Option<[f64; 2]>,
+}
 
 /// The loop's precomputed data of a scenario; every method takes that scenario.
 pub(super) struct Loop {
@@ -36,54 +44,103 @@ impl Loop {
         (x, fv, fh, [a[NX + 8], a[NX + 9]])
     }
 
-    pub(super) fn measure(&self, sc: &Scenario, a: &[f64; NA]) -> Measurement {
-        let (x, fv, fh, int_e) = Self::split(a);
+    /// The references (V_d, h_d with four derivatives each) at time t.
+    #[inline(always)]
+    fn references(sc: &Scenario, t: f64, fv: &FilterState, fh: &FilterState) -> ([f64; 5], [f64; 5]) {
         let p = &sc.prefilter;
-        Measurement { x: *x, ref_v: p.output(&fv, sc.command[0]), ref_h: p.output(&fh, sc.command[1]), int_e }
+        match &sc.exogenous.reference {
+            ReferenceSpec::Step => (p.output(fv, sc.command[0]), p.output(fh, sc.command[1])),
+            ReferenceSpec::Table { timepts, v, h } => {
+                let r = |vals: &Vec<f64>| command_at(timepts, vals, t);
+                let ((rv, dv), (rh, dh)) = (r(v), r(h));
+                (p.output_ramp(fv, rv, dv), p.output_ramp(fh, rh, dh))
+            }
+            ReferenceSpec::Samples { dt, v, h } => (sampled(v, *dt, t), sampled(h, *dt, t)),
+        }
     }
 
-    /// The augmented state's rate at `a`, written into `out`.
+    /// The commands the prefilters follow at time t (the samples' values when there is none).
     #[inline(always)]
-    fn rate<M: MulAdd>(&self, sc: &Scenario, a: &[f64; NA], u: &[f64; NU], out: &mut [f64; NA]) {
+    fn commands(sc: &Scenario, t: f64) -> [f64; 2] {
+        match &sc.exogenous.reference {
+            ReferenceSpec::Step => sc.command,
+            ReferenceSpec::Table { timepts, v, h } => [command_at(timepts, v, t).0, command_at(timepts, h, t).0],
+            ReferenceSpec::Samples { dt, v, h } => [sampled(v, *dt, t)[0], sampled(h, *dt, t)[0]],
+        }
+    }
+
+    pub(super) fn measure(&self, sc: &Scenario, t: f64, a: &[f64; NA]) -> Measurement {
+        let (x, fv, fh, int_e) = Self::split(a);
+        let (ref_v, ref_h) = Self::references(sc, t, &fv, &fh);
+        Measurement { x: *x, ref_v, ref_h, int_e }
+    }
+
+    /// The augmented state's rate at time t and state `a`, written into `out`.
+    #[inline(always)]
+    fn rate<M: MulAdd>(
+        &self,
+        sc: &Scenario,
+        t: f64,
+        a: &[f64; NA],
+        u: &[f64; NU],
+        y: Option<[f64; 2]>,
+        out: &mut [f64; NA],
+    ) {
         let (x, fv, fh, _) = Self::split(a);
-        let dx = derivatives_with::<M, f64>(&sc.truth, self.coupling, x, u, &sc.uncertainty);
+        let d = &sc.exogenous.disturbances;
+        let dx = if d.is_empty() {
+            derivatives_with::<M, f64>(&sc.truth, self.coupling, x, u, &sc.uncertainty)
+        } else {
+            derivatives_disturbed::<M>(&sc.truth, self.coupling, x, u, &sc.uncertainty, &d.at(t))
+        };
         let p = &sc.prefilter;
-        let (rv, rh) = (p.rate(&fv, sc.command[0]), p.rate(&fh, sc.command[1]));
+        let r = Self::commands(sc, t);
+        let (rv, rh) = (p.rate(&fv, r[0]), p.rate(&fh, r[1]));
         out[..NX].copy_from_slice(&dx);
         out[NX..NX + 4].copy_from_slice(&rv);
         out[NX + 4..NX + 8].copy_from_slice(&rh);
-        // Error integrals: the reference is the last filter stage's output.
-        out[NX + 8] = x[ix::V] - p.value(&fv);
-        out[NX + 9] = x[ix::H] - p.value(&fh);
+        // Error integrals: the reference is the last filter stage's output (or the samples');
+        // behind a sensor model, of the measured V and h held over the step.
+        let (ref_v, ref_h) = match &sc.exogenous.reference {
+            ReferenceSpec::Samples { .. } => (r[0], r[1]),
+            _ => (p.value(&fv), p.value(&fh)),
+        };
+        let [yv, yh] = y.unwrap_or([x[ix::V], x[ix::H]]);
+        out[NX + 8] = yv - ref_v;
+        out[NX + 9] = yh - ref_h;
     }
 
-    /// One RK4 step from `a`, written into `next` (the buffers live in the caller's frame:
-    /// arrays returned by value were copied at every stage).
+    /// One RK4 step from `a` at time t, written into `next` (the buffers live in the caller's
+    /// frame: arrays returned by value were copied at every stage).
     #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
     pub(super) fn rk4<M: MulAdd>(
         &self,
         sc: &Scenario,
+        t: f64,
         a: &[f64; NA],
-        u: &[f64; NU],
+        inp: &StageInputs,
         dt: f64,
         k: &mut [[f64; NA]; 4],
         next: &mut [f64; NA],
     ) {
         let [k1, k2, k3, k4] = k;
+        let (u, y) = (&inp.u, inp.measured);
         let fma = M::mul_add;
         // The state a + h k at which the next stage is evaluated.
-        let stage = |y: &mut [f64; NA], h: f64, k: &[f64; NA]| {
+        let stage = |s: &mut [f64; NA], h: f64, k: &[f64; NA]| {
             for i in 0..NA {
-                y[i] = fma(h, k[i], a[i]);
+                s[i] = fma(h, k[i], a[i]);
             }
         };
-        self.rate::<M>(sc, a, u, k1);
+        let tm = t + 0.5 * dt;
+        self.rate::<M>(sc, t, a, &u[0], y, k1);
         stage(next, 0.5 * dt, k1);
-        self.rate::<M>(sc, next, u, k2);
+        self.rate::<M>(sc, tm, next, &u[1], y, k2);
         stage(next, 0.5 * dt, k2);
-        self.rate::<M>(sc, next, u, k3);
+        self.rate::<M>(sc, tm, next, &u[2], y, k3);
         stage(next, dt, k3);
-        self.rate::<M>(sc, next, u, k4);
+        self.rate::<M>(sc, t + dt, next, &u[3], y, k4);
         for i in 0..NA {
             next[i] = fma(dt / 6.0, fma(2.0, k2[i] + k3[i], k1[i]) + k4[i], a[i]);
         }
@@ -129,4 +186,37 @@ impl Loop {
         }
         None
     }
+}
+
+/// A piecewise-linear command at t and its slope.
+#[inline(always)]
+fn command_at(timepts: &[f64], values: &[f64], t: f64) -> (f64, f64) {
+    crate::exogenous::piecewise_linear(timepts, values, t)
+}
+
+/// A sampled reference at t: the Taylor polynomial of degree 4 from the sample at or before
+/// t (exact for polynomials of degree 4; its error is O(dt^5), below RK4's); held with zero
+/// derivatives after the last sample.
+#[inline(always)]
+fn sampled(v: &[f64], dt: f64, t: f64) -> [f64; 5] {
+    let n = v.len() / 5;
+    let q = t / dt;
+    // A time on the sample grid up to rounding takes that sample.
+    let tol = 1e-9 * q.abs().max(1.0);
+    if q > (n - 1) as f64 + tol {
+        return [v[5 * (n - 1)], 0.0, 0.0, 0.0, 0.0];
+    }
+    let k = ((q + tol).floor().max(0.0) as usize).min(n - 1);
+    let s = &v[5 * k..5 * k + 5];
+    let tau = t - k as f64 * dt;
+    let mut out = [0.0; 5];
+    // d^i/dt^i of sum_j s_j tau^j / j!, by Horner in tau.
+    for (i, o) in out.iter_mut().enumerate() {
+        let mut acc = 0.0;
+        for j in (i..5).rev() {
+            acc = acc * tau / ((j - i + 1) as f64) + s[j];
+        }
+        *o = acc;
+    }
+    out
 }

@@ -3,6 +3,7 @@
 //! Deterministic; no heap allocation inside the step loop (buffers are reserved up front).
 
 mod cpu;
+mod exo;
 mod integrate;
 mod metrics;
 mod scenario;
@@ -11,9 +12,9 @@ mod trace;
 
 pub use cpu::{advance, control_once, cpu_path, simulate, simulate_with};
 pub use metrics::Metrics;
-pub use scenario::{Scenario, SimConfig};
+pub use scenario::{Exogenous, Scenario, SimConfig};
 pub use stepper::Stepper;
-pub use trace::{Record, Trace};
+pub use trace::{Record, Trace, EXOGENOUS_CHANNELS, EXOGENOUS_NAMES};
 
 use crate::control::Control;
 use crate::error::Result;

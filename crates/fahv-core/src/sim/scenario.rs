@@ -4,6 +4,7 @@
 use super::Record;
 use crate::control::ControllerConfig;
 use crate::error::{check_finite, check_number, check_positive, invalid, Result};
+use crate::exogenous::{ActuatorSpec, Disturbances, ReferenceSpec, SensorSpec};
 use crate::limits::human_bytes;
 use crate::plant::{Uncertainty, NU, NX};
 use crate::reference::Prefilter;
@@ -69,6 +70,34 @@ pub struct Scenario {
     pub prefilter: Prefilter,
     pub controller: ControllerConfig,
     pub sim: SimConfig,
+    pub exogenous: Exogenous,
+}
+
+/// Beyond the paper's loop: a time-varying command, disturbances and a gust, an elevator
+/// actuator and a sensor model. The default is the paper's loop (step command, none of them).
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct Exogenous {
+    pub reference: ReferenceSpec,
+    pub disturbances: Disturbances,
+    pub actuator: Option<ActuatorSpec>,
+    pub sensor: SensorSpec,
+}
+
+impl Exogenous {
+    fn validate(&self, dt: f64) -> Result<()> {
+        self.reference.validate()?;
+        self.disturbances.validate()?;
+        if let Some(a) = &self.actuator {
+            a.validate()?;
+        }
+        self.sensor.sigmas()?;
+        self.sensor.delay_steps(dt).map(|_| ())
+    }
+
+    /// Whether the run records the exogenous channels (anything but the command is active).
+    pub fn recorded(&self) -> bool {
+        !self.disturbances.is_empty() || self.actuator.is_some() || !self.sensor.is_ideal()
+    }
 }
 
 impl Scenario {
@@ -84,7 +113,7 @@ impl Scenario {
     pub fn steps(&self) -> Result<usize> {
         let steps = self.step_count()?;
         let samples = self.sim.samples(steps);
-        let (bytes, limit) = (Record::bytes(samples), crate::limits::max_record_bytes()?);
+        let (bytes, limit) = (Record::bytes(samples, self.exogenous.recorded()), crate::limits::max_record_bytes()?);
         if bytes > limit as f64 {
             let s = &self.sim;
             let msg = format!(
@@ -94,7 +123,7 @@ impl Scenario {
                 s.duration,
                 s.dt,
                 s.record_every,
-                Record::CHANNELS,
+                Record::channels(self.exogenous.recorded()),
                 human_bytes(bytes),
                 human_bytes(limit as f64),
                 limit,
@@ -108,7 +137,7 @@ impl Scenario {
     /// The samples a complete run records and their bytes (the record the step loop reserves).
     pub fn recorded_samples(&self) -> Result<(usize, f64)> {
         let samples = self.sim.samples(self.step_count()?);
-        Ok((samples, Record::bytes(samples)))
+        Ok((samples, Record::bytes(samples, self.exogenous.recorded())))
     }
 
     /// The steps of the run after every check but the record's size.
@@ -116,11 +145,18 @@ impl Scenario {
         let s = &self.sim;
         check_positive("dt", s.dt)?;
         // RK4 on the fastest plant mode: |lambda dt| must stay well inside the stability region.
-        let fastest = self.truth.omega.iter().chain([&self.truth.omega_n]).fold(0.0f64, |m, w| m.max(*w));
+        let actuator = self.exogenous.actuator.map(|a| a.omega);
+        let fastest = self
+            .truth
+            .omega
+            .iter()
+            .chain([&self.truth.omega_n])
+            .chain(actuator.as_ref())
+            .fold(0.0f64, |m, w| m.max(*w));
         if fastest * s.dt > 1.0 {
             let need = 1.0 / fastest;
             let msg = format!(
-                "{} s is too large for the fastest plant mode ({fastest} rad/s): need dt <= {need:.3e} s",
+                "{} s is too large for the fastest plant or actuator mode ({fastest} rad/s): need dt <= {need:.3e} s",
                 s.dt
             );
             return Err(invalid("dt", msg));
@@ -145,6 +181,7 @@ impl Scenario {
         }
         check_positive("prefilter.omega", self.prefilter.omega)?;
         check_positive("prefilter.zeta", self.prefilter.zeta)?;
+        self.exogenous.validate(s.dt)?;
         Ok(steps as usize)
     }
     /// Start in level-flight trim of the nominal truth plant at (V, h) and command steps
@@ -161,6 +198,7 @@ impl Scenario {
             prefilter: Prefilter::default(),
             controller: ControllerConfig::default(),
             sim: SimConfig::default(),
+            exogenous: Exogenous::default(),
         })
     }
 }

@@ -3,6 +3,7 @@
 
 use std::borrow::Borrow;
 
+use super::exo::{self, Actuator, Sensor};
 use super::integrate::{Loop, NA};
 use super::metrics::MetricsAccumulator;
 use super::{Outcome, Record, Scenario};
@@ -30,6 +31,9 @@ pub struct Stepper<S: Borrow<Scenario>, C: Control> {
     interrupted: bool,
     /// Started outside the model's domain: nothing was integrated.
     never_stepped: bool,
+    /// The elevator actuator and the sensor model, when the scenario has them.
+    actuator: Option<Actuator>,
+    sensor: Option<Sensor>,
 }
 
 impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
@@ -41,12 +45,14 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
         let lp = Loop::new(s);
         let a = lp.initial_state(s);
         // Exactly the samples of a complete run, so that recording never allocates in the loop.
-        let (mut rec, metrics) =
-            (Record::with_capacity(cfg.samples(steps))?, MetricsAccumulator::new(cfg, cfg.duration));
+        let rec = Record::with_capacity(cfg.samples(steps), s.exogenous.recorded())?;
+        let (mut rec, metrics) = (rec, MetricsAccumulator::new(cfg, cfg.duration));
+        let actuator = s.exogenous.actuator.map(|spec| Actuator::new(spec, s.u0[1]));
+        let sensor = Sensor::of(s)?;
         let (mut stopped, mut never_stepped) = (None, false);
         if let Some(why) = Loop::domain_violation(s, &s.x0) {
             // Nothing to integrate: keep the initial sample so the result is not empty.
-            rec.push(0.0, &s.x0, &lp.measure(s, &a), &ControlOutput { u: s.u0, ..Default::default() })?;
+            push_initial(&mut rec, s, &lp, &a)?;
             stopped = Some(format!("started outside the model's domain at t = 0 s: {why}"));
             never_stepped = true;
         }
@@ -67,6 +73,8 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
             stopped,
             interrupted,
             never_stepped,
+            actuator,
+            sensor,
         })
     }
 
@@ -88,9 +96,13 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
         self.a[..NX].try_into().unwrap()
     }
 
-    /// What the controller sees now (state, reference, error integrals).
+    /// What the controller sees now (state, reference, error integrals): the sample taken at
+    /// this step, else the true state with the reference.
     pub fn measurement(&self) -> Measurement {
-        self.lp.measure(self.scenario(), &self.a)
+        match self.held {
+            Some((m, _)) => m,
+            None => self.lp.measure(self.scenario(), self.time(), &self.a),
+        }
     }
 
     pub fn controller(&self) -> &C {
@@ -143,7 +155,10 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
     fn sample<M: MulAdd>(&mut self, u: Option<[f64; 2]>) -> Option<(Measurement, ControlOutput)> {
         let sc = self.sc.borrow();
         let (cfg, t) = (&sc.sim, self.k as f64 * sc.sim.dt);
-        let m = self.lp.measure(sc, &self.a);
+        let mut m = self.lp.measure(sc, t, &self.a);
+        if let Some(sensor) = &mut self.sensor {
+            m.x = sensor.measure(self.k, &m.x);
+        }
         let out = match u {
             None => self.ctrl.control::<M>(t, &m, cfg.dt),
             Some(u) => held_output(u, sc.controller.limits),
@@ -164,7 +179,8 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
         let x: [f64; NX] = self.a[..NX].try_into().unwrap();
         self.metrics.observe(t, &x, &m, &out);
         if self.k.is_multiple_of(cfg.record_every) || self.k == self.steps {
-            if let Err(e) = self.rec.push(t, &x, &m, &out) {
+            let applied = self.actuator.as_ref().map_or(out.u[1], |a| a.applied());
+            if let Err(e) = self.rec.push(t, &x, &m, &out, &exo::channels(sc, t, applied, &m.x)) {
                 // Only a run extended past its horizon can grow the record (fallibly).
                 self.stopped = Some(format!("recording failed at t = {t} s: {e}"));
                 return None;
@@ -179,19 +195,25 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
     fn integrate<M: MulAdd>(&mut self, m: &Measurement, out: &ControlOutput) -> bool {
         let sc = self.sc.borrow();
         let (dt, t) = (sc.sim.dt, self.k as f64 * sc.sim.dt);
-        self.lp.rk4::<M>(sc, &self.a, &out.u, dt, &mut self.k_buf, &mut self.next);
+        let y = self.sensor.as_ref().map(|_| &m.x);
+        let inputs = exo::stage_inputs::<M>(self.actuator.as_mut(), &out.u, y, dt);
+        self.lp.rk4::<M>(sc, t, &self.a, &inputs, dt, &mut self.k_buf, &mut self.next);
         let xn: &[f64; NX] = self.next[..NX].try_into().unwrap();
         if let Some(why) = if Loop::in_domain(sc, xn) { None } else { Loop::domain_violation(sc, xn) } {
             self.stopped = Some(format!("left the model's domain at t = {:.3} s: {why}", t + dt));
             // Keep the last good sample in the record.
             if self.rec.time.last() != Some(&t) {
                 let x: [f64; NX] = self.a[..NX].try_into().unwrap();
+                let applied = self.actuator.as_ref().map_or(out.u[1], |a| a.applied());
                 // A failed push only loses this last sample; the stop reason stays the domain's.
-                let _ = self.rec.push(t, &x, m, out);
+                let _ = self.rec.push(t, &x, m, out, &exo::channels(sc, t, applied, &m.x));
             }
             return false;
         }
         self.a = self.next;
+        if let Some(a) = &mut self.actuator {
+            a.commit();
+        }
         self.k += 1;
         self.held = None;
         true
@@ -206,9 +228,7 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
     pub fn finish(mut self) -> Outcome {
         if self.rec.time.is_empty() {
             // The controller failed at t = 0: keep the initial sample so the result is not empty.
-            let s = self.sc.borrow();
-            let m = self.lp.measure(s, &self.a);
-            let _ = self.rec.push(0.0, &s.x0, &m, &ControlOutput { u: s.u0, ..Default::default() });
+            let _ = push_initial(&mut self.rec, self.sc.borrow(), &self.lp, &self.a);
         }
         let rec = std::mem::take(&mut self.rec);
         let metrics = self.metrics.clone();
@@ -225,4 +245,11 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
         };
         Outcome { record, metrics, success, message, t_end: t, steps: self.k, interrupted: self.interrupted }
     }
+}
+
+/// The sample at t = 0 of a run that took none (it started outside the domain, or its
+/// controller failed at once), so that the result is not empty.
+fn push_initial(rec: &mut Record, s: &Scenario, lp: &Loop, a: &[f64; NA]) -> Result<()> {
+    let out = ControlOutput { u: s.u0, ..Default::default() };
+    rec.push(0.0, &s.x0, &lp.measure(s, 0.0, a), &out, &exo::channels(s, 0.0, s.u0[1], &s.x0))
 }

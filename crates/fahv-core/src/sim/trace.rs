@@ -111,20 +111,31 @@ pub struct Record {
     pub chain_h: Trace,
     pub d_hat: Trace,
     pub surface: Trace,
+    /// The exogenous channels (`EXOGENOUS_NAMES`) of a run that has any, else no channel.
+    pub exogenous: Trace,
 }
+
+/// The exogenous channels: the applied elevator deflection, the disturbances and the gust at
+/// the sample, then the 13 states as the controller measured them.
+pub const EXOGENOUS_NAMES: [&str; 5] = ["delta_e_applied", "d_V", "d_gamma", "d_Q", "w_gust"];
+pub const EXOGENOUS_CHANNELS: usize = EXOGENOUS_NAMES.len() + NX;
 
 impl Record {
     /// Channels of a record: time, the states, the inputs, both references with four
     /// derivatives, both sliding chains, the disturbance estimates and the surfaces.
     pub const CHANNELS: usize = 1 + NX + NU + 5 + 5 + 3 + 4 + 2 + 2;
 
-    /// Bytes of `samples` recorded samples.
-    pub fn bytes(samples: usize) -> f64 {
-        samples as f64 * Self::CHANNELS as f64 * 8.0
+    /// Bytes of `samples` recorded samples, with the exogenous channels or without.
+    pub fn bytes(samples: usize, exogenous: bool) -> f64 {
+        samples as f64 * Self::channels(exogenous) as f64 * 8.0
+    }
+
+    pub fn channels(exogenous: bool) -> usize {
+        Self::CHANNELS + if exogenous { EXOGENOUS_CHANNELS } else { 0 }
     }
 
     /// Room for `n` samples, allocated fallibly.
-    pub(super) fn with_capacity(n: usize) -> Result<Self> {
+    pub(super) fn with_capacity(n: usize, exogenous: bool) -> Result<Self> {
         let mut time = Vec::new();
         reserve(&mut time, n)?;
         Ok(Record {
@@ -137,12 +148,20 @@ impl Record {
             chain_h: Trace::with_capacity(4, n)?,
             d_hat: Trace::with_capacity(2, n)?,
             surface: Trace::with_capacity(2, n)?,
+            exogenous: Trace::with_capacity(if exogenous { EXOGENOUS_CHANNELS } else { 0 }, n)?,
         })
     }
 
     /// Append one sample; allocates nothing within the capacity reserved.
     #[inline(always)]
-    pub(super) fn push(&mut self, t: f64, x: &[f64; NX], m: &Measurement, out: &ControlOutput) -> Result<()> {
+    pub(super) fn push(
+        &mut self,
+        t: f64,
+        x: &[f64; NX],
+        m: &Measurement,
+        out: &ControlOutput,
+        exo: &[f64; EXOGENOUS_CHANNELS],
+    ) -> Result<()> {
         if self.time.len() == self.time.capacity() {
             let extra = self.time.len().max(1);
             reserve(&mut self.time, extra)?;
@@ -155,7 +174,11 @@ impl Record {
         self.chain_v.push(&out.chain_v)?;
         self.chain_h.push(&out.chain_h)?;
         self.d_hat.push(&out.d_hat)?;
-        self.surface.push(&out.surface)
+        self.surface.push(&out.surface)?;
+        if self.exogenous.channels() > 0 {
+            self.exogenous.push(exo)?;
+        }
+        Ok(())
     }
 }
 
@@ -185,7 +208,7 @@ mod tests {
     fn impossible_records_are_errors() {
         let e = Trace::with_capacity(37, usize::MAX / 16).unwrap_err();
         assert_eq!(e.field(), Some("record_every"));
-        let e = Record::with_capacity(usize::MAX / 64).unwrap_err();
+        let e = Record::with_capacity(usize::MAX / 64, false).unwrap_err();
         assert!(e.to_string().starts_with("record_every: cannot allocate"), "{e}");
         assert_eq!(Record::CHANNELS, 37);
     }
