@@ -6,6 +6,7 @@ Implements Wang, Zong, Su & Tian, ISA Transactions 53 (2014) 690-698, on a Rust 
 from . import controllers, errors, export, report, scenario_file, scenarios
 from ._core import __version__
 from .compare import Comparison, compare
+from .disturbances import Profile
 from .errors import (
     CampaignStoreError,
     DomainError,
@@ -24,8 +25,9 @@ from .limits import limits, set_limits
 from .linearize import Linearization, linearize
 from .montecarlo import Campaign, CampaignInterrupted, monte_carlo
 from .plant import INPUT_NAMES, STATE_NAMES, Plant
+from .reference import Reference
 from .result import SimulationResult
-from .scenario import CONTROLLERS, ControllerOptions, Scenario
+from .scenario import ACTUATOR_DEFAULTS, CONTROLLERS, ControllerOptions, Scenario
 from .scenario_file import load_scenario
 from .simulate import simulate
 from .simulator import Simulator
@@ -34,6 +36,7 @@ from .trim import Trim, trim
 from .vehicle import Vehicle, vehicle, vehicles
 
 __all__ = [
+    "ACTUATOR_DEFAULTS",
     "CONTROLLERS",
     "INPUT_NAMES",
     "STATE_NAMES",
@@ -49,6 +52,8 @@ __all__ = [
     "InvalidInputError",
     "Linearization",
     "Plant",
+    "Profile",
+    "Reference",
     "Scenario",
     "ScenarioFileError",
     "ScenarioValueError",

@@ -11,6 +11,7 @@ CPU_PATH: str
 # The default of the bytes one run may record, and the channels a record has.
 DEFAULT_MAX_RECORD_BYTES: int
 RECORD_CHANNELS: int
+EXOGENOUS_NAMES: list[str]
 STATE_NAMES: list[str]
 INPUT_NAMES: list[str]
 CONTROLLERS: list[str]

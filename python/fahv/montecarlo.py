@@ -45,13 +45,14 @@ class CampaignInterrupted(KeyboardInterrupt):
 DISPERSIONS = ("V0", "h0", "mass", "inertia")
 
 
-def _draws(seed: int, run: int, bound: float) -> tuple[dict, dict]:
+def _draws(seed: int, run: int, bound: float) -> tuple[dict, dict, int]:
     """A run's draws from its own stream: the four multipliers first, then one number in
     [-1, 1] per dispersion in the fixed order of DISPERSIONS (declared or not), so adding a
-    dispersion never changes the multipliers of a run."""
+    dispersion never changes the multipliers of a run; last, the seed of its sensor noise."""
     rng = np.random.default_rng([int(seed), int(run)])
     unc = dict(zip(UNCERTAINTY_KEYS, (1.0 + rng.uniform(-bound, bound, len(UNCERTAINTY_KEYS))).tolist()))
-    return unc, dict(zip(DISPERSIONS, rng.uniform(-1.0, 1.0, len(DISPERSIONS))))
+    z = dict(zip(DISPERSIONS, rng.uniform(-1.0, 1.0, len(DISPERSIONS))))
+    return unc, z, int(rng.integers(0, 2**63))
 
 
 def draw_multipliers(seed: int, run: int, bound: float = 0.1) -> dict:
@@ -61,10 +62,15 @@ def draw_multipliers(seed: int, run: int, bound: float = 0.1) -> dict:
 
 def _run_scenario(scenario: Scenario, seed: int, run: int, bound: float, record_every: int) -> Scenario:
     """The run's copy of the scenario, with its multipliers and dispersions."""
-    unc, z = _draws(seed, run, bound)
+    unc, z, noise_seed = _draws(seed, run, bound)
     # The half-widths were checked by the core's schema (Scenario.validate) before any run.
     w = {k: float(scenario.dispersions.get(k, 0.0)) for k in DISPERSIONS}
+    # Each run its own sensor noise, from its stream and the scenario's sensor seed.
+    sensor = dict(scenario.sensor)
+    if isinstance(sensor.get("noise"), dict) and any(sensor["noise"].values()):
+        sensor["seed"] = (int(sensor.get("seed", 0)) + noise_seed) % 2**64
     return scenario.copy(
+        sensor=sensor,
         uncertainty=unc, record_every=record_every,
         V0=scenario.V0 + w["V0"] * z["V0"], h0=scenario.h0 + w["h0"] * z["h0"],
         mass_scale=scenario.mass_scale * (1 + w["mass"] * z["mass"]),

@@ -173,3 +173,41 @@ def _label(res) -> str:
         return ""
     v = sc.vehicle if isinstance(sc.vehicle, str) else sc.vehicle.name
     return f"{sc.controller}, {v}, dt = {sc.dt:g} s"
+
+
+def plot_exogenous(res, title: str | None = None, ax=None):
+    """Commands and what acted on the loop from outside: the references with V and h, the
+    disturbances and the gust, the commanded and applied elevator, and the measurement error
+    of h (delay and noise). Channels the run did not have are drawn as zero and say so."""
+    ax_in = ax
+    fig, ax = _fig(4, 2, size=(11, 10), ax=ax_in)
+    t, exo = res.time, res.exogenous
+    ax[0, 0].plot(t, res.references["V_d"], "--", label=r"$V_d$")
+    ax[0, 0].plot(t, res.states[0], label="$V$")
+    ax[0, 0].set_ylabel("Velocity [ft/s]")
+    ax[0, 1].plot(t, res.references["h_d"], "--", label=r"$h_d$")
+    ax[0, 1].plot(t, res.states[4], label="$h$")
+    ax[0, 1].set_ylabel("Altitude [ft]")
+    for a in ax[0]:
+        a.ticklabel_format(axis="y", useOffset=False)
+    panels = ((ax[1, 0], "d_V", 1.0, r"$d_V$ on $\dot V$ [ft/s$^2$]"),
+              (ax[1, 1], "w_gust", 1.0, "vertical gust $w$ [ft/s]"),
+              (ax[2, 0], "d_gamma", np.degrees(1.0), r"$d_\gamma$ on $\dot\gamma$ [deg/s]"),
+              (ax[2, 1], "d_Q", np.degrees(1.0), r"$d_Q$ on $\dot Q$ [deg/s$^2$]"))
+    for a, name, scale, label in panels:
+        a.plot(t, scale * exo.get(name, np.zeros_like(t)))
+        a.set_ylabel(label)
+        if not np.any(exo.get(name, 0.0)):
+            _note(a, "none in this run")
+    ax[3, 0].plot(t, np.degrees(res.inputs[1]), label="commanded", lw=0.8)
+    ax[3, 0].plot(t, np.degrees(exo.get("delta_e_applied", res.inputs[1])), "--", label="applied", lw=0.8)
+    ax[3, 0].set_ylabel(r"$\delta_e$ [deg]")
+    if res.scenario is None or getattr(res.scenario, "actuator", None) is None:
+        _note(ax[3, 0], "no actuator: applied = commanded")
+    ax[3, 1].plot(t, res.signal("h_measured") - res.states[4], lw=0.6)
+    ax[3, 1].set_ylabel("measured - true $h$ [ft]")
+    if res.measured is None or not np.any(res.signal("h_measured") - res.states[4]):
+        _note(ax[3, 1], "ideal sensor for h")
+    for a in (ax[0, 0], ax[0, 1], ax[3, 0]):
+        a.legend(fontsize=8)
+    return _done(fig, ax, ax_in, title or f"Commands, disturbances, actuator and sensor ({_label(res)})")

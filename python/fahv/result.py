@@ -7,10 +7,13 @@ from typing import Any
 
 import numpy as np
 
+from . import _core
 from .plant import INPUT_NAMES, STATE_NAMES
 from .scenario import owns_scenario
 
 REFERENCE_ORDERS = ("", "_dot", "_ddot", "_dddot", "_ddddot")
+#: The exogenous signals a run with disturbances, an actuator or a sensor model records.
+EXOGENOUS_NAMES = tuple(_core.EXOGENOUS_NAMES)
 SLIDING_NAMES = ("s1", "s1_dot", "s1_ddot", "s2", "s2_dot", "s2_ddot", "s2_dddot")
 
 
@@ -34,6 +37,12 @@ class SimulationResult:
     t_end: float
     scenario: Any = field(repr=False, default=None)
     wall_time: float = 0.0
+    #: The run's exogenous signals by name (`EXOGENOUS_NAMES`: applied elevator deflection,
+    #: disturbances d_V, d_gamma, d_Q, gust w_gust); empty when the scenario has none.
+    exogenous: dict = field(default_factory=dict)
+    #: The 13 states as the controller measured them (delay, noise), (13, n); None when the
+    #: scenario has no disturbance, actuator or sensor model (then they are `states`).
+    measured: Any = None
     k_ec: float = 0.0
     state_names: tuple = STATE_NAMES
     input_names: tuple = INPUT_NAMES
@@ -46,7 +55,12 @@ class SimulationResult:
                 refs[ch + "_d" + suffix] = d[key][k]
         chains = np.vstack([d["chain_V"], d["chain_h"]]) if d["chain_V"].size else np.zeros((7, 0))
         sliding = {n: chains[i] for i, n in enumerate(SLIDING_NAMES)}
+        exo = d.get("exogenous")
+        has_exo = exo is not None and exo.shape[0] > 0
+        n_exo = len(EXOGENOUS_NAMES)
         return cls(
+            exogenous={k: exo[i] for i, k in enumerate(EXOGENOUS_NAMES)} if has_exo else {},
+            measured=exo[n_exo:] if has_exo else None,
             time=d["time"], states=d["states"], inputs=d["inputs"], references=refs, sliding=sliding,
             disturbance_estimate=d["d_hat"], surface=d["surface"], metrics=dict(d["metrics"]),
             success=bool(d["success"]), message=str(d["message"]), t_end=float(d["t_end"]),
@@ -76,6 +90,11 @@ class SimulationResult:
             return self.sliding[name]
         if name in ("d_hat_V", "d_hat_h"):
             return self.disturbance_estimate[0 if name.endswith("V") else 1]
+        if name in self.exogenous:
+            return self.exogenous[name]
+        if name.endswith("_measured") and name[:-9] in self.state_names:
+            i = self.state_names.index(name[:-9])
+            return self.states[i] if self.measured is None else self.measured[i]
         raise KeyError(name)
 
     @property
@@ -106,6 +125,9 @@ class SimulationResult:
         cols.update(self.references)
         cols.update(self.sliding)
         cols["d_hat_V"], cols["d_hat_h"] = self.disturbance_estimate
+        cols.update(self.exogenous)
+        if self.measured is not None:
+            cols.update({f"{n}_measured": self.measured[i] for i, n in enumerate(self.state_names)})
         df = pd.DataFrame(cols)
         units = self.units()
         df.attrs["units"] = {c: units.get(c, "") for c in df.columns}
@@ -171,6 +193,12 @@ class SimulationResult:
         from .plotting import plot_sliding
         return plot_sliding(self, ax=ax)
 
+    def plot_exogenous(self, ax=None):
+        """Commands and what acted from outside: V_d, h_d, the disturbances and gust, the
+        commanded and applied delta_e, measured against true h; 3 x 2 panels."""
+        from .plotting import plot_exogenous
+        return plot_exogenous(self, ax=ax)
+
 
 #: Metrics the notebook summaries show.
 HTML_METRICS = ("max_abs_err_V_after", "max_abs_err_h_after", "final_abs_err_V", "final_abs_err_h",
@@ -191,6 +219,8 @@ def signal_units(state_names=STATE_NAMES, input_names=INPUT_NAMES) -> dict[str, 
     units.update(_SLIDING_UNITS)
     # The SMDO estimates the lumped term at the top of each chain: 3rd derivative of V, 4th of h.
     units.update(d_hat_V="ft/s^3", d_hat_h="ft/s^4", delta_c="rad")
+    units.update(delta_e_applied="rad", d_V="ft/s^2", d_gamma="rad/s", d_Q="rad/s^2", w_gust="ft/s")
+    units.update({f"{n}_measured": units[n] for n in state_names})
     return units
 
 

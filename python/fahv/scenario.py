@@ -11,7 +11,9 @@ from typing import Any, Optional, Union
 import numpy as np
 
 from . import _core
+from .disturbances import disturbances_spec
 from .errors import FahvError, InvalidInputError
+from .reference import reference_spec
 from .vehicle import Vehicle
 from .vehicle import vehicle as load_vehicle
 
@@ -21,6 +23,9 @@ CONTROLLERS: tuple[str, ...] = tuple(_core.CONTROLLERS)
 # tests/test_scenario_schema.py checks that these classes list exactly its fields.
 _DEFAULTS: dict = _core.scenario_defaults()
 _OPTIONS: dict = _DEFAULTS["controller_options"]
+#: The elevator actuator's parameters where a scenario's `actuator` leaves them out (fahv's
+#: example values; the paper has no elevator actuator).
+ACTUATOR_DEFAULTS: dict = _core.normalize_scenario({"actuator": {}})["actuator"]
 
 
 def _default(table: dict, key: str) -> Any:
@@ -28,7 +33,7 @@ def _default(table: dict, key: str) -> Any:
     if isinstance(v, list):
         return tuple(v)
     if isinstance(v, dict):
-        return field(default_factory=lambda: dict(v))
+        return field(default_factory=lambda: copy.deepcopy(v))
     return v
 
 
@@ -108,15 +113,29 @@ class Scenario:
     final_window: float = _default(_DEFAULTS, "final_window")
     settle_eps: float = _default(_DEFAULTS, "settle_eps")
     highpass_hz: float = _default(_DEFAULTS, "highpass_hz")
+    #: The command: a `fahv.Reference` (`Reference.step()`, the paper's, is the default;
+    #: `Reference.table`, `Reference.function`) or its plain data ({"kind": "step"}).
+    reference: Any = _default(_DEFAULTS, "reference")
+    #: Disturbance profiles (`fahv.Profile`, or {"timepts": [...], "values": [...]}) by
+    #: channel: "V" (ft/s^2 on V'), "gamma" (rad/s on gamma'), "Q" (rad/s^2 on Q'), "gust"
+    #: (vertical gust, ft/s); absent or None is zero.
+    disturbances: dict = _default(_DEFAULTS, "disturbances")
+    #: None (the paper's: the elevator follows the command at once), or a second-order
+    #: actuator {"omega": rad/s, "zeta", "rate_limit": rad/s, "position": (lo, hi) rad}; keys
+    #: left out take the defaults of `fahv.ACTUATOR_DEFAULTS`.
+    actuator: Optional[dict] = _default(_DEFAULTS, "actuator")
+    #: What the controller measures: {"delay": s (whole steps), "noise": {state name: sigma},
+    #: "seed": int}; ideal by default.
+    sensor: dict = _default(_DEFAULTS, "sensor")
 
     def copy(self, **changes: Any) -> Scenario:
         """A copy with some attributes changed (the options are copied too)."""
         new = dataclasses.replace(self, **changes)
         if "controller_options" not in changes and isinstance(self.controller_options, ControllerOptions):
             new.controller_options = dataclasses.replace(self.controller_options)
-        for k in ("prefilter", "uncertainty", "dispersions"):
+        for k in ("prefilter", "uncertainty", "dispersions", "disturbances", "actuator", "sensor"):
             if k not in changes and isinstance(getattr(self, k), dict):
-                setattr(new, k, dict(getattr(self, k)))
+                setattr(new, k, copy.deepcopy(getattr(self, k)))
         return new
 
     def vehicles(self) -> tuple[Vehicle, Optional[Vehicle]]:
@@ -132,10 +151,21 @@ class Scenario:
             v = getattr(self, f.name)
             if isinstance(v, Vehicle):
                 v = v.name
+            elif f.name == "reference":
+                v = reference_spec(v, self.dt, self.duration, self._initial_vh)
+            elif f.name == "disturbances":
+                v = disturbances_spec(v)
             elif dataclasses.is_dataclass(v) and not isinstance(v, type):
                 v = {g.name: getattr(v, g.name) for g in dataclasses.fields(v)}
             spec[f.name] = _plain(v, f.name)
         return _core.normalize_scenario(spec)
+
+    def _initial_vh(self) -> tuple:
+        """(V, h) the run starts from: the given initial state's, else the trim point's."""
+        x = self.initial_state
+        if x is not None and len(x) >= 5:
+            return x[0], x[4]
+        return self.V0, self.h0
 
     def native_args(self) -> tuple:
         """(spec, truth, design) as `fahv._core.simulate` takes them."""

@@ -562,6 +562,7 @@ fn outcome_dict<'py>(py: Python<'py>, o: Outcome) -> PyResult<Bound<'py, PyDict>
         ("chain_h", r.chain_h),
         ("d_hat", r.d_hat),
         ("surface", r.surface),
+        ("exogenous", r.exogenous),
     ] {
         d.set_item(k, trace_array(py, v)?)?;
     }
@@ -968,6 +969,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("CPU_PATH", fahv_core::sim::cpu_path())?;
     m.add("DEFAULT_MAX_RECORD_BYTES", fahv_core::limits::DEFAULT_MAX_RECORD_BYTES)?;
     m.add("RECORD_CHANNELS", fahv_core::sim::Record::CHANNELS)?;
+    m.add("EXOGENOUS_NAMES", fahv_core::sim::EXOGENOUS_NAMES.to_vec())?;
     for f in [
         wrap_pyfunction!(derivatives, m)?,
         wrap_pyfunction!(forces, m)?,
