@@ -1,10 +1,9 @@
 """Commands, disturbances, the elevator actuator and the sensor model through the public API:
 `Reference`, `Profile`, the scenario fields, the recorded channels, files, `Simulator`."""
 
+import fahv
 import numpy as np
 import pytest
-
-import fahv
 from fahv import Profile, Reference
 from fahv import scenario_file as sf
 from fahv.errors import InvalidInputError, UnknownNameError
