@@ -20,6 +20,7 @@ EXPECT = {
     "05_reproduce.py": "report:",
     "06_sweep_and_control.py": "sweep: 6 runs, best lambda_h = ",
     "07_user_controller.py": "Simulator gives the same bits: True",
+    "08_lqr.py": "LQR through simulate and through Simulator, the same bits: True",
 }
 
 

@@ -84,6 +84,16 @@ class SmcSign(BuiltinLaw):
     kind = "smc_sign"
 
 
+def controller_name(controller, scenario) -> str:
+    """What ran, for labels: the scenario's law, a component's kind, or the user's function."""
+    if controller is None:
+        return scenario.controller
+    if isinstance(controller, BuiltinLaw):
+        return controller.kind
+    name = getattr(controller, "__name__", None) or type(controller).__name__
+    return f"user controller {name}"
+
+
 def as_callable(controller):
     """The callable the loop calls: `controller` itself, or its ``update`` method."""
     if controller is None or callable(controller):

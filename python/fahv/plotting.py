@@ -172,7 +172,7 @@ def _label(res) -> str:
     if sc is None:
         return ""
     v = sc.vehicle if isinstance(sc.vehicle, str) else sc.vehicle.name
-    return f"{sc.controller}, {v}, dt = {sc.dt:g} s"
+    return f"{getattr(res, 'controller', '') or sc.controller}, {v}, dt = {sc.dt:g} s"
 
 
 def plot_exogenous(res, title: str | None = None, ax=None):

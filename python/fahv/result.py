@@ -43,6 +43,8 @@ class SimulationResult:
     #: The 13 states as the controller measured them (delay, noise), (13, n); None when the
     #: scenario has no disturbance, actuator or sensor model (then they are `states`).
     measured: Any = None
+    #: What ran: the scenario's controller, or the user's ("user controller <name>").
+    controller: str = ""
     k_ec: float = 0.0
     state_names: tuple = STATE_NAMES
     input_names: tuple = INPUT_NAMES

@@ -6,7 +6,7 @@ import copy
 import time
 
 from . import _core
-from .controllers import as_callable
+from .controllers import as_callable, controller_name
 from .errors import InvalidInputError
 from .result import SimulationResult
 from .scenario import Scenario
@@ -57,4 +57,6 @@ def simulate(scenario: Scenario, controller=None) -> SimulationResult:
     t0 = time.perf_counter()
     out = _core.simulate(spec, truth, design, fn)
     k_ec = truth.parameters()["k_ec"]
-    return SimulationResult.from_native(out, scenario, time.perf_counter() - t0, k_ec)
+    res = SimulationResult.from_native(out, scenario, time.perf_counter() - t0, k_ec)
+    res.controller = controller_name(controller, scenario)
+    return res

@@ -8,7 +8,7 @@ import time
 import numpy as np
 
 from . import _core
-from .controllers import as_callable
+from .controllers import as_callable, controller_name
 from .errors import InvalidInputError
 from .result import SimulationResult
 from .scenario import Scenario
@@ -31,6 +31,7 @@ class Simulator:
         spec, truth, design = scenario.native_args()
         self._k_ec = truth.parameters()["k_ec"]
         self._native = _core.Simulator(spec, truth, design, as_callable(controller))
+        self._controller = controller_name(controller, scenario)
         self._wall = 0.0
 
     @property
@@ -80,7 +81,9 @@ class Simulator:
 
     def result(self) -> SimulationResult:
         """The recorded signals and metrics so far (the run can go on)."""
-        return SimulationResult.from_native(self._native.result(), self.scenario, self._wall, self._k_ec)
+        res = SimulationResult.from_native(self._native.result(), self.scenario, self._wall, self._k_ec)
+        res.controller = self._controller
+        return res
 
     def __repr__(self) -> str:
         k, n = self._native.steps
