@@ -47,3 +47,13 @@ def test_api_guide_snippets(heading, capsys):
     else:
         assert ns["df"].attrs["units"]["h"] == "ft"
         assert all(a.lines for a in ns["axes"].flat)
+
+
+def test_api_guide_exogenous_snippet():
+    """The commands-and-disturbances snippet runs, and what it sets shows in the result."""
+    text = (ROOT / "docs" / "api-guide.md").read_text()
+    ns = _run(_block_after(text, "## 2b. Commands, disturbances, actuator and sensor"), "api-guide.md")
+    res = ns["res"]
+    assert res.success, res.message
+    assert ns["applied"].shape == res.time.shape and len(ns["fig"].axes) == 8
+    assert abs(res.references["V_d"][-1] - 7730) < 20 and res.measured is not None
