@@ -133,7 +133,7 @@ class Scenario:
         new = dataclasses.replace(self, **changes)
         if "controller_options" not in changes and isinstance(self.controller_options, ControllerOptions):
             new.controller_options = dataclasses.replace(self.controller_options)
-        for k in ("prefilter", "uncertainty", "dispersions", "disturbances", "actuator", "sensor"):
+        for k in ("prefilter", "uncertainty", "dispersions", "reference", "disturbances", "actuator", "sensor"):
             if k not in changes and isinstance(getattr(self, k), dict):
                 setattr(new, k, copy.deepcopy(getattr(self, k)))
         return new
