@@ -160,8 +160,8 @@ impl Default for ControllerOptions {
             smc_k: smc.k,
             smc_boundary: smc.boundary,
             limits: None,
-            red_L: [0.5, 1.0],
-            red_tau: [0.5, 0.05],
+            red_L: [2.0, 10.0],
+            red_tau: [2.0, 0.5],
         }
     }
 }
