@@ -10,6 +10,7 @@ pub mod iolin;
 pub mod limits;
 pub mod linearize;
 pub mod measured;
+pub mod native;
 pub mod num;
 pub mod plant;
 pub mod red;
