@@ -15,7 +15,7 @@ NUMPYDOC = [
     fahv.simulate, fahv.sweep, fahv.monte_carlo, fahv.compare, fahv.trim, fahv.linearize,
     fahv.io_linearization, fahv.envelope_map, fahv.load_scenario, fahv.vehicle, fahv.vehicles,
     fahv.Plant, fahv.Plant.derivatives, fahv.Plant.to_nlsys, fahv.SimulationResult.to_pandas,
-    fahv.SimulationResult.to_control,
+    fahv.SimulationResult.to_control, fahv.controllers.CFunction,
 ]
 
 
@@ -45,7 +45,8 @@ def test_numpydoc_sections(obj):
                 f"{obj.__qualname__}: parameter {p} undocumented"
 
 
-@pytest.mark.parametrize("obj", [fahv.simulate, fahv.sweep, fahv.trim, fahv.Plant, fahv.Plant.to_nlsys],
+@pytest.mark.parametrize("obj", [fahv.simulate, fahv.sweep, fahv.trim, fahv.Plant, fahv.Plant.to_nlsys,
+                                 fahv.controllers.CFunction],
                          ids=lambda o: o.__qualname__)
 def test_docstring_examples_run(obj):
     pytest.importorskip("pandas")

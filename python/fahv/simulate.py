@@ -23,11 +23,15 @@ def simulate(scenario: Scenario, controller=None) -> SimulationResult:
     here; a non-finite output ends the run with ``success=False``. The run then holds the
     GIL (the controller needs it); the built-in law's run releases it.
 
+    A compiled C-ABI function wrapped as `fahv.controllers.CFunction` runs from the loop
+    without the GIL, at native speed; a nonzero code it returns ends the run with
+    ``success=False`` and a message naming the code and the time.
+
     Parameters
     ----------
     scenario : Scenario
         Vehicle, design model, commands, controller, step size, uncertainty.
-    controller : callable or object with ``update``, optional
+    controller : callable, object with ``update``, or CFunction, optional
         A user law replacing the scenario's built-in one (see above).
 
     Returns

@@ -20,7 +20,8 @@ class Simulator:
     ``fahv.simulate(scenario, controller)``; `run` past the scenario's duration moves the
     horizon and continues with the same prefilter, observer and clock.
 
-    `controller` as in `fahv.simulate` (None: the scenario's built-in law).
+    `controller` as in `fahv.simulate` (None: the scenario's built-in law); a
+    `fahv.controllers.CFunction` is stepped with the GIL released.
     """
 
     def __init__(self, scenario: Scenario, controller=None):

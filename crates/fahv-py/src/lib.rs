@@ -12,6 +12,7 @@ use pyo3::types::{PyDict, PyList};
 
 use fahv_core::control::{build, held_output, Control, ControlOutput, ControllerKind, Law, Limits, Measurement};
 use fahv_core::iolin::{decoupling_matrix, io_linearization, ElevatorLift};
+use fahv_core::native::{reference_values, Native, NativeFn, REF_NAMES};
 use fahv_core::num::MulAdd;
 use fahv_core::schema::{ScenarioDocument, ScenarioSpec};
 use fahv_core::sim::{Metrics, Outcome, Scenario, Stepper, Trace};
@@ -622,8 +623,11 @@ fn simulate<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     guard(|| {
         let sc = resolved(spec, truth, design)?;
-        if let Some(f) = controller.filter(|c| !c.is_none()) {
-            return simulate_python(py, &sc, f);
+        if let Some(c) = controller.filter(|c| !c.is_none()) {
+            return match c.cast::<PyNativeController>() {
+                Ok(n) => simulate_native(py, &sc, native_law(&sc, n.get(), py)),
+                Err(_) => simulate_python(py, &sc, c),
+            };
         }
         let mut out = run_detached(py, vec![sc], 1)?;
         let o = out.pop().expect("one result").map_err(to_py)?;
@@ -636,22 +640,14 @@ fn simulate<'py>(
 
 // ---- user controllers and step-wise runs ---------------------------------------------------
 
-/// The keys of `ref` a Python controller gets: the reference and its derivatives (as in
-/// `SimulationResult.references`), then the loop's error integrals.
-const REF_KEYS: [[&str; 5]; 2] = [
-    ["V_d", "V_d_dot", "V_d_ddot", "V_d_dddot", "V_d_ddddot"],
-    ["h_d", "h_d_dot", "h_d_ddot", "h_d_dddot", "h_d_ddddot"],
-];
-
+/// A Python controller's `ref`: the reference and its derivatives (the keys of
+/// `SimulationResult.references`), then the loop's error integrals, in the order of the
+/// native controllers' `ref` array (`native::REF_NAMES`).
 fn reference_dict<'py>(py: Python<'py>, m: &Measurement) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    for (keys, vals) in REF_KEYS.iter().zip([&m.ref_v, &m.ref_h]) {
-        for (k, v) in keys.iter().zip(vals.iter()) {
-            d.set_item(*k, *v)?;
-        }
+    for (k, v) in REF_NAMES.iter().zip(reference_values(m)) {
+        d.set_item(*k, v)?;
     }
-    d.set_item("int_e_V", m.int_e[0])?;
-    d.set_item("int_e_h", m.int_e[1])?;
     Ok(d)
 }
 
@@ -687,11 +683,69 @@ impl Control for PyLaw {
     }
 }
 
-/// A step-wise run's controller: the scenario's built-in law or a Python callable.
+/// A compiled C-ABI controller (`fahv.controllers.CFunction`): the function's address, its
+/// `user_data` pointer, and the Python objects that keep both alive. Built only by
+/// `CFunction`, which checks the address; `_core` is private.
+#[pyclass(name = "NativeController", module = "fahv._core", frozen)]
+struct PyNativeController {
+    address: usize,
+    user_data: usize,
+    keep: Py<PyAny>,
+}
+
+#[pymethods]
+impl PyNativeController {
+    #[new]
+    fn new(address: &Bound<'_, PyAny>, user_data: &Bound<'_, PyAny>, keep: Py<PyAny>) -> PyResult<Self> {
+        let addr = |obj: &Bound<'_, PyAny>, field: &str| {
+            obj.extract::<usize>().map_err(|_| {
+                invalid(
+                    field,
+                    format!("expected an address (an int in [0, 2**{}) ), got {}", usize::BITS, describe(obj)),
+                )
+            })
+        };
+        let (address, user_data) = (addr(address, "address")?, addr(user_data, "user_data")?);
+        if address == 0 {
+            return Err(invalid("address", "is NULL: not a function"));
+        }
+        Ok(PyNativeController { address, user_data, keep })
+    }
+    #[getter]
+    fn address(&self) -> usize {
+        self.address
+    }
+    #[getter]
+    fn user_data(&self) -> usize {
+        self.user_data
+    }
+}
+
+/// A native controller of a run, with the objects that keep its function alive.
+struct NativeLaw {
+    law: Native,
+    _keep: Py<PyAny>,
+}
+
+fn native_law(sc: &Scenario, c: &PyNativeController, py: Python<'_>) -> NativeLaw {
+    // SAFETY: `CFunction` checked that the address is an executable function of the
+    // documented signature where it can (a ctypes prototype, Numba's signature), and holds
+    // the function and user_data objects (`keep`), which this law keeps for the run. The
+    // rest is the documented contract a user's function signs up to.
+    let law = unsafe {
+        let f = std::mem::transmute::<usize, NativeFn>(c.address);
+        Native::new(f, c.user_data as *mut std::ffi::c_void, sc.controller.limits)
+    };
+    NativeLaw { law, _keep: c.keep.clone_ref(py) }
+}
+
+/// A step-wise run's controller: the scenario's built-in law, a Python callable or a native
+/// function.
 #[allow(clippy::large_enum_variant)]
 enum AnyLaw {
     Builtin(Law),
     Python(PyLaw),
+    Native(NativeLaw),
 }
 
 impl Control for AnyLaw {
@@ -700,13 +754,17 @@ impl Control for AnyLaw {
         match self {
             AnyLaw::Builtin(l) => l.control::<M>(t, m, dt),
             AnyLaw::Python(l) => l.control::<M>(t, m, dt),
+            AnyLaw::Native(l) => l.law.control::<M>(t, m, dt),
         }
     }
 }
 
 fn any_law(sc: &Scenario, controller: Option<&Bound<'_, PyAny>>) -> PyResult<AnyLaw> {
     match controller.filter(|c| !c.is_none()) {
-        Some(f) => Ok(AnyLaw::Python(python_law(sc, f)?)),
+        Some(c) => match c.cast::<PyNativeController>() {
+            Ok(n) => Ok(AnyLaw::Native(native_law(sc, n.get(), c.py()))),
+            Err(_) => Ok(AnyLaw::Python(python_law(sc, c)?)),
+        },
         None => Ok(AnyLaw::Builtin(build(&sc.controller, &sc.design, sc.u0[1]).map_err(to_py)?)),
     }
 }
@@ -737,6 +795,29 @@ fn simulate_python<'py>(py: Python<'py>, sc: &Scenario, f: &Bound<'py, PyAny>) -
     outcome_dict(py, o)
 }
 
+/// One run with a native controller, on the calling thread with the GIL released (taken
+/// back every 4096 steps to poll Ctrl-C; a ctypes callback takes it itself).
+fn simulate_native<'py>(py: Python<'py>, sc: &Scenario, mut law: NativeLaw) -> PyResult<Bound<'py, PyDict>> {
+    let signal = std::sync::Mutex::new(None);
+    let stop = || {
+        Python::attach(|py| match py.check_signals() {
+            Ok(()) => false,
+            Err(e) => {
+                signal.lock().map(|mut s| s.replace(e)).ok();
+                true
+            }
+        })
+    };
+    let o = py.detach(|| fahv_core::sim::simulate_with(sc, &mut law.law, &stop)).map_err(to_py)?;
+    if let Some(e) = signal.into_inner().ok().flatten() {
+        return Err(e);
+    }
+    if o.interrupted {
+        return Err(PyKeyboardInterrupt::new_err("simulation interrupted"));
+    }
+    outcome_dict(py, o)
+}
+
 /// A closed-loop run taken a step at a time (`fahv.Simulator`).
 #[pyclass(name = "Simulator", module = "fahv._core")]
 struct PySimulator {
@@ -744,6 +825,25 @@ struct PySimulator {
 }
 
 impl PySimulator {
+    /// One step (`u` overriding the controller's output), then more until `end` steps were
+    /// taken or the run stops; without the GIL when the controller is native.
+    fn advance_to(&mut self, py: Python<'_>, end: usize, u: Option<[f64; 2]>) -> PyResult<bool> {
+        let native = matches!(self.st.controller(), AnyLaw::Native(_));
+        let st = &mut self.st;
+        let mut go = move || {
+            guard(|| {
+                let mut more = fahv_core::sim::advance(st, u);
+                while more && st.steps().0 < end {
+                    more = fahv_core::sim::advance(st, None);
+                }
+                Ok(more)
+            })
+        };
+        let more = if native { py.detach(go) } else { go() };
+        self.raised()?;
+        more
+    }
+
     /// The controller's kept exception, if it raised.
     fn raised(&mut self) -> PyResult<()> {
         match controller_error(&mut self.st) {
@@ -756,7 +856,7 @@ impl PySimulator {
 fn controller_error(st: &mut Stepper<Scenario, AnyLaw>) -> Option<PyErr> {
     match st.controller_mut() {
         AnyLaw::Python(l) => l.err.take(),
-        AnyLaw::Builtin(_) => None,
+        AnyLaw::Builtin(_) | AnyLaw::Native(_) => None,
     }
 }
 
@@ -800,7 +900,7 @@ impl PySimulator {
     }
     /// One step of dt; `u` replaces the controller's output at this sample.
     #[pyo3(signature = (u=None))]
-    fn step(&mut self, u: Option<&Bound<'_, PyAny>>) -> PyResult<bool> {
+    fn step(&mut self, py: Python<'_>, u: Option<&Bound<'_, PyAny>>) -> PyResult<bool> {
         let u =
             match u.filter(|u| !u.is_none()) {
                 Some(u) => Some(u.extract::<[f64; 2]>().map_err(|_| {
@@ -808,9 +908,7 @@ impl PySimulator {
                 })?),
                 None => None,
             };
-        let more = guard(|| Ok(fahv_core::sim::advance(&mut self.st, u)))?;
-        self.raised()?;
-        Ok(more)
+        self.advance_to(py, 0, u)
     }
     /// Step until `steps` steps were taken (moving the horizon there if it is earlier);
     /// returns whether the run can go on. Ctrl-C is polled every 4096 steps.
@@ -818,11 +916,9 @@ impl PySimulator {
         self.st.extend_to(steps);
         let mut more = true;
         while more && self.st.steps().0 < steps {
-            more = guard(|| Ok(fahv_core::sim::advance(&mut self.st, None)))?;
-            self.raised()?;
-            if self.st.steps().0.is_multiple_of(4096) {
-                py.check_signals()?;
-            }
+            let end = (self.st.steps().0 / 4096 + 1) * 4096;
+            more = self.advance_to(py, end.min(steps), None)?;
+            py.check_signals()?;
         }
         Ok(more && self.st.stopped().is_none())
     }
@@ -831,8 +927,7 @@ impl PySimulator {
     fn result<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let (k, n) = self.st.steps();
         if k == n && self.st.stopped().is_none() {
-            guard(|| Ok(fahv_core::sim::advance(&mut self.st, None)))?;
-            self.raised()?;
+            self.advance_to(py, 0, None)?;
         }
         outcome_dict(py, self.st.outcome())
     }
@@ -867,12 +962,12 @@ impl PyBuiltinLaw {
             num(&v, &format!("ref[{k:?}]"))
         };
         let (mut ref_v, mut ref_h) = ([0.0; 5], [0.0; 5]);
-        for (out, keys) in [&mut ref_v, &mut ref_h].into_iter().zip(REF_KEYS.iter()) {
+        for (out, keys) in [&mut ref_v, &mut ref_h].into_iter().zip(REF_NAMES.chunks(5)) {
             for (o, k) in out.iter_mut().zip(keys) {
                 *o = get(k)?;
             }
         }
-        let given = [get("int_e_V").ok(), get("int_e_h").ok()];
+        let given = [get(REF_NAMES[10]).ok(), get(REF_NAMES[11]).ok()];
         let int_e = match given {
             [Some(a), Some(b)] => [a, b],
             _ => self.int_e,
@@ -960,6 +1055,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyVehicle>()?;
     m.add_class::<PySimulator>()?;
     m.add_class::<PyBuiltinLaw>()?;
+    m.add_class::<PyNativeController>()?;
+    m.add("NATIVE_REF_NAMES", REF_NAMES.to_vec())?;
     m.add("STATE_NAMES", plant::STATE_NAMES.to_vec())?;
     m.add("INPUT_NAMES", plant::INPUT_NAMES.to_vec())?;
     m.add("CONTROLLERS", ControllerKind::NAMES.to_vec())?;
