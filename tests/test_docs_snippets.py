@@ -1,6 +1,8 @@
-"""The README's and the API guide's sweep / plant / python-control snippets run as written."""
+"""The README's and the API guide's sweep / plant / python-control and native-controller snippets run
+as written."""
 
 import re
+import shutil
 from pathlib import Path
 
 import matplotlib
@@ -47,3 +49,20 @@ def test_api_guide_snippets(heading, capsys):
     else:
         assert ns["df"].attrs["units"]["h"] == "ft"
         assert all(a.lines for a in ns["axes"].flat)
+
+
+def test_api_guide_native_controller_snippets():
+    pytest.importorskip("scipy")
+    if shutil.which("cc") is None:
+        pytest.skip("no C compiler")
+    text = (ROOT / "docs" / "api-guide.md").read_text().split("## 2b. Native controllers", 1)[1]
+    blocks = re.findall(r"```python\n(.*?)```", text.split("\n## ", 1)[0], re.S)
+    ns = _run(blocks[0], "api-guide.md")
+    assert ns["res"].success and ns["res"].metrics["max_abs_err_h"] < 200.0
+    try:
+        import numba  # noqa: F401
+    except ImportError:
+        return
+    exec(compile(blocks[1], "api-guide.md", "exec"), ns)
+    assert ns["res_numba"].success
+    assert abs(ns["res_numba"].states - ns["res"].states).max() <= 1e-9 * abs(ns["res"].states).max()
