@@ -251,17 +251,28 @@ def test_a_compiled_controller_runs_without_the_gil(c_law):
     assert during > 1000, during
 
 
-def test_a_numba_cfunc(tmp_path):
+def test_a_numba_cfunc():
     numba = pytest.importorskip("numba")
 
     @numba.cfunc(NUMBA_SIGNATURE)
     def law(t, x, ref, u, user_data):
-        u[0] = 0.2 - 1e-4 * (x[0] - ref[0])
-        u[1] = 1e-6 * (x[4] - ref[5])
+        k = numba.carray(user_data, (4,), numba.float64)
+        u[0] = k[0] - k[2] * (x[0] - ref[0])
+        u[1] = k[1] + k[3] * (x[4] - ref[5])
         return 0
 
-    res = fahv.simulate(short(1.0), controller=CFunction(law))
-    py = fahv.simulate(short(1.0), controller=lambda t, x, ref: (0.2 - 1e-4 * (x[V] - ref["V_d"]),
-                                                                 1e-6 * (x[H] - ref["h_d"])))
-    assert res.success
-    np.testing.assert_allclose(res.states, py.states, rtol=1e-12)
+    sc = short(1.0)
+    _, u0 = fahv._core.resolve_scenario(*sc.native_args())
+    k = np.array([u0[0], u0[1], 1e-4, 1e-6])
+    res = fahv.simulate(sc, controller=CFunction(law, user_data=k))
+    py = fahv.simulate(sc, controller=lambda t, x, ref: (k[0] - k[2] * (x[V] - ref["V_d"]),
+                                                         k[1] + k[3] * (x[H] - ref["h_d"])))
+    assert res.success, res.message
+    np.testing.assert_allclose(res.states, py.states, rtol=1e-12, atol=0)
+
+    @numba.cfunc("float64(float64)")
+    def wrong(t):
+        return t
+
+    with pytest.raises(fahv.InvalidInputError, match="int32_t controller"):
+        CFunction(wrong)
