@@ -1,9 +1,11 @@
 """Ctrl-C: a long `fahv.simulate` or `fahv._core.simulate_many` in a child process ends with
-KeyboardInterrupt within a few seconds of SIGINT (the core polls for the signal)."""
+KeyboardInterrupt within a few seconds of SIGINT (the core polls for the signal), and so does
+a run with a compiled C controller (GIL released) where a C compiler is available."""
 
 from __future__ import annotations
 
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -30,11 +32,38 @@ print("ready", flush=True)
 fahv._core.simulate_many([native, native, native], 2)
 print("finished", flush=True)
 """,
+    # A C law that holds the trim inputs and spends ~0.1 ms per call: 100000 steps at dt = 10 us
+    # take seconds (the vehicle leaves the envelope after about 0.85 s of simulated time).
+    "simulate_native": """
+import ctypes, pathlib, subprocess, tempfile, fahv
+from fahv.controllers import CFunction
+d = pathlib.Path(tempfile.mkdtemp())
+(d / "law.c").write_text('''
+#include <stdint.h>
+int32_t law(double t, const double *x, const double *ref, double *u, void *user_data) {
+    const double *k = (const double *)user_data;
+    for (volatile int i = 0; i < 100000; i++) {
+    }
+    u[0] = k[0];
+    u[1] = k[1];
+    return 0;
+}
+''')
+subprocess.run(["cc", "-O2", "-shared", "-fPIC", "-o", str(d / "law.so"), str(d / "law.c")], check=True)
+sc = fahv.scenarios.case1().copy(duration=1.0, dt=1e-5, record_every=1000)
+u0 = (ctypes.c_double * 2)(*fahv._core.resolve_scenario(*sc.native_args())[1])
+law = CFunction(ctypes.CDLL(str(d / "law.so")).law, user_data=u0)
+print("ready", flush=True)
+fahv.simulate(sc, controller=law)
+print("finished", flush=True)
+""",
 }
 
 
 @pytest.mark.parametrize("which", sorted(PROGRAMS))
 def test_sigint_raises_keyboard_interrupt_promptly(which):
+    if which == "simulate_native" and shutil.which("cc") is None:
+        pytest.skip("no C compiler")
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     p = subprocess.Popen([sys.executable, "-c", PROGRAMS[which]], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                          text=True, env=env)
