@@ -178,21 +178,11 @@ LABELS = {
 }
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="a 30-s run and fewer repeats (no files written)")
-    args = ap.parse_args()
-    duration = 30.0 if args.quick else 300.0
-    sc = fahv.scenarios.case1().copy(duration=duration)
-    spec, truth, design_vehicle = sc.native_args()
-    steps = round(duration / sc.dt)
-    params = design(sc)
-    law = python_law(params)
-    load_start = os.getloadavg()
-
-    controllers, skipped = {"builtin": None, "python": law, "ctypes_callback": ctypes_callback(law)}, {}
-    tmp = Path(tempfile.mkdtemp(prefix="fahv-bench-"))
-    c, why = c_function(tmp)
+def versions(law, params: np.ndarray):
+    """({name: controller}, {name: why skipped}, Numba's compile time) of every version."""
+    controllers = {"builtin": None, "python": law, "ctypes_callback": CFunction(ctypes_callback(law))}
+    skipped = {}
+    c, why = c_function(Path(tempfile.mkdtemp(prefix="fahv-bench-")))
     if c is None:
         skipped["c"] = why
     else:
@@ -202,16 +192,11 @@ def main() -> None:
         skipped["numba"] = why
     else:
         controllers["numba"] = CFunction(nb, user_data=params)
-    controllers["ctypes_callback"] = CFunction(controllers["ctypes_callback"])
+    return controllers, skipped, jit_s
 
-    def runner(ctrl):
-        native = fahv.controllers.as_callable(ctrl)  # what fahv.simulate hands the core
-        return lambda: _core.simulate(spec, truth, design_vehicle, native)
 
-    runs = {name: runner(ctrl) for name, ctrl in controllers.items()}
-
-    # Every user version flies the same trajectory as the Python callable.
-    reference = fahv.simulate(sc, controller=law)
+def check_versions(sc: fahv.Scenario, controllers: dict, reference) -> dict:
+    """Every user version flies the Python callable's trajectory: {name: max relative error}."""
     checks = {}
     for name, ctrl in controllers.items():
         if name in ("builtin", "python"):
@@ -222,12 +207,11 @@ def main() -> None:
               f"{checks[name]:.1e}")
         if not checks[name] <= 1e-9:
             raise SystemExit(f"{name} does not fly the Python callable's trajectory")
+    return checks
 
-    slow = {"python", "ctypes_callback"}
-    fast_repeats, slow_repeats = (3, 1) if args.quick else (7, 3)
-    repeats = {name: slow_repeats if name in slow else fast_repeats for name in runs}
-    times = timed_interleaved(runs, repeats)
 
+def summarize(times: dict, steps: int):
+    """Per-version rows (min CPU time, per step, ratio to the built-in loop) and the summary."""
     base = min(times["builtin"][0])
     rows = {}
     for name, (cpu, wall) in times.items():
@@ -249,6 +233,38 @@ def main() -> None:
         "goal": f"cfunc within {GOAL}x of the built-in loop's time per step",
         "goal_met": {k: rows[k]["ratio_to_builtin"] <= GOAL for k in ("c", "numba") if k in rows},
     }
+    return rows, summary
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="a 30-s run and fewer repeats (no files written)")
+    args = ap.parse_args()
+    duration = 30.0 if args.quick else 300.0
+    sc = fahv.scenarios.case1().copy(duration=duration)
+    spec, truth, design_vehicle = sc.native_args()
+    steps = round(duration / sc.dt)
+    params = design(sc)
+    law = python_law(params)
+    load_start = os.getloadavg()
+
+    controllers, skipped, jit_s = versions(law, params)
+
+    def runner(ctrl):
+        native = fahv.controllers.as_callable(ctrl)  # what fahv.simulate hands the core
+        return lambda: _core.simulate(spec, truth, design_vehicle, native)
+
+    runs = {name: runner(ctrl) for name, ctrl in controllers.items()}
+
+    reference = fahv.simulate(sc, controller=law)
+    checks = check_versions(sc, controllers, reference)
+
+    slow = {"python", "ctypes_callback"}
+    fast_repeats, slow_repeats = (3, 1) if args.quick else (7, 3)
+    repeats = {name: slow_repeats if name in slow else fast_repeats for name in runs}
+    times = timed_interleaved(runs, repeats)
+
+    rows, summary = summarize(times, steps)
     print(json.dumps(summary, indent=1))
     if args.quick:
         return
