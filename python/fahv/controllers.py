@@ -130,7 +130,9 @@ class CFunction:
     ``x`` and 12 from ``ref``, and write at most 2 to ``u``. It runs on the calling thread
     without the GIL; a ctypes callback of a Python function takes the GIL itself at each
     call (an exception in it is printed by ctypes, not raised: return nonzero instead).
-    fahv holds `function` and `user_data` for as long as a run uses them.
+    fahv holds `function` and `user_data` for as long as a run uses them. A run calls the
+    function once at a time; runs in several Python threads at once call it concurrently,
+    so give each its own `user_data` if the function writes to it.
 
     Parameters
     ----------
