@@ -34,6 +34,23 @@ def test_readme_sweep_and_control_snippet():
     assert ns["data"].outputs.shape[0] == 13
 
 
+def test_api_guide_native_controller_snippets():
+    pytest.importorskip("scipy")
+    if shutil.which("cc") is None:
+        pytest.skip("no C compiler")
+    text = (ROOT / "docs" / "api-guide.md").read_text().split("### Compiled controllers: C, Numba", 1)[1]
+    blocks = re.findall(r"```python\n(.*?)```", re.split(r"\n##+ ", text, maxsplit=1)[0], re.S)
+    ns = _run(blocks[0], "api-guide.md")
+    assert ns["res"].success and ns["res"].metrics["max_abs_err_h"] < 200.0
+    try:
+        import numba  # noqa: F401
+    except ImportError:
+        return
+    exec(compile(blocks[1], "api-guide.md", "exec"), ns)
+    assert ns["res_numba"].success
+    assert abs(ns["res_numba"].states - ns["res"].states).max() <= 1e-9 * abs(ns["res"].states).max()
+
+
 @pytest.mark.parametrize("heading", ["## 5.1 Sweeps", "## 5.2 The plant and python-control", "## 5.3 Notebooks and plotting"])
 def test_api_guide_snippets(heading, capsys):
     pytest.importorskip("pandas")
@@ -50,19 +67,3 @@ def test_api_guide_snippets(heading, capsys):
         assert ns["df"].attrs["units"]["h"] == "ft"
         assert all(a.lines for a in ns["axes"].flat)
 
-
-def test_api_guide_native_controller_snippets():
-    pytest.importorskip("scipy")
-    if shutil.which("cc") is None:
-        pytest.skip("no C compiler")
-    text = (ROOT / "docs" / "api-guide.md").read_text().split("## 2b. Native controllers", 1)[1]
-    blocks = re.findall(r"```python\n(.*?)```", text.split("\n## ", 1)[0], re.S)
-    ns = _run(blocks[0], "api-guide.md")
-    assert ns["res"].success and ns["res"].metrics["max_abs_err_h"] < 200.0
-    try:
-        import numba  # noqa: F401
-    except ImportError:
-        return
-    exec(compile(blocks[1], "api-guide.md", "exec"), ns)
-    assert ns["res_numba"].success
-    assert abs(ns["res_numba"].states - ns["res"].states).max() <= 1e-9 * abs(ns["res"].states).max()

@@ -89,6 +89,24 @@ class SmcSign(BuiltinLaw):
     kind = "smc_sign"
 
 
+def as_callable(controller):
+    """The callable the loop calls: `controller` itself, or its ``update`` method."""
+    # A CFunction goes to the loop as its native function.
+    if isinstance(controller, CFunction):
+        return controller._native
+    if isinstance(controller, ctypes._CFuncPtr) or (hasattr(controller, "address") and hasattr(controller, "ctypes")):
+        raise InvalidInputError("controller: a compiled function: pass fahv.controllers.CFunction(function)",
+                                field="controller")
+    if controller is None or callable(controller):
+        return controller
+    update = getattr(controller, "update", None)
+    if callable(update):
+        return update
+    raise InvalidInputError(
+        f"controller: expected a callable fn(t, x, ref) or an object with update(t, x, ref), "
+        f"got {type(controller).__name__}", field="controller")
+
+
 #: The C prototype of a native controller (see `CFunction`).
 C_SIGNATURE = "int32_t controller(double t, const double *x, const double *ref, double *u, void *user_data)"
 
@@ -168,6 +186,8 @@ class CFunction:
         self.function = function
         self.user_data = user_data
         self.address = _function_address(function)
+        # What ran, for result labels: the function's own name where it has one.
+        self.__name__ = getattr(function, "__name__", None) or f"cfunction_{self.address:x}"
         self._native = _core.NativeController(self.address, _data_address(user_data), (function, user_data))
 
     def __repr__(self) -> str:
@@ -250,21 +270,3 @@ def _executable(address: int) -> bool | None:
     except (OSError, ValueError):
         return None
     return False
-
-
-def as_callable(controller):
-    """What the loop calls: `controller` itself, its ``update`` method, or a `CFunction`'s
-    native function."""
-    if isinstance(controller, CFunction):
-        return controller._native
-    if isinstance(controller, ctypes._CFuncPtr) or (hasattr(controller, "address") and hasattr(controller, "ctypes")):
-        raise InvalidInputError("controller: a compiled function: pass fahv.controllers.CFunction(function)",
-                                field="controller")
-    if controller is None or callable(controller):
-        return controller
-    update = getattr(controller, "update", None)
-    if callable(update):
-        return update
-    raise InvalidInputError(
-        f"controller: expected a callable fn(t, x, ref) or an object with update(t, x, ref), "
-        f"got {type(controller).__name__}", field="controller")
