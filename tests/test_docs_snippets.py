@@ -66,4 +66,3 @@ def test_api_guide_snippets(heading, capsys):
     else:
         assert ns["df"].attrs["units"]["h"] == "ft"
         assert all(a.lines for a in ns["axes"].flat)
-
