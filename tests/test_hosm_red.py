@@ -1,9 +1,8 @@
 """hosm_red (docs/paper-deviations.md E1) on the flexible truth, where the paper's law keeps
 an altitude error of several feet at the corners of eq (4), and under measurement noise."""
 
-import numpy as np
-
 import fahv
+import numpy as np
 
 #: The flexible truth's worst corner for hosm_smdo (docs/controller-comparison.md).
 CORNER = {"C_L": 0.9, "C_D": 0.9, "C_M": 0.9, "C_T": 1.1}
