@@ -55,7 +55,10 @@ def test_wrong_number_of_axes_is_an_error(res):
 
 def test_campaign_and_comparison_plots_take_ax(camp):
     _, axes = plt.subplots(3, 2)
-    assert camp.plot(ax=axes) is not None and all(a.lines for a in axes.flat)
+    assert camp.plot(ax=axes) is not None
+    # Every panel has the runs (one line collection) and V, h their reference line too.
+    assert all(len(a.collections) == 1 and len(a.collections[0].get_paths()) == 3 for a in axes.flat)
+    assert [len(a.lines) for a in axes.flat] == [1, 1, 0, 0, 0, 0]
     _, one = plt.subplots()
     got = camp.plot_histograms(metrics=("final_abs_err_V",), ax=one)
     assert got is one and one.patches

@@ -210,7 +210,7 @@ class Campaign:
 
         ax=None draws a new figure and returns it; an array of 6 Axes draws there and
         returns them (shaped as given)."""
-        from .plotting import _done, _fig
+        from .plotting import _done, _fig, plot_trace, plot_traces
 
         tr, t, ax_in = self.traces, self.time, ax
         fig, axes = _fig(3, 2, size=(11, 9), ax=ax)
@@ -218,9 +218,9 @@ class Campaign:
                   ("delta_e", r"$\delta_e$ [deg]", 180 / np.pi), ("alpha", r"$\alpha$ [deg]", 180 / np.pi),
                   ("gamma", r"$\gamma$ [deg]", 180 / np.pi))
         for ax, (k, label, scale) in zip(axes.flat, panels):
-            ax.plot(t, (tr[k] * scale).T, lw=0.5, alpha=0.35, color="tab:blue")
+            plot_traces(ax, t, tr[k] * scale, lw=0.5, alpha=0.35, color="tab:blue")
             if k in ("V", "h"):
-                ax.plot(t, tr[k + "_d"][0], "k--", lw=1, label="reference")
+                plot_trace(ax, t, tr[k + "_d"][0], "k--", lw=1, label="reference")
                 ax.legend(loc="lower right")
             ax.set_ylabel(label)
         return _done(fig, axes, ax_in, f"Monte-Carlo: {len(self.records)} runs, C_L, C_D, C_M, C_T x "

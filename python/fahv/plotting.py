@@ -4,18 +4,70 @@ Every function takes ``ax=``: None (default) draws on a new figure and returns t
 `matplotlib.figure.Figure`; an array of Axes shaped as the function's panels (e.g. 2 x 2,
 or 4 Axes in any shape), or a single Axes for a one-panel plot, draws there (no suptitle:
 the figure is the caller's) and returns those Axes as a NumPy array of the panels' shape.
+
+Every trace is drawn through `plot_trace` (one line) or `plot_traces` (many lines on one
+time grid): long traces are drawn as their min/max envelope on the pixel grid
+(`fahv._envelope`), which keeps chattering visible as a band at a fraction of the cost.
 """
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Sequence
+from contextlib import contextmanager
 
 import numpy as np
+
+_THREAD = threading.local()
+
+
+@contextmanager
+def detached_figures():
+    """Within it, new figures in this thread are plain `matplotlib.figure.Figure` objects
+    that pyplot does not know: safe to make and save in a worker thread, whatever backend
+    pyplot uses, and nothing to close."""
+    before = getattr(_THREAD, "detached", False)
+    _THREAD.detached = True
+    try:
+        yield
+    finally:
+        _THREAD.detached = before
+
+
+def plot_trace(ax, x, y, *fmt, **kwargs):
+    """`ax.plot(x, y, *fmt, **kwargs)` for one trace, drawn as its pixel-column min/max
+    envelope when it has more samples than 2 a pixel column (`fahv._envelope.EnvelopeLine`).
+    Returns the line."""
+    from ._envelope import EnvelopeLine
+
+    (line,) = ax.plot(x, y, *fmt, **kwargs)
+    line.__class__ = EnvelopeLine  # adds only the drawing; keeps ax.plot's colour cycle and format
+    return line
+
+
+def plot_traces(ax, x, ys, **kwargs):
+    """Many traces over the same `x` (rows of `ys`; NaN leaves a gap) as one line collection,
+    each line drawn as its pixel-column envelope (`fahv._envelope.EnvelopeCollection`).
+    Returns the collection."""
+    from ._envelope import EnvelopeCollection
+
+    ys = np.atleast_2d(np.asarray(ys, dtype=float))
+    segments = np.empty((*ys.shape, 2))
+    segments[..., 0], segments[..., 1] = np.asarray(x, dtype=float), ys
+    lines = EnvelopeCollection(segments, **kwargs)
+    ax.add_collection(lines, autolim=True)
+    ax.autoscale_view()
+    return lines
 
 
 def _fig(rows: int, cols: int, size=(11, 7), ax=None):
     """(figure, axes as a (rows, cols) array): new ones, or the caller's `ax`."""
-    if ax is None:
+    if ax is None and getattr(_THREAD, "detached", False):
+        from matplotlib.figure import Figure
+
+        fig = Figure(figsize=size, constrained_layout=True)
+        axes = fig.subplots(rows, cols, squeeze=False)
+    elif ax is None:
         import matplotlib.pyplot as plt
 
         fig, axes = plt.subplots(rows, cols, figsize=size, constrained_layout=True, squeeze=False)
@@ -47,15 +99,15 @@ def plot_tracking(res, title: str | None = None, ax=None):
     ax_in = ax
     fig, ax = _fig(2, 2, ax=ax_in)
     t = res.time
-    ax[0, 0].plot(t, res.references["V_d"], "--", label=r"$V_d$")
-    ax[0, 0].plot(t, res.states[0], label="$V$")
+    plot_trace(ax[0, 0], t, res.references["V_d"], "--", label=r"$V_d$")
+    plot_trace(ax[0, 0], t, res.states[0], label="$V$")
     ax[0, 0].set_ylabel("Velocity tracking [ft/s]")
-    ax[0, 1].plot(t, res.references["h_d"], "--", label=r"$h_d$")
-    ax[0, 1].plot(t, res.states[4], label="$h$")
+    plot_trace(ax[0, 1], t, res.references["h_d"], "--", label=r"$h_d$")
+    plot_trace(ax[0, 1], t, res.states[4], label="$h$")
     ax[0, 1].set_ylabel("Altitude tracking [ft]")
-    ax[1, 0].plot(t, res.inputs[0])
+    plot_trace(ax[1, 0], t, res.inputs[0])
     ax[1, 0].set_ylabel(r"$\phi_c$ control input")
-    ax[1, 1].plot(t, np.degrees(res.inputs[1]))
+    plot_trace(ax[1, 1], t, np.degrees(res.inputs[1]))
     ax[1, 1].set_ylabel(r"$\delta_e$ control input [deg]")
     for a in ax[0]:
         a.legend()
@@ -75,7 +127,7 @@ def plot_flight_states(res, title: str | None = None, ax=None):
     t = res.time
     for a, name, label in ((ax[0, 0], "alpha", r"$\alpha$ [deg]"), (ax[0, 1], "Q", "Q [deg/s]"),
                            (ax[1, 0], "delta_c", r"$\delta_c$ [deg]"), (ax[1, 1], "gamma", r"$\gamma$ [deg]")):
-        a.plot(t, np.degrees(res.signal(name)))
+        plot_trace(a, t, np.degrees(res.signal(name)))
         a.set_ylabel(label)
     if res.k_ec == 0:
         _note(ax[1, 0], "no canard on this vehicle (k_ec = 0)")
@@ -89,7 +141,7 @@ def plot_elastic(res, title: str | None = None, ax=None):
     for i in range(3):
         for j, suffix in enumerate(("", "_dot")):
             name = f"eta{i + 1}{suffix}"
-            ax[i, j].plot(res.time, res.signal(name))
+            plot_trace(ax[i, j], res.time, res.signal(name))
             unit = "ft slug$^{1/2}$" + ("/s" if suffix else "")
             ax[i, j].set_ylabel(rf"$\eta_{i + 1}{chr(39) if suffix else ''}$ [{unit}]")
     if not np.any(res.states[7:]):
@@ -113,10 +165,11 @@ def plot_sliding(res, title: str | None = None, ax=None):
         mags = []
         for n in names:
             label = f"{n} [{_SLIDING_UNITS[n]}]"
-            ax[row, 0].plot(t, res.sliding[n], label=label)
+            plot_trace(ax[row, 0], t, res.sliding[n], label=label)
             m = np.abs(res.sliding[n])
             mags.append(m[m > 0])
-            ax[row, 1].semilogy(t, np.where(m > 0, m, np.nan), label=f"|{label}|")
+            ax[row, 1].set_yscale("log")
+            plot_trace(ax[row, 1], t, np.where(m > 0, m, np.nan), label=f"|{label}|")
         chain = "velocity chain $s_1$" if row == 0 else "altitude chain $s_2$"
         ax[row, 0].set_ylabel(f"{chain} (units in legend)")
         ax[row, 1].set_ylabel(f"|{chain}| (log)")
@@ -140,10 +193,10 @@ def plot_comparison(results: Sequence, labels: Sequence[str], title: str | None 
     fig, ax = _fig(3 if zoom else 2, 2, size=(11, 9.5 if zoom else 7), ax=ax_in)
     for res, lab in zip(results, labels):
         t = res.time
-        ax[0, 0].plot(t, res.errors["e_V"], label=lab)
-        ax[0, 1].plot(t, res.errors["e_h"], label=lab)
-        ax[1, 0].plot(t, res.inputs[0], label=lab, lw=0.8)
-        ax[1, 1].plot(t, np.degrees(res.inputs[1]), label=lab, lw=0.8)
+        plot_trace(ax[0, 0], t, res.errors["e_V"], label=lab)
+        plot_trace(ax[0, 1], t, res.errors["e_h"], label=lab)
+        plot_trace(ax[1, 0], t, res.inputs[0], label=lab, lw=0.8)
+        plot_trace(ax[1, 1], t, np.degrees(res.inputs[1]), label=lab, lw=0.8)
     names = (r"$V - V_d$ [ft/s]", r"$h - h_d$ [ft]", r"$\phi_c$ [-]", r"$\delta_e$ [deg]")
     for a, lab in zip(ax.flat, names):
         a.set_ylabel(lab)
@@ -159,8 +212,8 @@ def _zoom_row(ax, runs: Sequence, labels: Sequence[str], names: Sequence[str]) -
     for res, lab in zip(runs, labels):
         t = res.time
         keep = t >= t[-1] - 0.5
-        ax[0].plot(t[keep], res.inputs[0][keep], label=lab, lw=0.8, drawstyle="steps-post")
-        ax[1].plot(t[keep], np.degrees(res.inputs[1][keep]), label=lab, lw=0.8, drawstyle="steps-post")
+        plot_trace(ax[0], t[keep], res.inputs[0][keep], label=lab, lw=0.8, drawstyle="steps-post")
+        plot_trace(ax[1], t[keep], np.degrees(res.inputs[1][keep]), label=lab, lw=0.8, drawstyle="steps-post")
     for a, lab in zip(ax, names):
         a.set_ylabel(f"{lab}, every step")
         a.set_title(f"zoom: t = {t1 - 0.5:g} to {t1:g} s, every step drawn", fontsize=9)
