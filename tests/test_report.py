@@ -2,6 +2,8 @@
 Chromium with every figure loaded, and the generated documents kept in sync."""
 
 import base64
+import contextlib
+import io
 import json
 import os
 import re
@@ -21,9 +23,18 @@ RUNS = 4
 
 @pytest.fixture(scope="module")
 def reproduced(tmp_path_factory):
+    """(exit code, output folder) of `fahv reproduce --timings`; its stderr is kept beside the
+    folder (`_stderr`)."""
     out = tmp_path_factory.mktemp("reproduce")
-    rc = cli.main(["reproduce", "--out", str(out), "--runs", str(RUNS), "--duration", str(DURATION)])
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err):
+        rc = cli.main(["reproduce", "--out", str(out), "--runs", str(RUNS), "--duration", str(DURATION), "--timings"])
+    _stderr(out).write_text(err.getvalue())
     return rc, out
+
+
+def _stderr(out: Path) -> Path:
+    return out.with_name(out.name + "-stderr.txt")
 
 
 def test_reproduce_writes_every_figure_and_report(reproduced):
@@ -144,6 +155,16 @@ def test_html_renders_in_headless_chromium_with_every_figure(reproduced, tmp_pat
     assert img.shape[0] == 1600 and img.shape[1] == 1200
     gray = img[..., :3].mean(axis=2)
     assert (gray < 0.5).mean() > 0.01 and gray.std() > 0.05  # text, tables and plots, not a blank page
+
+
+def test_stage_timings(reproduced):
+    """--timings prints the stage table."""
+    _, out = reproduced
+    rows = {line.split("|")[1].strip(): line.split("|")[2].strip() for line in _stderr(out).read_text().splitlines()
+            if line.startswith("| ") and not line.startswith("| stage")}
+    assert {"trims (Table 1)", "case 1: 1 run", "case 3: 8 runs", f"case 2: {RUNS} runs", "report.md", "report.html",
+            "metrics.json", "**total**"} <= set(rows)
+    assert {rows[f"figure {k}"] for k in report.FIGURES} == {"main"}
 
 
 def test_markdown_to_html_basics():

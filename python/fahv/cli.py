@@ -391,9 +391,11 @@ def _reproduce(args) -> int:
 
     vehicle(args.vehicle)  # the vehicle and --out are checked before hours of runs
     _outdir(args.out)
-    rep = report.run(vehicle=args.vehicle, runs=args.runs, seed=args.seed, duration=args.duration,
-                     workers=args.workers, progress=_say)
-    paths = report.write(rep, args.out, progress=_say)
+    clock = report.StageClock()
+    rep, paths = report.reproduce(args.out, vehicle=args.vehicle, runs=args.runs, seed=args.seed,
+                                  duration=args.duration, workers=args.workers, progress=_say, clock=clock)
+    if args.timings:
+        print("time by stage (wall and CPU, s; see fahv.report.stages):\n" + clock.table(), file=sys.stderr)
     if args.json:
         m = rep.metrics()
         m["case2"].pop("summary", None)
@@ -487,6 +489,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--duration", type=_positive,
                    help="shorten every case to this many seconds (quick checks; the paper's is 300)")
     r.add_argument("--json", action="store_true", help="print the report's metrics as JSON on stdout")
+    r.add_argument("--timings", action="store_true", help="print the wall and CPU time of every stage on stderr")
     r.set_defaults(func=_reproduce)
     return p
 

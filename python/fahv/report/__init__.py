@@ -17,6 +17,7 @@ The package, one concept a module:
     figures.py     the figures: file names, captions, the plot that makes each
     render.py      the report's Markdown, and HTML from it (markdown-it-py) with its CSS
     output.py      write() the files of a reproduction; reproduce() = run() + write()
+    stages.py      StageClock: wall and CPU time of every stage (`fahv reproduce --timings`)
 
 Metric units, meanings and number formatting are fahv._tables (shared with the CLI, results,
 campaigns and comparisons).
@@ -29,6 +30,7 @@ from .output import reproduce, write
 from .provenance import TAGS, deviations_markdown, provenance_document, provenance_markdown, tag_legend_markdown
 from .render import CSS, html_document, markdown, markdown_to_html
 from .runner import Reproduction, run
+from .stages import Stage, StageClock
 
 __all__ = [
     "CASE1_METRICS",
@@ -39,6 +41,8 @@ __all__ = [
     "PAPER_TABLE1",
     "TAGS",
     "Reproduction",
+    "Stage",
+    "StageClock",
     "claims",
     "deviations_markdown",
     "figures",

@@ -14,6 +14,7 @@ from .._files import writable_folder
 from .figures import FIGURES, figures
 from .render import html_document, markdown
 from .runner import Progress, Reproduction, _stderr_progress, run
+from .stages import StageClock
 
 TITLE = "fahv reproduction of Wang et al. (2014)"
 
@@ -26,27 +27,32 @@ def _save(fig, path: Path, dpi: int) -> None:
 
 
 def write(rep: Reproduction, out: Union[str, os.PathLike], dpi: int = 110,
-          progress: Progress = _stderr_progress) -> dict:
+          progress: Progress = _stderr_progress, clock: Optional[StageClock] = None) -> dict:
     """Write the figures (PNG), report.md, report.html and metrics.json into `out`.
-    Returns name -> path of everything written."""
+    Returns name -> path of everything written. `clock` times every figure and file."""
     import matplotlib
 
     if "matplotlib.pyplot" not in sys.modules:
         matplotlib.use("Agg")
     say = progress or (lambda msg: None)
     out = writable_folder(out, "out")  # a file, or a place fahv cannot write, is an InvalidInputError
+    clock = clock or StageClock()
     written: dict = {}
     for key, make in figures(rep).items():
         name = FIGURES[key][0]
-        _save(make(), out / name, dpi)
+        with clock.stage(f"figure {key}"):
+            _save(make(), out / name, dpi)
         written[key] = out / name
     say(f"wrote {len(written)} figures to {out}")
-    md = markdown(rep, {k: FIGURES[k][0] for k in written})
-    (out / "report.md").write_text(md, encoding="utf-8")
-    images = {p.name: "data:image/png;base64," + base64.b64encode(p.read_bytes()).decode("ascii")
-              for p in written.values()}
-    (out / "report.html").write_text(html_document(md, images, TITLE), encoding="utf-8")
-    (out / "metrics.json").write_text(json.dumps(rep.metrics(), indent=2), encoding="utf-8")
+    with clock.stage("report.md"):
+        md = markdown(rep, {k: FIGURES[k][0] for k in written})
+        (out / "report.md").write_text(md, encoding="utf-8")
+    with clock.stage("report.html"):
+        images = {p.name: "data:image/png;base64," + base64.b64encode(p.read_bytes()).decode("ascii")
+                  for p in written.values()}
+        (out / "report.html").write_text(html_document(md, images, TITLE), encoding="utf-8")
+    with clock.stage("metrics.json"):
+        (out / "metrics.json").write_text(json.dumps(rep.metrics(), indent=2), encoding="utf-8")
     written.update({"report.md": out / "report.md", "report.html": out / "report.html",
                     "metrics.json": out / "metrics.json"})
     say(f"wrote {out / 'report.md'} and {out / 'report.html'}")
@@ -55,8 +61,10 @@ def write(rep: Reproduction, out: Union[str, os.PathLike], dpi: int = 110,
 
 def reproduce(out: Union[str, os.PathLike] = "results", runs: int = 200, vehicle: str = "parker2007-flex", seed: int = 0,
               duration: Optional[float] = None, workers: Optional[int] = None,
-              progress: Progress = _stderr_progress) -> tuple[Reproduction, dict]:
-    """`run` then `write`: the whole of `fahv reproduce` (`out` is checked before the runs)."""
+              progress: Progress = _stderr_progress, clock: Optional[StageClock] = None) -> tuple[Reproduction, dict]:
+    """`run` then `write`: the whole of `fahv reproduce` (`out` is checked before the runs).
+    `clock` (a `StageClock`) times every stage."""
     writable_folder(out, "out")
-    rep = run(vehicle=vehicle, runs=runs, seed=seed, duration=duration, workers=workers, progress=progress)
-    return rep, write(rep, out, progress=progress)
+    clock = clock or StageClock()
+    rep = run(vehicle=vehicle, runs=runs, seed=seed, duration=duration, workers=workers, progress=progress, clock=clock)
+    return rep, write(rep, out, progress=progress, clock=clock)

@@ -13,6 +13,7 @@ import numpy as np
 from .._json import jsonable
 from .._tables import CASE2_METRICS
 from .claims import PAPER_TABLE1, claims
+from .stages import StageClock
 
 Progress = Optional[Callable[[str], None]]
 
@@ -107,43 +108,50 @@ def _throttled(say: Callable[[str], None], runs: int, t0: float) -> Callable[...
 
 
 def run(vehicle: str = "parker2007-flex", runs: int = 200, seed: int = 0, duration: Optional[float] = None,
-        workers: Optional[int] = None, progress: Progress = _stderr_progress) -> Reproduction:
+        workers: Optional[int] = None, progress: Progress = _stderr_progress,
+        clock: Optional[StageClock] = None) -> Reproduction:
     """Run Case 1, the Case 2 Monte-Carlo (`runs` runs) and the Case 3 comparison (4 controllers
-    at dt and dt/2). `duration` shortens every case (for tests); None keeps the paper's 300 s."""
+    at dt and dt/2). `duration` shortens every case (for tests); None keeps the paper's 300 s.
+    `clock` times every stage."""
     import fahv
 
     say = progress or (lambda msg: None)
+    clock = clock or StageClock()
     started = datetime.datetime.now(datetime.timezone.utc).replace(microsecond=0).isoformat()
-    timings = {}
 
     def prepare(sc):
         if duration is not None:
             sc.duration = float(duration)
         return sc
 
-    trims = _trims(vehicle)
+    with clock.stage("trims (Table 1)"):
+        trims = _trims(vehicle)
 
     sc1 = prepare(fahv.scenarios.case1(vehicle))
     say(f"case 1: {sc1.controller}, {sc1.duration:g} s at dt = {sc1.dt:g} s ...")
-    t0 = time.perf_counter()
-    case1 = fahv.simulate(sc1)
-    timings["case1"] = time.perf_counter() - t0
-    say(f"case 1: {'ok' if case1.success else 'FAILED: ' + case1.message} ({timings['case1']:.1f} s)")
+    with clock.stage("case 1: 1 run"):
+        case1 = fahv.simulate(sc1)
+    say(f"case 1: {'ok' if case1.success else 'FAILED: ' + case1.message} ({clock.wall('case 1: 1 run'):.1f} s)")
     # Side by side: the same Case 1 with the design model as the truth (no elastic coupling).
-    rigid = fahv.simulate(prepare(fahv.scenarios.case1(sc1.design_vehicle))) if sc1.design_vehicle else None
+    rigid = None
+    if sc1.design_vehicle:
+        with clock.stage("case 1: rigid-truth run"):
+            rigid = fahv.simulate(prepare(fahv.scenarios.case1(sc1.design_vehicle)))
 
     sc2 = prepare(fahv.scenarios.case2(vehicle))
     say(f"case 2: Monte-Carlo, {runs} runs of {sc2.duration:g} s (seed {seed}) ...")
-    t0 = time.perf_counter()
-    campaign = fahv.monte_carlo(sc2, runs=runs, seed=seed, workers=workers, progress=_throttled(say, runs, t0))
-    timings["case2"] = time.perf_counter() - t0
-    say(f"case 2: {campaign.n_success}/{campaign.runs} runs succeeded ({timings['case2']:.1f} s)")
+    name2 = f"case 2: {runs} runs"
+    with clock.stage(name2):
+        t0 = time.perf_counter()
+        campaign = fahv.monte_carlo(sc2, runs=runs, seed=seed, workers=workers, progress=_throttled(say, runs, t0))
+    say(f"case 2: {campaign.n_success}/{campaign.runs} runs succeeded ({clock.wall(name2):.1f} s)")
 
     sc3 = prepare(fahv.scenarios.case3(vehicle))
     say(f"case 3: 4 controllers at dt = {sc3.dt:g} and {sc3.dt / 2:g} s ...")
-    t0 = time.perf_counter()
-    comparison = fahv.compare(sc3)
-    timings["case3"] = time.perf_counter() - t0
+    with clock.stage("case 3: 8 runs"):
+        comparison = fahv.compare(sc3)
     failed = [f"{c} at dt = {dt:g}" for (c, dt), r in comparison.results.items() if not r.success]
-    say(f"case 3: {'all runs ok' if not failed else 'FAILED: ' + ', '.join(failed)} ({timings['case3']:.1f} s)")
+    say(f"case 3: {'all runs ok' if not failed else 'FAILED: ' + ', '.join(failed)} "
+        f"({clock.wall('case 3: 8 runs'):.1f} s)")
+    timings = {"case1": clock.wall("case 1: 1 run"), "case2": clock.wall(name2), "case3": clock.wall("case 3: 8 runs")}
     return Reproduction(vehicle, runs, seed, case1, campaign, comparison, timings, trims, duration, started, rigid)
