@@ -37,19 +37,15 @@ def _machine() -> dict:
 
 def figure_costs(rep, repeats: int, dpi: int = 110) -> dict:
     """Each figure of `rep` drawn to PNG bytes `repeats` times: min CPU and min wall, s."""
-    import io
-
-    import matplotlib.pyplot as plt
     from fahv.report.figures import figures
+    from fahv.report.output import _png
 
     out = {}
     for key, make in figures(rep).items():
         cpu = wall = float("inf")
         for _ in range(repeats):
             t0, c0 = time.perf_counter(), time.process_time()
-            fig = make()
-            fig.savefig(io.BytesIO(), format="png", dpi=dpi)
-            plt.close(fig)
+            _png(make, dpi)
             wall, cpu = min(wall, time.perf_counter() - t0), min(cpu, time.process_time() - c0)
         out[key] = {"cpu": cpu, "wall": wall}
     return out

@@ -4,11 +4,10 @@ report.html and metrics.json."""
 from __future__ import annotations
 
 import base64
+import io
 import json
 import os
-import sys
-from pathlib import Path
-from typing import Optional, Union
+from typing import Callable, Optional, Union
 
 from .._files import writable_folder
 from .figures import FIGURES, figures
@@ -19,21 +18,34 @@ from .stages import StageClock
 TITLE = "fahv reproduction of Wang et al. (2014)"
 
 
-def _save(fig, path: Path, dpi: int) -> None:
-    import matplotlib.pyplot as plt
+def _png(make: Callable, dpi: int) -> bytes:
+    """Draw one figure and return it as PNG bytes. The figure is not pyplot's
+    (`detached_figures`): any thread may draw it, whatever backend pyplot has."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
 
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
+    from ..plotting import detached_figures
+
+    with detached_figures():
+        fig = make()
+    # One Agg canvas for the layout and the drawing, so that both use one renderer and its
+    # caches (mathtext parses, text extents); laid out once at the saving dpi, then the
+    # engine is dropped: with an engine, savefig would draw the whole figure once without
+    # output just to lay it out, then draw it again.
+    FigureCanvasAgg(fig)
+    fig.dpi = dpi
+    engine = fig.get_layout_engine()
+    if engine is not None:
+        engine.execute(fig)
+        fig.set_layout_engine(None)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi)
+    return buf.getvalue()
 
 
 def write(rep: Reproduction, out: Union[str, os.PathLike], dpi: int = 110,
           progress: Progress = _stderr_progress, clock: Optional[StageClock] = None) -> dict:
     """Write the figures (PNG), report.md, report.html and metrics.json into `out`.
     Returns name -> path of everything written. `clock` times every figure and file."""
-    import matplotlib
-
-    if "matplotlib.pyplot" not in sys.modules:
-        matplotlib.use("Agg")
     say = progress or (lambda msg: None)
     out = writable_folder(out, "out")  # a file, or a place fahv cannot write, is an InvalidInputError
     clock = clock or StageClock()
@@ -41,7 +53,7 @@ def write(rep: Reproduction, out: Union[str, os.PathLike], dpi: int = 110,
     for key, make in figures(rep).items():
         name = FIGURES[key][0]
         with clock.stage(f"figure {key}"):
-            _save(make(), out / name, dpi)
+            (out / name).write_bytes(_png(make, dpi))
         written[key] = out / name
     say(f"wrote {len(written)} figures to {out}")
     with clock.stage("report.md"):
