@@ -55,7 +55,13 @@ def plot_traces(ax, x, ys, **kwargs):
     segments = np.empty((*ys.shape, 2))
     segments[..., 0], segments[..., 1] = np.asarray(x, dtype=float), ys
     lines = EnvelopeCollection(segments, **kwargs)
-    ax.add_collection(lines, autolim=True)
+    ax.add_collection(lines, autolim=False)
+    # The data limits from the extremes: matplotlib's own pass over 200 paths costs more
+    # than drawing them.
+    finite = np.isfinite(ys)
+    if finite.any():
+        xs = segments[..., 0][finite]
+        ax.update_datalim([(xs.min(), ys[finite].min()), (xs.max(), ys[finite].max())])
     ax.autoscale_view()
     return lines
 
