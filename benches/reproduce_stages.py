@@ -1,6 +1,7 @@
 """Wall and CPU time of every stage of `fahv reproduce` (issue 22; docs/performance.md).
 
-    python benches/reproduce_stages.py                      # as `fahv reproduce`
+    python benches/reproduce_stages.py                      # as `fahv reproduce`: figures drawn during the runs
+    python benches/reproduce_stages.py --serial             # every figure after the runs, in the main thread
     python benches/reproduce_stages.py --figure-repeats 5   # then each figure alone, 5 times (min CPU and wall)
 
 The machine is shared: a stage's wall time includes whatever else ran, so the table has
@@ -55,6 +56,7 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--runs", type=int, default=200)
     p.add_argument("--duration", type=float, help="shorten every case (default: the paper's 300 s)")
+    p.add_argument("--serial", action="store_true", help="draw every figure after the runs, in the main thread")
     p.add_argument("--figure-repeats", type=int, default=0, help="then draw each figure alone this many times")
     p.add_argument("--no-envelope", action="store_true", help="draw every sample (no min/max decimation)")
     p.add_argument("--json", type=Path, default=ROOT / "benches" / "results" / "reproduce_stages.json")
@@ -67,9 +69,10 @@ def main(argv=None) -> int:
     machine = _machine()
     clock = report.StageClock()
     with tempfile.TemporaryDirectory() as out:
-        rep, _ = report.reproduce(out, runs=args.runs, duration=args.duration, progress=None, clock=clock)
+        rep, _ = report.reproduce(out, runs=args.runs, duration=args.duration, progress=None, clock=clock,
+                                  background_figures=not args.serial)
     print(clock.table())
-    result = {"machine": machine, "runs": args.runs, "duration": args.duration,
+    result = {"machine": machine, "runs": args.runs, "duration": args.duration, "serial": args.serial,
               "envelope": not args.no_envelope, **clock.as_dict()}
     if args.figure_repeats:
         costs = figure_costs(rep, args.figure_repeats)

@@ -157,14 +157,30 @@ def test_html_renders_in_headless_chromium_with_every_figure(reproduced, tmp_pat
     assert (gray < 0.5).mean() > 0.01 and gray.std() > 0.05  # text, tables and plots, not a blank page
 
 
-def test_stage_timings(reproduced):
-    """--timings prints the stage table."""
+def test_stage_timings_and_figures_drawn_during_the_runs(reproduced):
+    """`reproduce` draws each case's figures in a thread while the later cases run;
+    --timings prints the stage table."""
     _, out = reproduced
     rows = {line.split("|")[1].strip(): line.split("|")[2].strip() for line in _stderr(out).read_text().splitlines()
             if line.startswith("| ") and not line.startswith("| stage")}
     assert {"trims (Table 1)", "case 1: 1 run", "case 3: 8 runs", f"case 2: {RUNS} runs", "report.md", "report.html",
             "metrics.json", "**total**"} <= set(rows)
-    assert {rows[f"figure {k}"] for k in report.FIGURES} == {"main"}
+    assert {rows[f"figure {k}"] for k in report.FIGURES} == {"fahv-figures_0"}
+
+
+def test_figures_drawn_during_the_runs_are_the_serial_ones_byte_for_byte(reproduced, tmp_path):
+    """run() then write(): every figure drawn in the main thread after all the runs (of a
+    second reproduction) gives the same PNG bytes, and pyplot's figures are not touched."""
+    import matplotlib.pyplot as plt
+
+    _, out = reproduced
+    rep = report.run(runs=RUNS, duration=DURATION, progress=None)
+    before, clock = plt.get_fignums(), report.StageClock()
+    report.write(rep, tmp_path, progress=None, clock=clock)
+    assert plt.get_fignums() == before
+    assert {s.thread for s in clock.stages if s.name.startswith("figure ")} == {"main"}
+    for name, _ in report.FIGURES.values():
+        assert (tmp_path / name).read_bytes() == (out / name).read_bytes(), name
 
 
 def test_markdown_to_html_basics():

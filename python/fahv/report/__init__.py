@@ -16,7 +16,8 @@ The package, one concept a module:
     provenance.py  coefficient tables with confidence tags; docs/model-provenance.md; deviations
     figures.py     the figures: file names, captions, the plot that makes each
     render.py      the report's Markdown, and HTML from it (markdown-it-py) with its CSS
-    output.py      write() the files of a reproduction; reproduce() = run() + write()
+    output.py      write() the files of a reproduction; reproduce() = run() + write(), the
+                   figures of each case drawn in a thread while the later cases run
     stages.py      StageClock: wall and CPU time of every stage (`fahv reproduce --timings`)
 
 Metric units, meanings and number formatting are fahv._tables (shared with the CLI, results,

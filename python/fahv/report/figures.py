@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Callable
+from typing import TYPE_CHECKING, Any, Callable
 
 if TYPE_CHECKING:
     from .runner import Reproduction
@@ -28,18 +28,21 @@ FIGURES = {
 }
 
 
+def case_figures(case: str, result: Any) -> dict[str, Callable]:
+    """FIGURES key -> a function that draws that figure, for the figures of one case's result
+    (a SimulationResult for "case1", a Campaign for "case2", a Comparison for "case3")."""
+    if case == "case1":
+        return {"fig2a": result.plot, "fig2b": result.plot_flight_states, "fig3": result.plot_elastic,
+                "fig4": result.plot_sliding}
+    if case == "case2":
+        return {"fig5": result.plot, "fig5_hist": result.plot_histograms}
+    dt0 = result.dts[0]
+    smc = "smc_sign" if ("smc_sign", dt0) in result.results else result.controllers[0]
+    return {"fig6e": result.plot, "fig6f": result.results[(smc, dt0)].plot_flight_states}
+
+
 def figures(rep: Reproduction) -> dict[str, Callable]:
-    """FIGURES key -> a function that draws that figure (a matplotlib Figure)."""
-    cmp = rep.comparison
-    dt0 = cmp.dts[0]
-    smc = "smc_sign" if ("smc_sign", dt0) in cmp.results else cmp.controllers[0]
-    return {
-        "fig2a": rep.case1.plot,
-        "fig2b": rep.case1.plot_flight_states,
-        "fig3": rep.case1.plot_elastic,
-        "fig4": rep.case1.plot_sliding,
-        "fig5": rep.campaign.plot,
-        "fig5_hist": rep.campaign.plot_histograms,
-        "fig6e": cmp.plot,
-        "fig6f": cmp.results[(smc, dt0)].plot_flight_states,
-    }
+    """FIGURES key -> a function that draws that figure (a matplotlib Figure), in FIGURES order."""
+    makers = {**case_figures("case1", rep.case1), **case_figures("case2", rep.campaign),
+              **case_figures("case3", rep.comparison)}
+    return {k: makers[k] for k in FIGURES}

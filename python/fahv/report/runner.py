@@ -109,14 +109,17 @@ def _throttled(say: Callable[[str], None], runs: int, t0: float) -> Callable[...
 
 def run(vehicle: str = "parker2007-flex", runs: int = 200, seed: int = 0, duration: Optional[float] = None,
         workers: Optional[int] = None, progress: Progress = _stderr_progress,
-        clock: Optional[StageClock] = None) -> Reproduction:
-    """Run Case 1, the Case 2 Monte-Carlo (`runs` runs) and the Case 3 comparison (4 controllers
-    at dt and dt/2). `duration` shortens every case (for tests); None keeps the paper's 300 s.
-    `clock` times every stage."""
+        clock: Optional[StageClock] = None, on_case: Optional[Callable[[str, Any], None]] = None) -> Reproduction:
+    """Run Case 1, the Case 3 comparison (4 controllers at dt and dt/2) and the Case 2
+    Monte-Carlo (`runs` runs), in that order: the long Monte-Carlo last, so that the figures
+    of the other two can be drawn meanwhile. `duration` shortens every case (for tests);
+    None keeps the paper's 300 s. `clock` times every stage; `on_case(name, result)` is
+    called as each of "case1", "case3" and "case2" finishes."""
     import fahv
 
     say = progress or (lambda msg: None)
     clock = clock or StageClock()
+    finished = on_case or (lambda name, result: None)
     started = datetime.datetime.now(datetime.timezone.utc).replace(microsecond=0).isoformat()
 
     def prepare(sc):
@@ -132,19 +135,12 @@ def run(vehicle: str = "parker2007-flex", runs: int = 200, seed: int = 0, durati
     with clock.stage("case 1: 1 run"):
         case1 = fahv.simulate(sc1)
     say(f"case 1: {'ok' if case1.success else 'FAILED: ' + case1.message} ({clock.wall('case 1: 1 run'):.1f} s)")
+    finished("case1", case1)
     # Side by side: the same Case 1 with the design model as the truth (no elastic coupling).
     rigid = None
     if sc1.design_vehicle:
         with clock.stage("case 1: rigid-truth run"):
             rigid = fahv.simulate(prepare(fahv.scenarios.case1(sc1.design_vehicle)))
-
-    sc2 = prepare(fahv.scenarios.case2(vehicle))
-    say(f"case 2: Monte-Carlo, {runs} runs of {sc2.duration:g} s (seed {seed}) ...")
-    name2 = f"case 2: {runs} runs"
-    with clock.stage(name2):
-        t0 = time.perf_counter()
-        campaign = fahv.monte_carlo(sc2, runs=runs, seed=seed, workers=workers, progress=_throttled(say, runs, t0))
-    say(f"case 2: {campaign.n_success}/{campaign.runs} runs succeeded ({clock.wall(name2):.1f} s)")
 
     sc3 = prepare(fahv.scenarios.case3(vehicle))
     say(f"case 3: 4 controllers at dt = {sc3.dt:g} and {sc3.dt / 2:g} s ...")
@@ -153,5 +149,15 @@ def run(vehicle: str = "parker2007-flex", runs: int = 200, seed: int = 0, durati
     failed = [f"{c} at dt = {dt:g}" for (c, dt), r in comparison.results.items() if not r.success]
     say(f"case 3: {'all runs ok' if not failed else 'FAILED: ' + ', '.join(failed)} "
         f"({clock.wall('case 3: 8 runs'):.1f} s)")
+    finished("case3", comparison)
+
+    sc2 = prepare(fahv.scenarios.case2(vehicle))
+    say(f"case 2: Monte-Carlo, {runs} runs of {sc2.duration:g} s (seed {seed}) ...")
+    name2 = f"case 2: {runs} runs"
+    with clock.stage(name2):
+        t0 = time.perf_counter()
+        campaign = fahv.monte_carlo(sc2, runs=runs, seed=seed, workers=workers, progress=_throttled(say, runs, t0))
+    say(f"case 2: {campaign.n_success}/{campaign.runs} runs succeeded ({clock.wall(name2):.1f} s)")
+    finished("case2", campaign)
     timings = {"case1": clock.wall("case 1: 1 run"), "case2": clock.wall(name2), "case3": clock.wall("case 3: 8 runs")}
     return Reproduction(vehicle, runs, seed, case1, campaign, comparison, timings, trims, duration, started, rigid)
