@@ -112,15 +112,17 @@ pub(super) fn stage_inputs<M: MulAdd>(
     StageInputs { u, measured: y.map(|y| [y[ix::V], y[ix::H]]) }
 }
 
-/// The recorded exogenous channels at time t (zeros when the run records none).
-pub(super) fn channels(sc: &Scenario, t: f64, applied: f64, y: &[f64; NX]) -> [f64; EXOGENOUS_CHANNELS] {
-    let mut c = [0.0; EXOGENOUS_CHANNELS];
-    if sc.exogenous.recorded() {
-        c[0] = applied;
-        c[1..5].copy_from_slice(&sc.exogenous.disturbances.at(t));
-        c[5..].copy_from_slice(y);
+/// The recorded exogenous channels at time t, None when the run records none.
+#[inline(always)]
+pub(super) fn channels(sc: &Scenario, t: f64, applied: f64, y: &[f64; NX]) -> Option<[f64; EXOGENOUS_CHANNELS]> {
+    if !sc.exogenous.recorded() {
+        return None;
     }
-    c
+    let mut c = [0.0; EXOGENOUS_CHANNELS];
+    c[0] = applied;
+    c[1..5].copy_from_slice(&sc.exogenous.disturbances.at(t));
+    c[5..].copy_from_slice(y);
+    Some(c)
 }
 
 #[cfg(test)]

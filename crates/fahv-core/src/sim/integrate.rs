@@ -21,11 +21,16 @@ pub(super) struct StageInputs {
 /// The loop's precomputed data of a scenario; every method takes that scenario.
 pub(super) struct Loop {
     coupling: Coupling,
+    /// The paper's loop (a step command, no disturbance, ideal sensor): the step takes the
+    /// path without the exogenous inputs, which costs nothing for them (docs/performance.md).
+    pub(super) paper: bool,
 }
 
 impl Loop {
     pub(super) fn new(sc: &Scenario) -> Self {
-        Loop { coupling: Coupling::of(&sc.truth) }
+        let e = &sc.exogenous;
+        let paper = matches!(e.reference, ReferenceSpec::Step) && e.disturbances.is_empty() && e.sensor.is_ideal();
+        Loop { coupling: Coupling::of(&sc.truth), paper }
     }
 
     /// The augmented state at t = 0: the initial plant state, filters at rest there.
@@ -69,15 +74,38 @@ impl Loop {
         }
     }
 
+    #[inline(always)]
     pub(super) fn measure(&self, sc: &Scenario, t: f64, a: &[f64; NA]) -> Measurement {
         let (x, fv, fh, int_e) = Self::split(a);
-        let (ref_v, ref_h) = Self::references(sc, t, &fv, &fh);
+        let (ref_v, ref_h) = if self.paper {
+            let p = &sc.prefilter;
+            (p.output(&fv, sc.command[0]), p.output(&fh, sc.command[1]))
+        } else {
+            Self::references(sc, t, &fv, &fh)
+        };
         Measurement { x: *x, ref_v, ref_h, int_e }
     }
 
-    /// The augmented state's rate at time t and state `a`, written into `out`.
+    /// The paper's loop's rate at state `a` (step command, no disturbance, true V and h in
+    /// the error integrals), written into `out`.
     #[inline(always)]
-    fn rate<M: MulAdd>(
+    fn rate_paper<M: MulAdd>(&self, sc: &Scenario, a: &[f64; NA], u: &[f64; NU], out: &mut [f64; NA]) {
+        let (x, fv, fh, _) = Self::split(a);
+        let dx = derivatives_with::<M, f64>(&sc.truth, self.coupling, x, u, &sc.uncertainty);
+        let p = &sc.prefilter;
+        let (rv, rh) = (p.rate(&fv, sc.command[0]), p.rate(&fh, sc.command[1]));
+        out[..NX].copy_from_slice(&dx);
+        out[NX..NX + 4].copy_from_slice(&rv);
+        out[NX + 4..NX + 8].copy_from_slice(&rh);
+        // Error integrals: the reference is the last filter stage's output.
+        out[NX + 8] = x[ix::V] - p.value(&fv);
+        out[NX + 9] = x[ix::H] - p.value(&fh);
+    }
+
+    /// The augmented state's rate at time t and state `a` under the exogenous inputs,
+    /// written into `out`.
+    #[inline(always)]
+    fn rate<M: MulAdd, const PAPER: bool>(
         &self,
         sc: &Scenario,
         t: f64,
@@ -86,6 +114,9 @@ impl Loop {
         y: Option<[f64; 2]>,
         out: &mut [f64; NA],
     ) {
+        if PAPER {
+            return self.rate_paper::<M>(sc, a, u, out);
+        }
         let (x, fv, fh, _) = Self::split(a);
         let d = &sc.exogenous.disturbances;
         let dx = if d.is_empty() {
@@ -114,7 +145,7 @@ impl Loop {
     /// frame: arrays returned by value were copied at every stage).
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    pub(super) fn rk4<M: MulAdd>(
+    pub(super) fn rk4<M: MulAdd, const PAPER: bool>(
         &self,
         sc: &Scenario,
         t: f64,
@@ -134,13 +165,13 @@ impl Loop {
             }
         };
         let tm = t + 0.5 * dt;
-        self.rate::<M>(sc, t, a, &u[0], y, k1);
+        self.rate::<M, PAPER>(sc, t, a, &u[0], y, k1);
         stage(next, 0.5 * dt, k1);
-        self.rate::<M>(sc, tm, next, &u[1], y, k2);
+        self.rate::<M, PAPER>(sc, tm, next, &u[1], y, k2);
         stage(next, 0.5 * dt, k2);
-        self.rate::<M>(sc, tm, next, &u[2], y, k3);
+        self.rate::<M, PAPER>(sc, tm, next, &u[2], y, k3);
         stage(next, dt, k3);
-        self.rate::<M>(sc, t + dt, next, &u[3], y, k4);
+        self.rate::<M, PAPER>(sc, t + dt, next, &u[3], y, k4);
         for i in 0..NA {
             next[i] = fma(dt / 6.0, fma(2.0, k2[i] + k3[i], k1[i]) + k4[i], a[i]);
         }

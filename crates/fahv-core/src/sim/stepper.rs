@@ -180,7 +180,7 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
         self.metrics.observe(t, &x, &m, &out);
         if self.k.is_multiple_of(cfg.record_every) || self.k == self.steps {
             let applied = self.actuator.as_ref().map_or(out.u[1], |a| a.applied());
-            if let Err(e) = self.rec.push(t, &x, &m, &out, &exo::channels(sc, t, applied, &m.x)) {
+            if let Err(e) = self.rec.push(t, &x, &m, &out, exo::channels(sc, t, applied, &m.x).as_ref()) {
                 // Only a run extended past its horizon can grow the record (fallibly).
                 self.stopped = Some(format!("recording failed at t = {t} s: {e}"));
                 return None;
@@ -197,7 +197,11 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
         let (dt, t) = (sc.sim.dt, self.k as f64 * sc.sim.dt);
         let y = self.sensor.as_ref().map(|_| &m.x);
         let inputs = exo::stage_inputs::<M>(self.actuator.as_mut(), &out.u, y, dt);
-        self.lp.rk4::<M>(sc, t, &self.a, &inputs, dt, &mut self.k_buf, &mut self.next);
+        if self.lp.paper {
+            self.lp.rk4::<M, true>(sc, t, &self.a, &inputs, dt, &mut self.k_buf, &mut self.next);
+        } else {
+            self.lp.rk4::<M, false>(sc, t, &self.a, &inputs, dt, &mut self.k_buf, &mut self.next);
+        }
         let xn: &[f64; NX] = self.next[..NX].try_into().unwrap();
         if let Some(why) = if Loop::in_domain(sc, xn) { None } else { Loop::domain_violation(sc, xn) } {
             self.stopped = Some(format!("left the model's domain at t = {:.3} s: {why}", t + dt));
@@ -206,7 +210,7 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
                 let x: [f64; NX] = self.a[..NX].try_into().unwrap();
                 let applied = self.actuator.as_ref().map_or(out.u[1], |a| a.applied());
                 // A failed push only loses this last sample; the stop reason stays the domain's.
-                let _ = self.rec.push(t, &x, m, out, &exo::channels(sc, t, applied, &m.x));
+                let _ = self.rec.push(t, &x, m, out, exo::channels(sc, t, applied, &m.x).as_ref());
             }
             return false;
         }
@@ -251,5 +255,5 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
 /// controller failed at once), so that the result is not empty.
 fn push_initial(rec: &mut Record, s: &Scenario, lp: &Loop, a: &[f64; NA]) -> Result<()> {
     let out = ControlOutput { u: s.u0, ..Default::default() };
-    rec.push(0.0, &s.x0, &lp.measure(s, 0.0, a), &out, &exo::channels(s, 0.0, s.u0[1], &s.x0))
+    rec.push(0.0, &s.x0, &lp.measure(s, 0.0, a), &out, exo::channels(s, 0.0, s.u0[1], &s.x0).as_ref())
 }

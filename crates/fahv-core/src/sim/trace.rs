@@ -160,7 +160,7 @@ impl Record {
         x: &[f64; NX],
         m: &Measurement,
         out: &ControlOutput,
-        exo: &[f64; EXOGENOUS_CHANNELS],
+        exo: Option<&[f64; EXOGENOUS_CHANNELS]>,
     ) -> Result<()> {
         if self.time.len() == self.time.capacity() {
             let extra = self.time.len().max(1);
@@ -175,7 +175,7 @@ impl Record {
         self.chain_h.push(&out.chain_h)?;
         self.d_hat.push(&out.d_hat)?;
         self.surface.push(&out.surface)?;
-        if self.exogenous.channels() > 0 {
+        if let Some(exo) = exo {
             self.exogenous.push(exo)?;
         }
         Ok(())
