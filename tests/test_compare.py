@@ -3,6 +3,7 @@
 import fahv
 import matplotlib.figure
 import pytest
+from fahv.compare import COMPARED
 
 # The documented bounds are the rigid truth's (docs/results.md); the flexible default has its own tests.
 RIGID = "parker2007"
@@ -13,8 +14,8 @@ def comparison():
     return fahv.compare(fahv.scenarios.case3(RIGID))
 
 
-def test_all_four_controllers_track(comparison):
-    assert len(comparison.table) == 8
+def test_every_compared_controller_tracks(comparison):
+    assert len(comparison.table) == 2 * len(COMPARED)
     for row in comparison.table:
         assert row["success"], row
         assert row["max_abs_err_V_after"] < 0.05, row
@@ -57,9 +58,9 @@ def test_explicit_evaluation_shows_the_sampling_artefact():
 
 def test_table_and_figure(comparison):
     md = comparison.markdown_table()
-    assert md.count("\n") == 9 and "smc_sat" in md
+    assert md.count("\n") == 2 * len(COMPARED) + 1 and "hosm_red" in md
     assert isinstance(comparison.plot(), matplotlib.figure.Figure)
     pytest.importorskip("pandas")
-    assert len(comparison.to_pandas()) == 8
+    assert len(comparison.to_pandas()) == 2 * len(COMPARED)
     with pytest.raises(fahv.UnknownNameError):
         fahv.compare(fahv.scenarios.case3(RIGID), controllers=("pid",))

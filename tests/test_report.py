@@ -15,6 +15,7 @@ import fahv
 import numpy as np
 import pytest
 from fahv import cli, report
+from fahv.compare import COMPARED
 
 ROOT = Path(__file__).resolve().parents[1]
 DURATION = 60.0  # > chatter_from (50 s): every metric window is non-empty
@@ -58,7 +59,7 @@ def test_report_numbers_come_from_the_runs(reproduced):
     camp = fahv.monte_carlo(fahv.scenarios.case2().copy(duration=DURATION), runs=RUNS, seed=0, progress=False)
     worst = camp.worst()["max_abs_err_h_after"]
     assert m["case2"]["worst"]["max_abs_err_h_after"]["value"] == pytest.approx(worst["value"], rel=1e-12)
-    assert len(m["case3"]["table"]) == 8  # 4 controllers x (dt, dt/2)
+    assert len(m["case3"]["table"]) == 2 * len(COMPARED)  # controllers x (dt, dt/2)
     claims = {c["claim"]: c for c in m["claims"]}
     assert len(claims) == 5
     alpha = next(c for k, c in claims.items() if "angle of attack" in k)
@@ -163,7 +164,8 @@ def test_stage_timings_and_figures_drawn_during_the_runs(reproduced):
     _, out = reproduced
     rows = {line.split("|")[1].strip(): line.split("|")[2].strip() for line in _stderr(out).read_text().splitlines()
             if line.startswith("| ") and not line.startswith("| stage")}
-    assert {"trims (Table 1)", "case 1: 1 run", "case 3: 8 runs", f"case 2: {RUNS} runs", "report.md", "report.html",
+    n3 = 2 * len(COMPARED)
+    assert {"trims (Table 1)", "case 1: 1 run", f"case 3: {n3} runs", f"case 2: {RUNS} runs", "report.md", "report.html",
             "metrics.json", "**total**"} <= set(rows)
     assert {rows[f"figure {k}"] for k in report.FIGURES} == {"fahv-figures_0"}
 
@@ -210,3 +212,18 @@ def test_model_provenance_doc_is_generated_from_the_vehicle_files():
         "docs/model-provenance.md is stale; run: PYTHONPATH=python python tools/write_generated_docs.py")
     used = {c.tag for v in fahv.vehicles() for c in fahv.vehicle(v).coefficients()}
     assert used <= set(report.TAGS), used - set(report.TAGS)
+
+
+def test_reproduce_flies_any_controller(tmp_path):
+    """`fahv reproduce --controller hosm_red`: Cases 1 and 2 (Fig 5 included) fly that law,
+    the report says it is not the paper's, Case 3 still compares every controller."""
+    out = tmp_path / "red"
+    with contextlib.redirect_stderr(io.StringIO()):
+        rc = cli.main(["reproduce", "--out", str(out), "--runs", "2", "--duration", "5", "--controller", "hosm_red"])
+    assert rc == 0
+    m = json.loads((out / "metrics.json").read_text())
+    want = fahv.simulate(fahv.scenarios.case1().copy(duration=5.0, controller="hosm_red"))
+    assert m["case1"]["metrics"]["max_abs_err_h"] == pytest.approx(want.metrics["max_abs_err_h"], rel=1e-12)
+    assert "`hosm_red` (**not the paper's**" in (out / "report.md").read_text()
+    assert (out / "fig5_montecarlo.png").stat().st_size > 0
+    assert {row["controller"] for row in m["case3"]["table"]} == set(COMPARED)

@@ -3,7 +3,7 @@
     fahv trim [--V 7710 --h 85000]          level-flight trim and linearization
     fahv simulate SCENARIO                  one run: case1|case2|case3 or a scenario TOML
     fahv montecarlo [SCENARIO] --runs 200   Case 2: the eq (4) Monte-Carlo
-    fahv compare [SCENARIO]                 Case 3: four controllers at dt and dt/2
+    fahv compare [SCENARIO]                 Case 3: the five controllers at dt and dt/2
     fahv reproduce --out results            the whole paper: figures, report.md, report.html
 
 Every command takes --json (machine-readable metrics on stdout) and most take --out DIR
@@ -33,6 +33,8 @@ from typing import Any, Optional
 import numpy as np
 
 from ._json import jsonable
+from .compare import COMPARED
+from .scenario import CONTROLLERS
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
 
@@ -197,7 +199,7 @@ def _load(spec: str, args) -> tuple:
 def _add_overrides(p: argparse.ArgumentParser, controller: bool = True) -> None:
     p.add_argument("--vehicle", help="shipped vehicle name or vehicle TOML path (default: the scenario's)")
     if controller:
-        p.add_argument("--controller", help="hosm_smdo | hosm | smc_sign | smc_sat (default: the scenario's)")
+        p.add_argument("--controller", help=f"{' | '.join(CONTROLLERS)} (default: the scenario's)")
     # The core checks dt and duration (with the scenario), before any run.
     p.add_argument("--dt", type=float, help="integration step, s (default: the scenario's, 0.001)")
     p.add_argument("--duration", type=float, help="simulated time, s (default: the scenario's, 300)")
@@ -357,7 +359,7 @@ def _compare(args) -> int:
 
     sc, sf = _load(args.scenario, args)
     cfg = dict(sf.compare) if sf is not None else {}
-    controllers = args.controllers or cfg.get("controllers", ("hosm_smdo", "hosm", "smc_sign", "smc_sat"))
+    controllers = args.controllers or cfg.get("controllers", COMPARED)
     dts = args.dts or cfg.get("dts")
     planned_runs(sc, controllers, dts)  # every run checked before the first
     out = _outdir(args.out) if args.out else None
@@ -393,7 +395,8 @@ def _reproduce(args) -> int:
     _outdir(args.out)
     clock = report.StageClock()
     rep, paths = report.reproduce(args.out, vehicle=args.vehicle, runs=args.runs, seed=args.seed,
-                                  duration=args.duration, workers=args.workers, progress=_say, clock=clock)
+                                  duration=args.duration, workers=args.workers, progress=_say, clock=clock,
+                                  controller=args.controller)
     if args.timings:
         print("time by stage (wall and CPU, s; see fahv.report.stages):\n" + clock.table(), file=sys.stderr)
     if args.json:
@@ -471,17 +474,19 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("scenario", metavar="SCENARIO", nargs="?", default="case3",
                    help="case1 | case2 | case3 | path/to/scenario.toml (default case3)")
     _add_overrides(c, controller=False)
-    c.add_argument("--controllers", type=_controllers, help="comma-separated (default hosm_smdo,hosm,smc_sign,smc_sat)")
+    c.add_argument("--controllers", type=_controllers, help=f"comma-separated (default {','.join(COMPARED)})")
     c.add_argument("--dts", type=_steps, help="comma-separated step sizes, s (default: dt and dt/2)")
     c.set_defaults(func=_compare)
 
     r = sub.add_parser("reproduce", help="the whole paper: Cases 1-3, every figure, report.md and report.html",
                        description="Run Case 1 (Figs 2-4), the Case 2 Monte-Carlo (Fig 5) and the Case 3 comparison "
-                                   "(Fig 6, four controllers at dt and dt/2); write the figures (PNG), report.md, "
+                                   "(Fig 6, five controllers at dt and dt/2); write the figures (PNG), report.md, "
                                    "a self-contained report.html and metrics.json into --out. Progress on stderr.",
                        epilog=EXIT_CODES_HELP)
     r.add_argument("--out", default="results", metavar="DIR", help="output folder (default: results)")
     r.add_argument("--runs", type=_whole(1), default=200, help="Monte-Carlo runs (default 200, as the paper)")
+    r.add_argument("--controller", choices=CONTROLLERS, default="hosm_smdo",
+                   help="the controller of Cases 1 and 2 (default hosm_smdo, the paper's)")
     r.add_argument("--vehicle", default="parker2007-flex",
                    help="truth vehicle name or file (default parker2007-flex, controlled on the rigid parker2007)")
     r.add_argument("--seed", type=_whole(0), default=0, help="Monte-Carlo seed (default 0)")

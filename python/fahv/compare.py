@@ -18,6 +18,10 @@ from .result import SimulationResult
 from .scenario import CONTROLLERS, Scenario, owns_scenario
 from .simulate import simulate
 
+#: The controllers a comparison runs by default: the paper's law, it without the observer,
+#: the sign and saturated SMC baselines (Fig 6), and the extension hosm_red (E1).
+COMPARED = ("hosm_smdo", "hosm", "smc_sign", "smc_sat", "hosm_red")
+
 TABLE_METRICS = (
     "max_abs_err_V_after", "max_abs_err_h_after", "final_abs_err_V", "final_abs_err_h",
     "tv_phi_c", "tv_delta_e", "hp_rms_phi_c", "hp_rms_delta_e", "max_step_delta_e",
@@ -95,7 +99,7 @@ class Comparison:
                                zoom=zoom, ax=ax)
 
 
-def planned_runs(scenario: Scenario, controllers: Sequence[str] = ("hosm_smdo", "hosm", "smc_sign", "smc_sat"),
+def planned_runs(scenario: Scenario, controllers: Sequence[str] = COMPARED,
                  dts: Optional[Sequence[float]] = None) -> dict:
     """The scenarios `compare` runs, {(controller, dt): Scenario}, each checked as a run would
     (raises the `FahvError` of the first that cannot run, before anything runs)."""
@@ -118,7 +122,7 @@ def planned_runs(scenario: Scenario, controllers: Sequence[str] = ("hosm_smdo", 
     return plans
 
 
-def compare(scenario: Scenario, controllers: Sequence[str] = ("hosm_smdo", "hosm", "smc_sign", "smc_sat"),
+def compare(scenario: Scenario, controllers: Sequence[str] = COMPARED,
             dts: Optional[Sequence[float]] = None, workers: Optional[int] = None) -> Comparison:
     """Run every controller at every step size on copies of `scenario` (Case 3); every run is
     checked before the first starts.

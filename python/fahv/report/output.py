@@ -118,17 +118,18 @@ def write(rep: Reproduction, out: Union[str, os.PathLike], dpi: int = 110,
 def reproduce(out: Union[str, os.PathLike] = "results", runs: int = 200, vehicle: str = "parker2007-flex", seed: int = 0,
               duration: Optional[float] = None, workers: Optional[int] = None,
               progress: Progress = _stderr_progress, dpi: int = 110, clock: Optional[StageClock] = None,
-              background_figures: bool = True) -> tuple[Reproduction, dict]:
+              background_figures: bool = True, controller: str = "hosm_smdo") -> tuple[Reproduction, dict]:
     """`run` then `write`: the whole of `fahv reproduce` (`out` is checked before the runs).
     With `background_figures` each case's figures are drawn in a thread while the later
-    cases run (same files as without). `clock` (a `StageClock`) times every stage."""
+    cases run (same files as without). `clock` (a `StageClock`) times every stage;
+    `controller` flies Cases 1 and 2 (the paper's by default)."""
     out = writable_folder(out, "out")
     say = progress or (lambda msg: None)
     clock = clock or StageClock()
     renderer = _FigureRenderer(dpi, clock, background=background_figures)
     try:
         rep = run(vehicle=vehicle, runs=runs, seed=seed, duration=duration, workers=workers, progress=progress,
-                  clock=clock, on_case=renderer.add_case)
+                  clock=clock, on_case=renderer.add_case, controller=controller)
         with clock.stage("figures not drawn by the end of the runs"):
             pngs = renderer.pngs()
     finally:

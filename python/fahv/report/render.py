@@ -79,6 +79,9 @@ def _title_and_run(rep: Reproduction) -> list[str]:
         f"| fahv version | {__version__} |",
         f"| truth plant | `{rep.vehicle}` |",
         f"| controller's design model | `{rep.case1.scenario.design_vehicle or rep.vehicle}` |",
+        f"| controller of Cases 1 and 2 | `{sc1.controller}`"
+        + (" (the paper's)" if sc1.controller == "hosm_smdo" else " (**not the paper's**: `fahv reproduce --controller`)")
+        + " |",
         f"| started (UTC) | {rep.started} |",
         f"| machine | {platform.machine()}, {os.cpu_count()} CPUs, Python {platform.python_version()}, {platform.system()} |",
         f"| wall time | case 1 {t.get('case1', 0):.1f} s, case 2 {t.get('case2', 0):.1f} s, case 3 {t.get('case3', 0):.1f} s |",
@@ -200,7 +203,8 @@ def _case3_section(rep: Reproduction, figures: dict) -> list[str]:
     out = [
         "## Case 3: comparison with the traditional SMC (Fig. 6)",
         "",
-        f"The four controllers on Case 1's manoeuvre ({cmp.scenario.name}), each at dt = "
+        f"The controllers {', '.join(f'`{c}`' for c in cmp.controllers)} on Case 1's manoeuvre "
+        f"({cmp.scenario.name}), each at dt = "
         + " and ".join(f"{d:g} s" for d in cmp.dts)
         + ". A sign-function law chatters: its total variation (`tv_*`) grows as the step shrinks, "
         "while a continuous law's converges.",

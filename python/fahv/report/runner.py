@@ -12,6 +12,7 @@ import numpy as np
 
 from .._json import jsonable
 from .._tables import CASE2_METRICS
+from ..compare import COMPARED
 from .claims import PAPER_TABLE1, claims
 from .stages import StageClock
 
@@ -109,12 +110,14 @@ def _throttled(say: Callable[[str], None], runs: int, t0: float) -> Callable[...
 
 def run(vehicle: str = "parker2007-flex", runs: int = 200, seed: int = 0, duration: Optional[float] = None,
         workers: Optional[int] = None, progress: Progress = _stderr_progress,
-        clock: Optional[StageClock] = None, on_case: Optional[Callable[[str, Any], None]] = None) -> Reproduction:
-    """Run Case 1, the Case 3 comparison (4 controllers at dt and dt/2) and the Case 2
+        clock: Optional[StageClock] = None, on_case: Optional[Callable[[str, Any], None]] = None,
+        controller: str = "hosm_smdo") -> Reproduction:
+    """Run Case 1, the Case 3 comparison (5 controllers at dt and dt/2) and the Case 2
     Monte-Carlo (`runs` runs), in that order: the long Monte-Carlo last, so that the figures
     of the other two can be drawn meanwhile. `duration` shortens every case (for tests);
     None keeps the paper's 300 s. `clock` times every stage; `on_case(name, result)` is
-    called as each of "case1", "case3" and "case2" finishes."""
+    called as each of "case1", "case3" and "case2" finishes. `controller` flies Cases 1 and 2
+    (and Case 1's rigid-truth run): the paper's `hosm_smdo` by default."""
     import fahv
 
     say = progress or (lambda msg: None)
@@ -122,9 +125,11 @@ def run(vehicle: str = "parker2007-flex", runs: int = 200, seed: int = 0, durati
     finished = on_case or (lambda name, result: None)
     started = datetime.datetime.now(datetime.timezone.utc).replace(microsecond=0).isoformat()
 
-    def prepare(sc):
+    def prepare(sc, fly: bool = True):
         if duration is not None:
             sc.duration = float(duration)
+        if fly:
+            sc.controller = controller
         return sc
 
     with clock.stage("trims (Table 1)"):
@@ -142,13 +147,15 @@ def run(vehicle: str = "parker2007-flex", runs: int = 200, seed: int = 0, durati
         with clock.stage("case 1: rigid-truth run"):
             rigid = fahv.simulate(prepare(fahv.scenarios.case1(sc1.design_vehicle)))
 
-    sc3 = prepare(fahv.scenarios.case3(vehicle))
-    say(f"case 3: 4 controllers at dt = {sc3.dt:g} and {sc3.dt / 2:g} s ...")
-    with clock.stage("case 3: 8 runs"):
-        comparison = fahv.compare(sc3)
+    sc3 = prepare(fahv.scenarios.case3(vehicle), fly=False)
+    n3 = len(COMPARED)
+    name3 = f"case 3: {2 * n3} runs"
+    say(f"case 3: {n3} controllers at dt = {sc3.dt:g} and {sc3.dt / 2:g} s ...")
+    with clock.stage(name3):
+        comparison = fahv.compare(sc3, COMPARED)
     failed = [f"{c} at dt = {dt:g}" for (c, dt), r in comparison.results.items() if not r.success]
     say(f"case 3: {'all runs ok' if not failed else 'FAILED: ' + ', '.join(failed)} "
-        f"({clock.wall('case 3: 8 runs'):.1f} s)")
+        f"({clock.wall(name3):.1f} s)")
     finished("case3", comparison)
 
     sc2 = prepare(fahv.scenarios.case2(vehicle))
@@ -159,5 +166,5 @@ def run(vehicle: str = "parker2007-flex", runs: int = 200, seed: int = 0, durati
         campaign = fahv.monte_carlo(sc2, runs=runs, seed=seed, workers=workers, progress=_throttled(say, runs, t0))
     say(f"case 2: {campaign.n_success}/{campaign.runs} runs succeeded ({clock.wall(name2):.1f} s)")
     finished("case2", campaign)
-    timings = {"case1": clock.wall("case 1: 1 run"), "case2": clock.wall(name2), "case3": clock.wall("case 3: 8 runs")}
+    timings = {"case1": clock.wall("case 1: 1 run"), "case2": clock.wall(name2), "case3": clock.wall(name3)}
     return Reproduction(vehicle, runs, seed, case1, campaign, comparison, timings, trims, duration, started, rigid)
