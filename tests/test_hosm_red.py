@@ -38,3 +38,14 @@ def test_measurement_noise_is_seeded_and_reaches_every_controller():
         a, b = fahv.simulate(sc.copy(sensor=noise)), fahv.simulate(sc.copy(sensor=noise))
         np.testing.assert_array_equal(a.inputs, b.inputs)
         assert a.metrics["tv_delta_e"] > 10 * ideal.metrics["tv_delta_e"], controller
+
+
+def test_no_period_two_oscillation_of_the_elevator():
+    """At every step recorded, no 1-s window of hosm_red's delta_e alternates its increments
+    more than a fifth of the time (a period-2 oscillation alternates at every step)."""
+    r = fahv.simulate(fahv.scenarios.case1().copy(controller="hosm_red", record_every=1))
+    d = np.diff(r.inputs[1])
+    alternating = (d[1:] * d[:-1] < 0).astype(float)
+    window = int(round(1.0 / r.scenario.dt))
+    worst = np.convolve(alternating, np.ones(window) / window, mode="valid").max()
+    assert worst < 0.2, worst
