@@ -46,6 +46,6 @@ def test_no_period_two_oscillation_of_the_elevator():
     r = fahv.simulate(fahv.scenarios.case1().copy(controller="hosm_red", record_every=1))
     d = np.diff(r.inputs[1])
     alternating = (d[1:] * d[:-1] < 0).astype(float)
-    window = int(round(1.0 / r.scenario.dt))
+    window = round(1.0 / r.scenario.dt)
     worst = np.convolve(alternating, np.ones(window) / window, mode="valid").max()
     assert worst < 0.2, worst
