@@ -1,7 +1,8 @@
 """Resource limits: how much memory one run, or one campaign, may fill with recorded samples.
 
 A run records `samples = steps // record_every + 1` (+ 1 for a last partial step) samples of
-`fahv._core.RECORD_CHANNELS` (37) float64 channels, and a Monte-Carlo campaign keeps 9 of them
+`fahv._core.RECORD_CHANNELS` (37) float64 channels (18 more with disturbances, an actuator or
+a sensor model: `SimulationResult.exogenous` and `.measured`), and a Monte-Carlo campaign keeps 9 of them
 (time and `montecarlo.TRACE_SIGNALS`) for every run. A run or a campaign that would hold more
 than the limit is refused before anything is allocated, with an `InvalidInputError` that names
 the fields and gives the estimate.
