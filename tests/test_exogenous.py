@@ -181,3 +181,10 @@ def test_plot_exogenous_has_its_panels():
     fig = fahv.simulate(full(1.0)).plot_exogenous()
     assert len(fig.axes) == 8
     assert all(a.get_ylabel() for a in fig.axes)
+
+
+def test_the_record_estimate_counts_the_exogenous_channels():
+    sc = base(1.0).copy(sensor={"delay": 0.002})
+    res = fahv.simulate(sc)
+    channels = fahv._core.RECORD_CHANNELS + len(fahv.result.EXOGENOUS_NAMES) + len(fahv.STATE_NAMES)
+    assert sc.recorded_bytes() == res.time.size * channels * 8
