@@ -154,12 +154,16 @@ struct DesignLoop {
 
 impl DesignLoop {
     #[inline(always)]
-    fn evaluate<M: MulAdd>(&self, m: &Measurement) -> IoLinearization {
-        let lift = match self.lift {
+    fn elevator_lift(&self) -> ElevatorLift {
+        match self.lift {
             LiftTreatment::Removed => ElevatorLift::Removed,
             LiftTreatment::FilteredCommand { .. } => ElevatorLift::Frozen(self.frozen_de),
-        };
-        io_linearization_with::<M>(&self.design, &design_state(&m.x), lift)
+        }
+    }
+
+    #[inline(always)]
+    fn evaluate<M: MulAdd>(&self, m: &Measurement) -> IoLinearization {
+        io_linearization_with::<M>(&self.design, &design_state(&m.x), self.elevator_lift())
     }
 
     /// Solve B u = nu - f, apply limits, update the frozen deflection. Returns (u, B u).
@@ -230,10 +234,38 @@ impl Law {
     /// One sample, with the hot path's kernels evaluated by `M` (`num::MulAdd`).
     #[inline(always)]
     pub fn update<M: MulAdd>(&mut self, m: &Measurement, dt: f64) -> Result<ControlOutput> {
+        let io = self.base().evaluate::<M>(m);
+        self.update_from::<M>(m, &io, dt)
+    }
+
+    /// [`Law::update`] with the design model's linearization at `m` given (the batched loop
+    /// evaluates it for several runs at once, `sim::lanes`): `io` must be what
+    /// `io_linearization_with::<M>(self.design(), design_state(&m.x), self.elevator_lift())`
+    /// gives, and then the result has the bits of `update`.
+    #[inline(always)]
+    pub fn update_from<M: MulAdd>(&mut self, m: &Measurement, io: &IoLinearization, dt: f64) -> Result<ControlOutput> {
         match self {
-            Law::Hosm(c) => c.update::<M>(m, dt),
-            Law::Smc(c) => c.update::<M>(m, dt),
+            Law::Hosm(c) => c.update_from::<M>(m, io, dt),
+            Law::Smc(c) => c.update_from(m, io, dt),
         }
+    }
+
+    fn base(&self) -> &DesignLoop {
+        match self {
+            Law::Hosm(c) => &c.base,
+            Law::Smc(c) => &c.base,
+        }
+    }
+
+    /// The design model the law linearizes.
+    pub fn design(&self) -> &Vehicle {
+        &self.base().design
+    }
+
+    /// How the design model sees the elevator's lift at the next sample.
+    #[inline(always)]
+    pub fn elevator_lift(&self) -> ElevatorLift {
+        self.base().elevator_lift()
     }
 }
 
@@ -386,12 +418,11 @@ fn paper_chains(e: &Errors, int_e: [f64; 2], lambda: [f64; 2]) -> ([f64; 3], [f6
 
 impl HosmController {
     #[inline(always)]
-    fn update<M: MulAdd>(&mut self, m: &Measurement, dt: f64) -> Result<ControlOutput> {
-        let io = self.base.evaluate::<M>(m);
+    fn update_from<M: MulAdd>(&mut self, m: &Measurement, io: &IoLinearization, dt: f64) -> Result<ControlOutput> {
         let e = match self.measured.as_mut() {
-            None => errors(m, &io),
+            None => errors(m, io),
             Some(chains) => {
-                let (v, h) = chains.errors(&m.x, &m.ref_v, &m.ref_h, &io, dt);
+                let (v, h) = chains.errors(&m.x, &m.ref_v, &m.ref_h, io, dt);
                 Errors { v, h }
             }
         };
@@ -426,14 +457,14 @@ impl HosmController {
         };
         // u~ = -A - d_hat + w  <=>  B u = nu - f with nu = -A_ref - d_hat + w.
         let nu = [w[0] - d_hat[0] - a_ref[0], w[1] - d_hat[1] - a_ref[1]];
-        let (u, bu, saturated) = self.base.inputs(&io, nu, dt)?;
+        let (u, bu, saturated) = self.base.inputs(io, nu, dt)?;
         if let Some(obs) = self.observer.as_mut() {
             for i in 0..2 {
                 obs[i].hold(s[i], a[i], bu[i], dt);
             }
         }
         if let Some(chains) = self.measured.as_mut() {
-            chains.hold(&self.base.design, &m.x, &io, u, bu);
+            chains.hold(&self.base.design, &m.x, io, u, bu);
         }
         Ok(ControlOutput { u, chain_v: zv, chain_h: zh, d_hat, surface: s, saturated })
     }
@@ -453,9 +484,8 @@ impl SmcController {
     }
 
     #[inline(always)]
-    fn update<M: MulAdd>(&mut self, m: &Measurement, dt: f64) -> Result<ControlOutput> {
-        let io = self.base.evaluate::<M>(m);
-        let e = errors(m, &io);
+    fn update_from(&mut self, m: &Measurement, io: &IoLinearization, dt: f64) -> Result<ControlOutput> {
+        let e = errors(m, io);
         let (zv, zh) = paper_chains(&e, m.int_e, self.paper_lambda);
         let (l1, l2) = (self.lambda[0], self.lambda[1]);
         // (d/dt + l)^3 int e and (d/dt + l)^4 int e, binomial coefficients.
@@ -467,7 +497,7 @@ impl SmcController {
         let nu_h =
             m.ref_h[4] - 4.0 * l2 * e.h[3] - 6.0 * l2 * l2 * e.h[2] - 4.0 * l2.powi(3) * e.h[1] - l2.powi(4) * e.h[0]
                 + self.reach(1, sh);
-        let (u, _, saturated) = self.base.inputs(&io, [nu_v, nu_h], dt)?;
+        let (u, _, saturated) = self.base.inputs(io, [nu_v, nu_h], dt)?;
         Ok(ControlOutput { u, chain_v: zv, chain_h: zh, d_hat: [0.0; 2], surface: [sv, sh], saturated })
     }
 }

@@ -7,6 +7,7 @@
 //! truncated power-series arithmetic on the same force model as the plant. The decoupling
 //! matrix B has short closed forms because phi_c enters only phi'' and delta_e only Q'.
 
+use crate::num::lanes::Real;
 use crate::num::{Dual, Jet, MulAdd, Scalar, Unfused};
 use crate::plant::{actuator_accel, forces, ix, rigid_rates, Coupling, Surfaces, Uncertainty, NX};
 use crate::vehicle::Vehicle;
@@ -38,14 +39,31 @@ impl ElevatorLift {
 /// Result of one evaluation: `f`, `b` and the lower output derivatives the sliding
 /// variables need.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct IoLinearization {
-    pub f: [f64; 2],
-    pub b: [[f64; 2]; 2],
-    pub v_dot: f64,
-    pub v_ddot: f64,
-    pub h_dot: f64,
-    pub h_ddot: f64,
-    pub h_dddot: f64,
+pub struct IoLinearization<T = f64> {
+    pub f: [T; 2],
+    pub b: [[T; 2]; 2],
+    pub v_dot: T,
+    pub v_ddot: T,
+    pub h_dot: T,
+    pub h_ddot: T,
+    pub h_dddot: T,
+}
+
+impl<T: Real> IoLinearization<T> {
+    /// Lane i (of runs side by side).
+    #[inline(always)]
+    pub fn lane(&self, i: usize) -> IoLinearization {
+        let l = |v: &T| v.lane(i);
+        IoLinearization {
+            f: self.f.each_ref().map(l),
+            b: self.b.each_ref().map(|r| r.each_ref().map(l)),
+            v_dot: l(&self.v_dot),
+            v_ddot: l(&self.v_ddot),
+            h_dot: l(&self.h_dot),
+            h_ddot: l(&self.h_ddot),
+            h_dddot: l(&self.h_dddot),
+        }
+    }
 }
 
 /// Design-model state from the 13-element plant state.
@@ -125,37 +143,46 @@ pub fn io_linearization(v: &Vehicle, x: &[f64; ND], lift: ElevatorLift) -> IoLin
 
 /// [`io_linearization`] with the series products and the order-0 exp and sin_cos evaluated
 /// by `M`.
-#[allow(unused_assignments)] // the last pass skips what the output does not need
 #[inline(always)]
 pub fn io_linearization_with<M: MulAdd>(v: &Vehicle, x: &[f64; ND], lift: ElevatorLift) -> IoLinearization {
+    let frozen = match lift {
+        ElevatorLift::Removed => None,
+        ElevatorLift::Frozen(de) => Some(de),
+    };
+    io_linearization_by::<M, f64>(v, x, frozen)
+}
+
+/// [`io_linearization_with`] for one run (`T = f64`) or for runs side by side
+/// (`T = num::lanes::F64x4`: every lane has the bits of its run alone), with the elevator's
+/// lift and drag frozen at `frozen` (`None`: removed).
+#[allow(unused_assignments)] // the last pass skips what the output does not need
+#[inline(always)]
+pub fn io_linearization_by<M: MulAdd, T: Real>(v: &Vehicle, x: &[T; ND], frozen: Option<T>) -> IoLinearization<T> {
     use crate::num::series;
     const N: usize = 5;
-    type S = [f64; N];
-    let mul = |a: &S, b: &S, k: usize| series::mul::<M, N>(a, b, k);
-    let div = |a_k: f64, b: &S, q: &S, inv: f64, k: usize| series::div::<M, N>(a_k, b, q, inv, k);
-    let exp = |a: &S, e: &S, k: usize| series::exp::<M, N>(a, e, k);
-    let sin_cos = |a: &S, s: &S, c: &S, k: usize| series::sin_cos::<M, N>(a, s, c, k);
-    let st = |i: usize| -> S {
-        let mut a = [0.0; N];
+    let mul = |a: &[T; N], b: &[T; N], k: usize| series::mul_by::<M, T, N>(a, b, k);
+    let div = |a_k: T, b: &[T; N], q: &[T; N], inv: T, k: usize| series::div_by::<M, T, N>(a_k, b, q, inv, k);
+    let exp = |a: &[T; N], e: &[T; N], k: usize| series::exp_by::<M, T, N>(a, e, k);
+    let sin_cos = |a: &[T; N], s: &[T; N], c: &[T; N], k: usize| series::sin_cos_by::<M, T, N>(a, s, c, k);
+    let zero = T::cst(0.0);
+    let st = |i: usize| -> [T; N] {
+        let mut a = [zero; N];
         a[0] = x[i];
         a
     };
     let (mut vel, mut gam, mut al, mut q, mut h, mut phi, mut phid) = (st(0), st(1), st(2), st(3), st(4), st(5), st(6));
     // Elevator lift and drag held at a constant deflection: constants added at order 0.
-    let frozen = match lift {
-        ElevatorLift::Removed => None,
-        ElevatorLift::Frozen(de) => {
-            let dc = de * v.k_ec;
-            Some(([de * v.cl_de, dc * v.cl_dc], [de * (de * v.cd_de2 + v.cd_de), dc * (dc * v.cd_dc2 + v.cd_dc)]))
-        }
-    };
-    let z: S = [0.0; N];
+    let frozen = frozen.map(|de| {
+        let dc = de * v.k_ec;
+        ([de * v.cl_de, dc * v.cl_dc], [de * (de * v.cd_de2 + v.cd_de), dc * (dc * v.cd_dc2 + v.cd_dc)])
+    });
+    let z: [T; N] = [zero; N];
     let (mut arg, mut e, mut rho, mut rv, mut qb, mut a2, mut cl, mut cd, mut cm) = (z, z, z, z, z, z, z, z, z);
     let (mut c0, mut c1, mut c2, mut c3, mut p1, mut p2, mut tp, mut thr) = (z, z, z, z, z, z, z, z);
     let (mut qs, mut sa, mut ca, mut sg, mut cg, mut gd) = (z, z, z, z, z, z);
-    let (inv_m, inv_iyy, inv_v) = (1.0 / v.m, 1.0 / v.iyy, 1.0 / x[0]);
+    let (inv_m, inv_iyy, inv_v) = (1.0 / v.m, 1.0 / v.iyy, T::cst(1.0) / x[0]);
     let (c_act_d, c_act) = (2.0 * v.zeta_n * v.omega_n, v.omega_n * v.omega_n);
-    let mut vdot2 = 0.0;
+    let mut vdot2 = zero;
     // Pass k, with k a literal so that every inner sum is unrolled.
     macro_rules! pass {
         ($k:literal) => {{
@@ -212,15 +239,25 @@ pub fn io_linearization_with<M: MulAdd>(v: &Vehicle, x: &[f64; ND], lift: Elevat
     // Order 3: only h' = V sin(gamma) is needed, for h''''.
     sg[3] = sin_cos(&gam, &sg, &cg, 3).0;
     let h4 = mul(&vel, &sg, 3) / 4.0;
-    let b = decoupling_from(v, x, qb[0], [sa[0], ca[0]], [sg[0], cg[0]]);
+    // B lane by lane (its dual numbers are written for one f64).
+    let mut b = [[zero; 2]; 2];
+    for i in 0..T::LANES {
+        let xi: [f64; ND] = std::array::from_fn(|j| x[j].lane(i));
+        let bi = decoupling_from(v, &xi, qb[0].lane(i), [sa[0].lane(i), ca[0].lane(i)], [sg[0].lane(i), cg[0].lane(i)]);
+        for (row, brow) in b.iter_mut().zip(bi) {
+            for (e, be) in row.iter_mut().zip(brow) {
+                e.set_lane(i, be);
+            }
+        }
+    }
     IoLinearization {
-        f: [6.0 * (vdot2 / 3.0), 24.0 * h4],
+        f: [(vdot2 / 3.0) * 6.0, h4 * 24.0],
         b,
         v_dot: vel[1],
-        v_ddot: 2.0 * vel[2],
+        v_ddot: vel[2] * 2.0,
         h_dot: h[1],
-        h_ddot: 2.0 * h[2],
-        h_dddot: 6.0 * h[3],
+        h_ddot: h[2] * 2.0,
+        h_dddot: h[3] * 6.0,
     }
 }
 

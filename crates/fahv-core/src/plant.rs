@@ -2,6 +2,7 @@
 //! curve-fit forces. Written once over [`Scalar`] so values, Jacobians and Lie derivatives
 //! all come from the same lines.
 
+use crate::num::lanes::F64x4;
 use crate::num::{MulAdd, Scalar, Unfused};
 use crate::vehicle::Vehicle;
 
@@ -127,6 +128,71 @@ pub fn forces<M: MulAdd, T: Scalar>(
     eta: [T; 3],
     unc: &Uncertainty,
 ) -> Forces<T> {
+    forces_by::<M, T, f64>(v, c, vel, h, alpha, phi, surf, eta, &Factors::of(unc))
+}
+
+/// A multiplier of the force model: an `f64` for one run, or one per lane for runs side by
+/// side (`num::lanes`), whose multipliers differ.
+pub trait Factor<T>: Copy {
+    /// x times the multiplier.
+    fn scale(self, x: T) -> T;
+    /// c times the multiplier.
+    fn times(self, c: f64) -> Self;
+}
+
+impl<T: Scalar> Factor<T> for f64 {
+    #[inline(always)]
+    fn scale(self, x: T) -> T {
+        x * self
+    }
+    #[inline(always)]
+    fn times(self, c: f64) -> f64 {
+        c * self
+    }
+}
+
+impl Factor<F64x4> for F64x4 {
+    #[inline(always)]
+    fn scale(self, x: F64x4) -> F64x4 {
+        x * self
+    }
+    #[inline(always)]
+    fn times(self, c: f64) -> F64x4 {
+        F64x4::splat(c) * self
+    }
+}
+
+/// The uncertainty multipliers as [`Factor`]s.
+#[derive(Clone, Copy, Debug)]
+pub struct Factors<U> {
+    pub cl: U,
+    pub cd: U,
+    pub cm: U,
+    pub ct: U,
+}
+
+impl Factors<f64> {
+    #[inline(always)]
+    pub fn of(u: &Uncertainty) -> Self {
+        Factors { cl: u.cl, cd: u.cd, cm: u.cm, ct: u.ct }
+    }
+}
+
+/// [`forces`] with multipliers that may differ lane by lane.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+#[allow(clippy::needless_range_loop)] // i is the mode: it indexes every per-mode array
+pub fn forces_by<M: MulAdd, T: Scalar, U: Factor<T>>(
+    v: &Vehicle,
+    c: Coupling,
+    vel: T,
+    h: T,
+    alpha: T,
+    phi: T,
+    surf: Surfaces<T>,
+    eta: [T; 3],
+    unc: &Factors<U>,
+) -> Forces<T> {
     let rho = ((h + (-v.h0)) * (-1.0 / v.hs)).exp_with::<M>() * v.rho0;
     let qbar = rho * vel * vel * 0.5;
     let a2 = alpha * alpha;
@@ -157,7 +223,7 @@ pub fn forces<M: MulAdd, T: Scalar>(
         cm = cm + dot3(&eta, &v.cm_eta);
         tp = tp + dot3(&eta, &v.ct_eta);
     }
-    let thrust = if v.thrust_scales_with_qbar { qbar * tp } else { tp } * unc.ct;
+    let thrust = unc.ct.scale(if v.thrust_scales_with_qbar { qbar * tp } else { tp });
     let qs = qbar * v.s;
     let mut n = [T::cst(0.0); 3];
     if c.modal {
@@ -173,10 +239,10 @@ pub fn forces<M: MulAdd, T: Scalar>(
         }
     }
     Forces {
-        lift: qs * cl * unc.cl,
-        drag: qs * cd * unc.cd,
+        lift: unc.cl.scale(qs * cl),
+        drag: unc.cd.scale(qs * cd),
         thrust,
-        moment: thrust * v.z_t + qs * cm * (v.cbar * unc.cm),
+        moment: thrust * v.z_t + unc.cm.times(v.cbar).scale(qs * cm),
         n,
         qbar,
     }
@@ -186,11 +252,39 @@ pub fn forces<M: MulAdd, T: Scalar>(
 /// cosines.
 #[inline(always)]
 pub fn rigid_rates<M: MulAdd, T: Scalar>(v: &Vehicle, vel: T, gamma: T, alpha: T, q: T, f: &Forces<T>) -> [T; 5] {
+    rigid_rates_by::<M, T, f64>(v, Inertia::of(v), vel, gamma, alpha, q, f)
+}
+
+/// 1 / m and 1 / Iyy, as [`Factor`]s (per lane for runs side by side).
+#[derive(Clone, Copy, Debug)]
+pub struct Inertia<U> {
+    pub inv_m: U,
+    pub inv_iyy: U,
+}
+
+impl Inertia<f64> {
+    #[inline(always)]
+    pub fn of(v: &Vehicle) -> Self {
+        Inertia { inv_m: 1.0 / v.m, inv_iyy: 1.0 / v.iyy }
+    }
+}
+
+/// [`rigid_rates`] with a mass and inertia that may differ lane by lane.
+#[inline(always)]
+pub fn rigid_rates_by<M: MulAdd, T: Scalar, U: Factor<T>>(
+    v: &Vehicle,
+    inertia: Inertia<U>,
+    vel: T,
+    gamma: T,
+    alpha: T,
+    q: T,
+    f: &Forces<T>,
+) -> [T; 5] {
     let (sa, ca) = alpha.sin_cos_with::<M>();
     let (sg, cg) = gamma.sin_cos_with::<M>();
-    let vdot = (f.thrust * ca - f.drag) * (1.0 / v.m) - sg * v.g;
-    let gdot = ((f.lift + f.thrust * sa) * (1.0 / v.m) - cg * v.g) / vel;
-    [vdot, gdot, q - gdot, f.moment * (1.0 / v.iyy), vel * sg]
+    let vdot = inertia.inv_m.scale(f.thrust * ca - f.drag) - sg * v.g;
+    let gdot = (inertia.inv_m.scale(f.lift + f.thrust * sa) - cg * v.g) / vel;
+    [vdot, gdot, q - gdot, inertia.inv_iyy.scale(f.moment), vel * sg]
 }
 
 /// Fuel-ratio actuator: phi'' = -2 zeta_n omega_n phi' - omega_n^2 (phi - phi_c).
@@ -235,6 +329,24 @@ pub fn derivatives_with<M: MulAdd, T: Scalar>(
 ) -> [T; NX] {
     let f = truth_forces_with::<M, T>(v, c, x, u, unc);
     let r = rigid_rates::<M, T>(v, x[ix::V], x[ix::GAMMA], x[ix::ALPHA], x[ix::Q], &f);
+    assemble(v, x, u, &f, r)
+}
+
+/// [`derivatives_with`] with multipliers, mass and inertia that may differ lane by lane
+/// (`v`'s own m and Iyy are not used): the batched loop's plant.
+#[inline(always)]
+pub fn derivatives_by<M: MulAdd, T: Scalar, U: Factor<T>>(
+    v: &Vehicle,
+    c: Coupling,
+    x: &[T; NX],
+    u: &[T; NU],
+    unc: &Factors<U>,
+    inertia: Inertia<U>,
+) -> [T; NX] {
+    let eta = [x[ix::ETA[0]], x[ix::ETA[1]], x[ix::ETA[2]]];
+    let surf = Surfaces { lift_drag: Some(u[1]), moment: u[1] };
+    let f = forces_by::<M, T, U>(v, c, x[ix::V], x[ix::H], x[ix::ALPHA], x[ix::PHI], surf, eta, unc);
+    let r = rigid_rates_by::<M, T, U>(v, inertia, x[ix::V], x[ix::GAMMA], x[ix::ALPHA], x[ix::Q], &f);
     assemble(v, x, u, &f, r)
 }
 

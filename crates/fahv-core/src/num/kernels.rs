@@ -1,6 +1,7 @@
 //! Short-range polynomial kernels for sin, cos and exp that replace the libm calls on the
 //! hot path, with libm outside their ranges.
 
+use super::lanes::{F64x4, Real};
 use super::{MulAdd, Unfused};
 
 /// (sin x, cos x). The flight-path angle and the angle of attack stay small, and there a
@@ -16,20 +17,41 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
 /// [`sin_cos`] with its polynomials evaluated by `M`.
 #[inline(always)]
 pub fn sin_cos_with<M: MulAdd>(x: f64) -> (f64, f64) {
-    let fma = M::mul_add;
-    if x.abs() <= 0.125 {
-        let x2 = x * x;
-        // sin x = x + x^3 (-1/3! + x^2 (1/5! + ...)), cos x = 1 - x^2/2 + x^4 (1/4! - ...).
-        const S: [f64; 5] = [-1.0 / 6.0, 1.0 / 120.0, -1.0 / 5040.0, 1.0 / 362_880.0, -1.0 / 39_916_800.0];
-        const C: [f64; 5] = [1.0 / 24.0, -1.0 / 720.0, 1.0 / 40_320.0, -1.0 / 3_628_800.0, 1.0 / 479_001_600.0];
-        let ps = fma(x2, fma(x2, fma(x2, fma(x2, S[4], S[3]), S[2]), S[1]), S[0]);
-        let pc = fma(x2, fma(x2, fma(x2, fma(x2, C[4], C[3]), C[2]), C[1]), C[0]);
+    if sin_cos_series_range(x) {
+        let (sin, cos) = sin_cos_series::<M, f64>(x);
         // x + (-0) would turn sin(-0) into +0.
-        let sin = if x == 0.0 { x } else { fma(x * x2, ps, x) };
-        (sin, fma(x2 * x2, pc, 1.0 - 0.5 * x2))
+        (if x == 0.0 { x } else { sin }, cos)
     } else {
         large_sin_cos(x)
     }
+}
+
+/// Whether [`sin_cos_with`] takes its series at x.
+#[inline(always)]
+pub(super) fn sin_cos_series_range(x: f64) -> bool {
+    x.abs() <= 0.125
+}
+
+/// The series of [`sin_cos_with`] (sin(+-0) aside), for one number or lane by lane.
+#[inline(always)]
+fn sin_cos_series<M: MulAdd, T: Real>(x: T) -> (T, T) {
+    let fma = T::mul_add::<M>;
+    let k = T::cst;
+    let x2 = x * x;
+    // sin x = x + x^3 (-1/3! + x^2 (1/5! + ...)), cos x = 1 - x^2/2 + x^4 (1/4! - ...).
+    const S: [f64; 5] = [-1.0 / 6.0, 1.0 / 120.0, -1.0 / 5040.0, 1.0 / 362_880.0, -1.0 / 39_916_800.0];
+    const C: [f64; 5] = [1.0 / 24.0, -1.0 / 720.0, 1.0 / 40_320.0, -1.0 / 3_628_800.0, 1.0 / 479_001_600.0];
+    let ps = fma(x2, fma(x2, fma(x2, fma(x2, k(S[4]), k(S[3])), k(S[2])), k(S[1])), k(S[0]));
+    let pc = fma(x2, fma(x2, fma(x2, fma(x2, k(C[4]), k(C[3])), k(C[2])), k(C[1])), k(C[0]));
+    (fma(x * x2, ps, x), fma(x2 * x2, pc, k(1.0) - x2 * 0.5))
+}
+
+/// [`sin_cos_series`] in every lane, with sin(+-0) = +-0 (the lanes outside the range are
+/// the caller's).
+#[inline(always)]
+pub(super) fn sin_cos_series_lanes<M: MulAdd>(x: F64x4) -> (F64x4, F64x4) {
+    let (s, c) = sin_cos_series::<M, F64x4>(x);
+    (s.select(x.test(|v| v == 0.0), x), c)
 }
 
 /// The libm call, kept out of line and marked cold: a call clobbers every float register,
@@ -52,31 +74,49 @@ pub fn exp(x: f64) -> f64 {
 /// [`exp`] with its polynomial evaluated by `M`.
 #[inline(always)]
 pub fn exp_with<M: MulAdd>(x: f64) -> f64 {
-    let fma = M::mul_add;
-    if x.abs() <= 0.5 {
-        // sum_k x^k / k!, k = 0..17, by Estrin's scheme: the pairs, then x^2, x^4, x^8 and
-        // x^16 combine them in five dependent levels instead of Horner's seventeen (the
-        // exponent is on the critical path of every plant evaluation).
-        const F: [f64; 18] = {
-            let mut f = [1.0; 18];
-            let mut k = 2;
-            while k < 18 {
-                f[k] = f[k - 1] / k as f64;
-                k += 1;
-            }
-            f
-        };
-        // e^x = 1 + (x + x^2 P(x)), P = sum_(k>=2) x^(k-2) / k!: the rounding of P is
-        // scaled down by x^2, so the result stays within an ulp.
-        let (x2, p) = (x * x, |k: usize| fma(x, F[k + 1], F[k]));
-        let x4 = x2 * x2;
-        let x8 = x4 * x4;
-        let q = |k: usize| fma(x2, p(k + 2), p(k)); // terms k..k+3
-        let big_p = fma(x8, fma(x4, q(14), q(10)), fma(x4, q(6), q(2))); // terms 2..17
-        1.0 + fma(x2, big_p, x)
+    if exp_series_range(x) {
+        exp_series::<M, f64>(x)
     } else {
         large_exp(x)
     }
+}
+
+/// Whether [`exp_with`] takes its series at x.
+#[inline(always)]
+pub(super) fn exp_series_range(x: f64) -> bool {
+    x.abs() <= 0.5
+}
+
+/// The series of [`exp_with`] in every lane (the lanes outside the range are the caller's).
+#[inline(always)]
+pub(super) fn exp_series_lanes<M: MulAdd>(x: F64x4) -> F64x4 {
+    exp_series::<M, F64x4>(x)
+}
+
+/// The series of [`exp_with`], for one number or lane by lane.
+#[inline(always)]
+fn exp_series<M: MulAdd, T: Real>(x: T) -> T {
+    let fma = T::mul_add::<M>;
+    // sum_k x^k / k!, k = 0..17, by Estrin's scheme: the pairs, then x^2, x^4, x^8 and
+    // x^16 combine them in five dependent levels instead of Horner's seventeen (the
+    // exponent is on the critical path of every plant evaluation).
+    const F: [f64; 18] = {
+        let mut f = [1.0; 18];
+        let mut k = 2;
+        while k < 18 {
+            f[k] = f[k - 1] / k as f64;
+            k += 1;
+        }
+        f
+    };
+    // e^x = 1 + (x + x^2 P(x)), P = sum_(k>=2) x^(k-2) / k!: the rounding of P is
+    // scaled down by x^2, so the result stays within an ulp.
+    let (x2, p) = (x * x, |k: usize| fma(x, T::cst(F[k + 1]), T::cst(F[k])));
+    let x4 = x2 * x2;
+    let x8 = x4 * x4;
+    let q = |k: usize| fma(x2, p(k + 2), p(k)); // terms k..k+3
+    let big_p = fma(x8, fma(x4, q(14), q(10)), fma(x4, q(6), q(2))); // terms 2..17
+    fma(x2, big_p, x) + 1.0
 }
 
 #[cold]

@@ -5,12 +5,14 @@
 //! - `kernels.rs`: the short-range [`sin_cos`] and [`exp`] polynomials that replace libm;
 //! - `scalar.rs`: the [`Scalar`] trait the vehicle equations are generic over, for `f64`;
 //! - `dual.rs`: [`Dual`], forward-mode derivatives (Jacobians);
+//! - [`lanes`]: [`F64x4`](lanes::F64x4), four runs' numbers side by side (the batched loop);
 //! - `jet.rs`: [`Jet`], truncated Taylor series (Lie derivatives);
 //! - [`series`]: the same Taylor arithmetic order by order on plain arrays.
 
 mod dual;
 mod jet;
 mod kernels;
+pub mod lanes;
 mod muladd;
 mod scalar;
 pub mod series;

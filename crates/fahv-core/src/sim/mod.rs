@@ -5,12 +5,14 @@
 mod cpu;
 mod exo;
 mod integrate;
+mod lanes;
 mod metrics;
 mod scenario;
 mod stepper;
 mod trace;
 
 pub use cpu::{advance, control_once, cpu_path, simulate, simulate_with};
+pub use lanes::{batchable, lane_eligible, lane_width, simulate_batch};
 pub use metrics::Metrics;
 pub use scenario::{Exogenous, Scenario, SimConfig};
 pub use stepper::Stepper;
@@ -44,23 +46,67 @@ fn simulate_loop<M: MulAdd, C: Control>(sc: &Scenario, ctrl: C, should_stop: &dy
 /// Run many scenarios on `workers` threads; results come back in input order, each one
 /// identical to a serial run. The records of a batch are held together, so a batch whose
 /// records would exceed the limit (`limits::max_record_bytes`) together is refused: every
-/// result is that error.
+/// result is that error. Runs of one scenario family go four at a time through the batched
+/// loop (`simulate_many_lanes`), which gives the same bits.
 pub fn simulate_many(
     scenarios: &[Scenario],
     workers: usize,
     should_stop: &(dyn Fn() -> bool + Sync),
 ) -> Vec<Result<Outcome>> {
+    simulate_many_lanes(scenarios, workers, None, should_stop)
+}
+
+/// [`simulate_many`] with `lanes` runs at most per batch of the batched loop (`sim::lanes`;
+/// None: four, 1: every run alone in the single-run loop). Consecutive runs that are
+/// `batchable` share a batch; the others run alone. A run's result does not depend on the
+/// batch it ran in, the worker count or the order: it has the bits of `simulate`.
+pub fn simulate_many_lanes(
+    scenarios: &[Scenario],
+    workers: usize,
+    lanes: Option<i64>,
+    should_stop: &(dyn Fn() -> bool + Sync),
+) -> Vec<Result<Outcome>> {
     use rayon::prelude::*;
-    if let Err(e) = check_batch(scenarios) {
-        return scenarios.iter().map(|_| Err(e.clone())).collect();
-    }
-    let run = || scenarios.par_iter().map(|s| simulate(s, should_stop)).collect();
+    let width = match lanes::lane_width(lanes).and_then(|w| check_batch(scenarios).map(|_| w)) {
+        Ok(w) => w,
+        Err(e) => return scenarios.iter().map(|_| Err(e.clone())).collect(),
+    };
+    let groups = batches(scenarios, width);
+    let run = || -> Vec<Vec<Result<Outcome>>> {
+        groups
+            .par_iter()
+            .map(|g| {
+                let scs: Vec<&Scenario> = g.clone().map(|i| &scenarios[i]).collect();
+                simulate_batch(&scs, should_stop)
+            })
+            .collect()
+    };
     // More threads than runs (or than any machine has cores) only costs memory and time.
-    let threads = workers.clamp(1, scenarios.len().clamp(1, 512));
-    match rayon::ThreadPoolBuilder::new().num_threads(threads).build() {
+    let threads = workers.clamp(1, groups.len().clamp(1, 512));
+    let results = match rayon::ThreadPoolBuilder::new().num_threads(threads).build() {
         Ok(pool) => pool.install(run),
-        Err(_) => scenarios.iter().map(|s| simulate(s, should_stop)).collect(),
+        Err(_) => groups
+            .iter()
+            .map(|g| simulate_batch(&g.clone().map(|i| &scenarios[i]).collect::<Vec<_>>(), should_stop))
+            .collect(),
+    };
+    results.into_iter().flatten().collect()
+}
+
+/// Consecutive runs in batches of at most `width` batchable runs (a run that is not
+/// batchable with the batch's first starts a new one).
+fn batches(scenarios: &[Scenario], width: usize) -> Vec<std::ops::Range<usize>> {
+    let mut groups = Vec::new();
+    let mut start = 0;
+    while start < scenarios.len() {
+        let mut end = start + 1;
+        while end < scenarios.len() && end - start < width && batchable(&scenarios[start], &scenarios[end]) {
+            end += 1;
+        }
+        groups.push(start..end);
+        start = end;
     }
+    groups
 }
 
 /// The records of all the (valid) runs of a batch fit the limit together.

@@ -154,11 +154,23 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
     #[inline(always)]
     fn sample<M: MulAdd>(&mut self, u: Option<[f64; 2]>) -> Option<(Measurement, ControlOutput)> {
         let sc = self.sc.borrow();
-        let (cfg, t) = (&sc.sim, self.k as f64 * sc.sim.dt);
+        let t = self.k as f64 * sc.sim.dt;
         let mut m = self.lp.measure(sc, t, &self.a);
         if let Some(sensor) = &mut self.sensor {
             m.x = sensor.measure(self.k, &m.x);
         }
+        self.sample_from::<M>(m, u)
+    }
+
+    /// The sample at step k from its measurement `m`: control, metrics, record.
+    #[inline(always)]
+    pub(super) fn sample_from<M: MulAdd>(
+        &mut self,
+        m: Measurement,
+        u: Option<[f64; 2]>,
+    ) -> Option<(Measurement, ControlOutput)> {
+        let sc = self.sc.borrow();
+        let (cfg, t) = (&sc.sim, self.k as f64 * sc.sim.dt);
         let out = match u {
             None => self.ctrl.control::<M>(t, &m, cfg.dt),
             Some(u) => held_output(u, sc.controller.limits),
@@ -198,6 +210,15 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
         let y = self.sensor.as_ref().map(|_| &m.x);
         let inputs = exo::stage_inputs::<M>(self.actuator.as_mut(), &out.u, y, dt);
         self.lp.rk4::<M>(sc, t, &self.a, &inputs, dt, &mut self.k_buf, &mut self.next);
+        self.accept(m, out)
+    }
+
+    /// Take the state integrated into `next` over [t, t + dt] with the held output; false
+    /// (and the run stopped) when it left the domain.
+    #[inline(always)]
+    fn accept(&mut self, m: &Measurement, out: &ControlOutput) -> bool {
+        let sc = self.sc.borrow();
+        let (dt, t) = (sc.sim.dt, self.k as f64 * sc.sim.dt);
         let xn: &[f64; NX] = self.next[..NX].try_into().unwrap();
         if let Some(why) = if Loop::in_domain(sc, xn) { None } else { Loop::domain_violation(sc, xn) } {
             self.stopped = Some(format!("left the model's domain at t = {:.3} s: {why}", t + dt));
@@ -217,6 +238,45 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
         self.k += 1;
         self.held = None;
         true
+    }
+
+    /// For the batched loop (`sim::lanes`): the augmented state, the step and the horizon.
+    #[inline(always)]
+    pub(super) fn lane_state(&self) -> (&[f64; NA], usize, usize) {
+        (&self.a, self.k, self.steps)
+    }
+
+    /// For the batched loop: the sample at step k is still to be taken.
+    #[inline(always)]
+    pub(super) fn awaiting_sample(&self) -> bool {
+        self.stopped.is_none() && self.held.is_none()
+    }
+
+    /// For the batched loop: the sample at step k was taken and the step is to integrate.
+    #[inline(always)]
+    pub(super) fn awaiting_step(&self) -> bool {
+        self.stopped.is_none() && self.held.is_some() && self.k < self.steps
+    }
+
+    /// The output held over the coming step, once its sample was taken.
+    #[inline(always)]
+    pub(super) fn held_output(&self) -> Option<ControlOutput> {
+        self.held.map(|(_, o)| o)
+    }
+
+    /// For the batched loop: the run stops (interrupted, as `advance` does).
+    pub(super) fn interrupt(&mut self) {
+        self.interrupted = true;
+        self.stopped = Some(format!("interrupted at t = {} s", self.time()));
+    }
+
+    /// For the batched loop: take `next`, the state it integrated over the step with the
+    /// held sample, as `advance` takes its own RK4 step's. False when the run stopped.
+    #[inline(always)]
+    pub(super) fn accept_lane(&mut self, next: &[f64; NA]) -> bool {
+        let Some((m, out)) = self.held else { return false };
+        self.next = *next;
+        self.accept(&m, &out)
     }
 
     /// The outcome so far, the run left as it is (the record and metrics are copied).

@@ -1,0 +1,259 @@
+//! Four runs side by side: [`F64x4`], a number whose every operation acts on four
+//! independent lanes, so that the batched step loop (`sim::lanes`) advances four runs with
+//! one vector instruction where a single run takes one scalar instruction.
+//!
+//! Every operation is the scalar operation lane by lane, with the same rounding: addition,
+//! multiplication, division and the fused multiply-add are exactly rounded in both the
+//! scalar and the vector units, and the kernels ([`exp_with`](super::exp_with),
+//! [`sin_cos_with`](super::sin_cos_with)) take the scalar kernels' polynomial in every lane
+//! and libm in the lanes outside its range. A lane's value is therefore bitwise the one the
+//! scalar code gives for that lane's inputs, whichever values the other lanes hold: no
+//! operation mixes lanes. The arrays are plain `[f64; 4]`, written as loops that LLVM turns
+//! into AVX2 instructions inside the x86-64-v3 loop (and into pairs of SSE2 instructions in
+//! the baseline one).
+
+use std::ops::{Add, Div, Mul, Neg, Sub};
+
+use super::{MulAdd, Scalar};
+
+/// The number of lanes of [`F64x4`].
+pub const LANES: usize = 4;
+
+/// Four f64 lanes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, align(32))]
+pub struct F64x4(pub [f64; LANES]);
+
+impl F64x4 {
+    #[inline(always)]
+    pub fn splat(x: f64) -> Self {
+        F64x4([x; LANES])
+    }
+
+    #[inline(always)]
+    fn zip(self, o: Self, f: impl Fn(f64, f64) -> f64) -> Self {
+        let mut r = self.0;
+        for i in 0..LANES {
+            r[i] = f(self.0[i], o.0[i]);
+        }
+        F64x4(r)
+    }
+
+    #[inline(always)]
+    pub fn map(self, f: impl Fn(f64) -> f64) -> Self {
+        let mut r = self.0;
+        for x in r.iter_mut() {
+            *x = f(*x);
+        }
+        F64x4(r)
+    }
+
+    /// a * b + c lane by lane, by `M`.
+    #[inline(always)]
+    pub fn mul_add<M: MulAdd>(a: Self, b: Self, c: Self) -> Self {
+        let mut r = c.0;
+        for i in 0..LANES {
+            r[i] = M::mul_add(a.0[i], b.0[i], c.0[i]);
+        }
+        F64x4(r)
+    }
+
+    /// `a` where `take` holds, else `self`.
+    #[inline(always)]
+    pub fn select(self, take: [bool; LANES], a: Self) -> Self {
+        let mut r = self.0;
+        for i in 0..LANES {
+            if take[i] {
+                r[i] = a.0[i];
+            }
+        }
+        F64x4(r)
+    }
+
+    #[inline(always)]
+    pub fn abs(self) -> Self {
+        self.map(f64::abs)
+    }
+
+    /// Which lanes satisfy `f`.
+    #[inline(always)]
+    pub fn test(self, f: impl Fn(f64) -> bool) -> [bool; LANES] {
+        let mut m = [false; LANES];
+        for i in 0..LANES {
+            m[i] = f(self.0[i]);
+        }
+        m
+    }
+}
+
+macro_rules! lane_op {
+    ($tr:ident, $f:ident, $op:tt) => {
+        impl $tr for F64x4 {
+            type Output = Self;
+            #[inline(always)]
+            fn $f(self, o: Self) -> Self {
+                self.zip(o, |a, b| a $op b)
+            }
+        }
+    };
+}
+lane_op!(Add, add, +);
+lane_op!(Sub, sub, -);
+lane_op!(Mul, mul, *);
+lane_op!(Div, div, /);
+
+impl Add<f64> for F64x4 {
+    type Output = Self;
+    #[inline(always)]
+    fn add(self, o: f64) -> Self {
+        self.map(|a| a + o)
+    }
+}
+impl Mul<f64> for F64x4 {
+    type Output = Self;
+    #[inline(always)]
+    fn mul(self, o: f64) -> Self {
+        self.map(|a| a * o)
+    }
+}
+impl Div<f64> for F64x4 {
+    type Output = Self;
+    #[inline(always)]
+    fn div(self, o: f64) -> Self {
+        self.map(|a| a / o)
+    }
+}
+impl Neg for F64x4 {
+    type Output = Self;
+    #[inline(always)]
+    fn neg(self) -> Self {
+        self.map(|a| -a)
+    }
+}
+
+impl Scalar for F64x4 {
+    #[inline(always)]
+    fn cst(x: f64) -> Self {
+        F64x4::splat(x)
+    }
+    /// Lane 0 (the trait's single value; the lanes are read through `.0`).
+    fn value(&self) -> f64 {
+        self.0[0]
+    }
+    #[inline(always)]
+    fn exp_with<M: MulAdd>(self) -> Self {
+        let mut r = super::kernels::exp_series_lanes::<M>(self);
+        for i in 0..LANES {
+            if !super::kernels::exp_series_range(self.0[i]) {
+                r.0[i] = super::kernels::exp_with::<M>(self.0[i]);
+            }
+        }
+        r
+    }
+    #[inline(always)]
+    fn sin_cos_with<M: MulAdd>(self) -> (Self, Self) {
+        let (mut s, mut c) = super::kernels::sin_cos_series_lanes::<M>(self);
+        for i in 0..LANES {
+            if !super::kernels::sin_cos_series_range(self.0[i]) {
+                (s.0[i], c.0[i]) = super::kernels::sin_cos_with::<M>(self.0[i]);
+            }
+        }
+        (s, c)
+    }
+}
+
+/// What the generic input-output linearization needs beyond [`Scalar`]: division by a
+/// constant, the multiply-add of the kernels, and a per-lane escape for the parts written
+/// for one f64 (`f64` has one lane, [`F64x4`] four).
+pub trait Real: Scalar + Div<f64, Output = Self> {
+    const LANES: usize;
+    fn mul_add<M: MulAdd>(a: Self, b: Self, c: Self) -> Self;
+    fn lane(&self, i: usize) -> f64;
+    fn set_lane(&mut self, i: usize, v: f64);
+}
+
+impl Real for f64 {
+    const LANES: usize = 1;
+    #[inline(always)]
+    fn mul_add<M: MulAdd>(a: Self, b: Self, c: Self) -> Self {
+        M::mul_add(a, b, c)
+    }
+    #[inline(always)]
+    fn lane(&self, _: usize) -> f64 {
+        *self
+    }
+    #[inline(always)]
+    fn set_lane(&mut self, _: usize, v: f64) {
+        *self = v;
+    }
+}
+
+impl Real for F64x4 {
+    const LANES: usize = LANES;
+    #[inline(always)]
+    fn mul_add<M: MulAdd>(a: Self, b: Self, c: Self) -> Self {
+        F64x4::mul_add::<M>(a, b, c)
+    }
+    #[inline(always)]
+    fn lane(&self, i: usize) -> f64 {
+        self.0[i]
+    }
+    #[inline(always)]
+    fn set_lane(&mut self, i: usize, v: f64) {
+        self.0[i] = v;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::num::{exp_with, sin_cos_with, Fused, Unfused};
+
+    /// The lane kernels give, in every lane, the bits of the scalar kernels, inside and
+    /// outside the series' ranges, whatever the other lanes hold.
+    #[test]
+    fn lane_kernels_match_the_scalar_ones_bitwise() {
+        check::<Unfused>();
+        check::<Fused>();
+    }
+
+    fn check<M: MulAdd>() {
+        let mut unif = crate::test_rng::uniform_pm1(0x9e37_79b9_7f4a_7c15);
+        let special = [0.0, -0.0, 0.125, -0.125, 0.5, -0.5, 0.7, 3.0, f64::NAN, f64::INFINITY, -1e-300];
+        for n in 0..20_000 {
+            let mut x = [0.0; LANES];
+            for (i, xi) in x.iter_mut().enumerate() {
+                *xi = match n % 3 {
+                    0 => 0.6 * unif(),
+                    1 => 0.14 * unif(),
+                    _ => special[(n + i) % special.len()],
+                };
+            }
+            let v = F64x4(x);
+            let e = v.exp_with::<M>();
+            let (s, c) = v.sin_cos_with::<M>();
+            for i in 0..LANES {
+                let (s0, c0) = sin_cos_with::<M>(x[i]);
+                assert_eq!(e.0[i].to_bits(), exp_with::<M>(x[i]).to_bits(), "exp({})", x[i]);
+                assert_eq!((s.0[i].to_bits(), c.0[i].to_bits()), (s0.to_bits(), c0.to_bits()), "sin_cos({})", x[i]);
+            }
+        }
+    }
+
+    /// Arithmetic and the multiply-add act lane by lane with the scalar rounding.
+    #[test]
+    fn lane_arithmetic_is_the_scalar_arithmetic() {
+        let mut unif = crate::test_rng::uniform_pm1(0x2545_f491_4f6c_dd1d);
+        for _ in 0..1000 {
+            let a: [f64; LANES] = std::array::from_fn(|_| 1e3 * unif());
+            let b: [f64; LANES] = std::array::from_fn(|_| unif());
+            let c: [f64; LANES] = std::array::from_fn(|_| unif());
+            let (va, vb, vc) = (F64x4(a), F64x4(b), F64x4(c));
+            let (q, f) = (va / vb, F64x4::mul_add::<Fused>(va, vb, vc));
+            for i in 0..LANES {
+                assert_eq!(q.0[i].to_bits(), (a[i] / b[i]).to_bits());
+                assert_eq!(f.0[i].to_bits(), a[i].mul_add(b[i], c[i]).to_bits());
+            }
+        }
+    }
+}

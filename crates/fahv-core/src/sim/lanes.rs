@@ -1,0 +1,302 @@
+//! The batched step loop: up to four runs of one scenario family advanced together, their
+//! numbers side by side in [`F64x4`] lanes, for Monte-Carlo campaigns and sweeps.
+//!
+//! Runs share a batch when they differ only in what a campaign draws per run: the
+//! uncertainty multipliers, the truth's mass and inertia, and the initial trim and command
+//! (`batchable`). The paper's loop runs in the batch (step commands; no disturbance,
+//! actuator or sensor model: anything else runs alone, `lane_eligible`). Each lane is a
+//! [`Stepper`] (its sample, metrics, record, domain check and outcome are the single-run
+//! loop's code); the batch evaluates, for all lanes at once, the parts that have no
+//! data-dependent branch: the four RK4 stages of the truth plant and the design model's
+//! input-output linearization. The control law after the linearization runs lane by lane.
+//!
+//! Every vector operation is the scalar one in each lane with the same rounding (see
+//! `num::lanes`), so a lane's result has the bits of the run alone on the same CPU loop,
+//! whichever runs share its batch. A lane that fails or ends is masked: it stops sampling and
+//! integrating, and its slot in the vectors takes a copy of a live lane's values so that it
+//! can neither change the others nor send the kernels down their slow paths.
+
+use super::integrate::NA;
+use super::{simulate, Outcome, Scenario, Stepper};
+use crate::control::{build, Control, ControlOutput, Law, Measurement};
+use crate::error::{invalid, Result};
+use crate::iolin::{design_state, io_linearization_by, ElevatorLift, IoLinearization, ND};
+use crate::num::lanes::{F64x4, LANES};
+use crate::num::{MulAdd, Unfused};
+use crate::plant::{derivatives_by, ix, Coupling, Factors, Inertia, NU, NX};
+use crate::vehicle::Vehicle;
+
+/// A built-in law whose linearization at the coming sample the batch evaluated.
+pub(super) struct LaneLaw {
+    law: Law,
+    io: IoLinearization,
+}
+
+impl Control for LaneLaw {
+    #[inline(always)]
+    fn control<M: MulAdd>(&mut self, _t: f64, m: &Measurement, dt: f64) -> Result<ControlOutput> {
+        self.law.update_from::<M>(m, &self.io, dt)
+    }
+}
+
+/// Whether a run can go into a batch: the paper's loop (a step command; no disturbance,
+/// actuator or sensor model).
+pub fn lane_eligible(s: &Scenario) -> bool {
+    let e = &s.exogenous;
+    matches!(e.reference, crate::exogenous::ReferenceSpec::Step)
+        && e.disturbances.is_empty()
+        && e.actuator.is_none()
+        && e.sensor.is_ideal()
+}
+
+/// Whether two (eligible) runs can share a batch: equal but for the uncertainty, the truth's
+/// mass and inertia, the initial state and inputs and the command.
+pub fn batchable(a: &Scenario, b: &Scenario) -> bool {
+    let same_truth = {
+        let (mut ta, mut tb) = (a.truth.clone(), b.truth.clone());
+        (ta.m, ta.iyy, tb.m, tb.iyy) = (0.0, 0.0, 0.0, 0.0);
+        ta == tb
+    };
+    same_truth
+        && a.design == b.design
+        && a.prefilter == b.prefilter
+        && a.controller == b.controller
+        && a.sim == b.sim
+        && a.exogenous == b.exogenous
+        && lane_eligible(a)
+}
+
+/// The batch width `lanes` asks for (None: the default, four lanes), checked.
+pub fn lane_width(lanes: Option<i64>) -> Result<usize> {
+    match lanes {
+        None => Ok(LANES),
+        Some(n) if (1..=LANES as i64).contains(&n) => Ok(n as usize),
+        Some(n) => Err(invalid("lanes", format!("must be 1 to {LANES} (1: one run at a time), got {n}"))),
+    }
+}
+
+/// Run up to four batchable runs together; each result has the bits of `simulate` for that
+/// run. Runs that are not batchable with the first run alone.
+pub fn simulate_batch(scs: &[&Scenario], should_stop: &dyn Fn() -> bool) -> Vec<Result<Outcome>> {
+    let together = (2..=LANES).contains(&scs.len()) && scs.iter().all(|s| batchable(scs[0], s));
+    if !together {
+        return scs.iter().map(|s| simulate(s, should_stop)).collect();
+    }
+    #[cfg(target_arch = "x86_64")]
+    if super::cpu::v3() {
+        // SAFETY: the processor has the features `batch_v3` is compiled for.
+        return unsafe { batch_v3(scs, should_stop) };
+    }
+    batch_loop::<Unfused>(scs, should_stop)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx,avx2,bmi1,bmi2,fma,lzcnt,movbe,popcnt,f16c")]
+unsafe fn batch_v3(scs: &[&Scenario], should_stop: &dyn Fn() -> bool) -> Vec<Result<Outcome>> {
+    batch_loop::<crate::num::Fused>(scs, should_stop)
+}
+
+type Lane<'a> = Stepper<&'a Scenario, LaneLaw>;
+
+/// The lane of a run, as `simulate` starts it (the same checks, in the same order).
+fn start_lane(sc: &Scenario) -> Result<Lane<'_>> {
+    sc.steps()?;
+    let law = build(&sc.controller, &sc.design, sc.u0[1])?;
+    Stepper::new(sc, LaneLaw { law, io: IoLinearization::default() })
+}
+
+/// What the lanes share and what differs lane by lane in the truth plant's rate.
+struct Plant<'a> {
+    truth: &'a Vehicle,
+    coupling: Coupling,
+    unc: Factors<F64x4>,
+    inertia: Inertia<F64x4>,
+    command: [[f64; 2]; LANES],
+}
+
+#[inline(always)]
+fn batch_loop<M: MulAdd>(scs: &[&Scenario], should_stop: &dyn Fn() -> bool) -> Vec<Result<Outcome>> {
+    let mut lanes: Vec<Result<Lane>> = scs.iter().map(|s| start_lane(s)).collect();
+    // The slot of a missing lane repeats the first run's values.
+    let slot = |i: usize| scs[if i < scs.len() { i } else { 0 }];
+    let per_lane = |f: &dyn Fn(&Scenario) -> f64| F64x4(std::array::from_fn(|i| f(slot(i))));
+    let plant = Plant {
+        truth: &scs[0].truth,
+        coupling: Coupling::of(&scs[0].truth),
+        unc: Factors {
+            cl: per_lane(&|s| s.uncertainty.cl),
+            cd: per_lane(&|s| s.uncertainty.cd),
+            cm: per_lane(&|s| s.uncertainty.cm),
+            ct: per_lane(&|s| s.uncertainty.ct),
+        },
+        inertia: Inertia { inv_m: per_lane(&|s| 1.0 / s.truth.m), inv_iyy: per_lane(&|s| 1.0 / s.truth.iyy) },
+        command: std::array::from_fn(|i| slot(i).command),
+    };
+    let (dt, prefilter) = (scs[0].sim.dt, scs[0].prefilter);
+    let mut buf = Buffers::default();
+    loop {
+        let sampling = lanes_where(&lanes, |st| st.awaiting_sample());
+        if !sampling.iter().any(|l| *l) {
+            break;
+        }
+        sample_lanes::<M>(&mut lanes, sampling);
+        let stepping = lanes_where(&lanes, |st| st.awaiting_step());
+        let Some(k) =
+            stepping.iter().zip(&lanes).find_map(|(s, l)| l.as_ref().ok().filter(|_| *s)).map(|st| st.steps().0)
+        else {
+            break;
+        };
+        if k.is_multiple_of(4096) && should_stop() {
+            for (st, _) in lanes.iter_mut().zip(stepping).filter(|(_, s)| *s) {
+                if let Ok(st) = st {
+                    st.interrupt();
+                }
+            }
+            break;
+        }
+        gather(&lanes, stepping, &mut buf);
+        rk4::<M>(&plant, &prefilter, dt, &mut buf);
+        for (i, lane) in lanes.iter_mut().enumerate() {
+            if let (true, Ok(st)) = (stepping[i], lane) {
+                let next: [f64; NA] = std::array::from_fn(|j| buf.next[j].0[i]);
+                st.accept_lane(&next);
+            }
+        }
+    }
+    lanes.into_iter().map(|l| l.map(Stepper::finish)).collect()
+}
+
+/// Which lanes (of the four slots) hold a run for which `f` holds.
+fn lanes_where(lanes: &[Result<Lane>], f: impl Fn(&Lane) -> bool) -> [bool; LANES] {
+    std::array::from_fn(|i| matches!(lanes.get(i), Some(Ok(st)) if f(st)))
+}
+
+/// Take the sample of the lanes `live` at their step k: the linearizations together, then
+/// each lane's law, metrics and record (a lane whose law fails stops there).
+#[inline(always)]
+fn sample_lanes<M: MulAdd>(lanes: &mut [Result<Lane>], live: [bool; LANES]) {
+    let first = live.iter().position(|l| *l).unwrap_or(0);
+    let mut ms: [Option<Measurement>; LANES] = [None; LANES];
+    let (mut xd, mut frozen) = ([F64x4::splat(0.0); ND], [None::<f64>; LANES]);
+    for (i, lane) in lanes.iter().enumerate() {
+        if let (true, Ok(st)) = (live[i], lane) {
+            let m = st.measurement();
+            let d = design_state(&m.x);
+            for j in 0..ND {
+                xd[j].0[i] = d[j];
+            }
+            frozen[i] = match st.controller().law.elevator_lift() {
+                ElevatorLift::Removed => None,
+                ElevatorLift::Frozen(de) => Some(de),
+            };
+            ms[i] = Some(m);
+        }
+    }
+    for i in 0..LANES {
+        if !live[i] {
+            for x in xd.iter_mut() {
+                x.0[i] = x.0[first];
+            }
+            frozen[i] = frozen[first];
+        }
+    }
+    let frozen = frozen[first].map(|_| F64x4(std::array::from_fn(|i| frozen[i].unwrap_or(0.0))));
+    let Ok(st) = &lanes[first] else { return };
+    let io = io_linearization_by::<M, F64x4>(st.controller().law.design(), &xd, frozen);
+    for (i, lane) in lanes.iter_mut().enumerate() {
+        if let (Some(m), Ok(st)) = (ms[i], lane) {
+            st.controller_mut().io = io.lane(i);
+            st.sample_from::<M>(m, None);
+        }
+    }
+}
+
+/// The RK4 step's state and stage buffers, lane by lane.
+struct Buffers {
+    a: [F64x4; NA],
+    u: [F64x4; NU],
+    k: [[F64x4; NA]; 4],
+    next: [F64x4; NA],
+}
+
+impl Default for Buffers {
+    fn default() -> Self {
+        let z = F64x4::splat(0.0);
+        Buffers { a: [z; NA], u: [z; NU], k: [[z; NA]; 4], next: [z; NA] }
+    }
+}
+
+/// The live lanes' states and held inputs into the buffers; the other slots copy a live one.
+fn gather(lanes: &[Result<Lane>], live: [bool; LANES], buf: &mut Buffers) {
+    let first = live.iter().position(|l| *l).unwrap_or(0);
+    for (i, lane) in lanes.iter().enumerate() {
+        if let (true, Ok(st)) = (live[i], lane) {
+            let (a, _, _) = st.lane_state();
+            let u = st.held_output().map_or([0.0; NU], |o| o.u);
+            for j in 0..NA {
+                buf.a[j].0[i] = a[j];
+            }
+            for j in 0..NU {
+                buf.u[j].0[i] = u[j];
+            }
+        }
+    }
+    for i in 0..LANES {
+        if !live[i] {
+            for x in buf.a.iter_mut().chain(buf.u.iter_mut()) {
+                x.0[i] = x.0[first];
+            }
+        }
+    }
+}
+
+/// The augmented state's rate, lane by lane: `Loop::rate` for a step command without
+/// disturbances or sensor model.
+#[inline(always)]
+fn rate<M: MulAdd>(
+    p: &Plant,
+    pf: &crate::reference::Prefilter,
+    a: &[F64x4; NA],
+    u: &[F64x4; NU],
+    out: &mut [F64x4; NA],
+) {
+    let x: &[F64x4; NX] = a[..NX].try_into().unwrap();
+    let dx = derivatives_by::<M, F64x4, F64x4>(p.truth, p.coupling, x, u, &p.unc, p.inertia);
+    out[..NX].copy_from_slice(&dx);
+    for i in 0..LANES {
+        let fv = [a[NX].0[i], a[NX + 1].0[i], a[NX + 2].0[i], a[NX + 3].0[i]];
+        let fh = [a[NX + 4].0[i], a[NX + 5].0[i], a[NX + 6].0[i], a[NX + 7].0[i]];
+        let r = p.command[i];
+        let (rv, rh) = (pf.rate(&fv, r[0]), pf.rate(&fh, r[1]));
+        for j in 0..4 {
+            out[NX + j].0[i] = rv[j];
+            out[NX + 4 + j].0[i] = rh[j];
+        }
+        out[NX + 8].0[i] = x[ix::V].0[i] - pf.value(&fv);
+        out[NX + 9].0[i] = x[ix::H].0[i] - pf.value(&fh);
+    }
+}
+
+/// `Loop::rk4` lane by lane (the inputs are held over the step: no actuator model).
+#[inline(always)]
+fn rk4<M: MulAdd>(p: &Plant, pf: &crate::reference::Prefilter, dt: f64, b: &mut Buffers) {
+    let Buffers { a, u, k, next } = b;
+    let [k1, k2, k3, k4] = k;
+    let fma = F64x4::mul_add::<M>;
+    let stage = |s: &mut [F64x4; NA], h: f64, k: &[F64x4; NA]| {
+        for i in 0..NA {
+            s[i] = fma(F64x4::splat(h), k[i], a[i]);
+        }
+    };
+    rate::<M>(p, pf, a, u, k1);
+    stage(next, 0.5 * dt, k1);
+    rate::<M>(p, pf, next, u, k2);
+    stage(next, 0.5 * dt, k2);
+    rate::<M>(p, pf, next, u, k3);
+    stage(next, dt, k3);
+    rate::<M>(p, pf, next, u, k4);
+    let (sixth, two) = (F64x4::splat(dt / 6.0), F64x4::splat(2.0));
+    for i in 0..NA {
+        next[i] = fma(sixth, fma(two, k2[i] + k3[i], k1[i]) + k4[i], a[i]);
+    }
+}

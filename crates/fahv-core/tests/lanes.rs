@@ -1,0 +1,121 @@
+//! The batched loop (`sim::simulate_batch`, `simulate_many_lanes`): every run's result has the
+//! bits of the run alone, whichever runs share its batch, in whatever order, with failing
+//! lanes, for every built-in law; runs that cannot share a batch run alone.
+
+use fahv_core::schema::ScenarioSpec;
+use fahv_core::sim::{batchable, simulate, simulate_batch, simulate_many_lanes, Outcome, Scenario};
+use fahv_core::Vehicle;
+
+fn flex() -> Vehicle {
+    let text = include_str!("../../../python/fahv/vehicles/parker2007-flex.toml");
+    Vehicle::from_toml_str(text, "parker2007-flex.toml").unwrap()
+}
+
+/// Case 2 run `i` of a small family: the paper's setup (flexible truth, rigid design) with
+/// its own multipliers, mass, inertia and trim point.
+fn run(i: usize, controller: &str, duration: f64) -> Scenario {
+    let f = |k: usize| ((i * 7 + k * 3) % 11) as f64 / 10.0 - 0.5; // in [-0.5, 0.5]
+    let mut spec = ScenarioSpec { duration, record_every: 7, controller: controller.into(), ..Default::default() };
+    spec.tracking_from = 0.5 * duration;
+    spec.chatter_from = 0.25 * duration;
+    spec.final_window = 0.1 * duration;
+    spec.uncertainty.C_L = 1.0 + 0.2 * f(0);
+    spec.uncertainty.C_D = 1.0 + 0.2 * f(1);
+    spec.uncertainty.C_M = 1.0 + 0.2 * f(2);
+    spec.uncertainty.C_T = 1.0 + 0.2 * f(3);
+    spec.mass_scale = 1.0 + 0.1 * f(4);
+    spec.inertia_scale = 1.0 + 0.1 * f(5);
+    spec.v0 = 7710.0 + 20.0 * f(6);
+    spec.h0 = 85000.0 + 200.0 * f(7);
+    spec.resolve(&flex(), Some(&Vehicle::parker2007())).unwrap()
+}
+
+fn bits(o: &Outcome) -> (bool, String, usize, u64, Vec<u64>) {
+    let r = &o.record;
+    let mut v: Vec<u64> = r.time.iter().map(|x| x.to_bits()).collect();
+    for tr in [&r.states, &r.inputs, &r.ref_v, &r.ref_h, &r.chain_v, &r.chain_h, &r.d_hat, &r.surface, &r.exogenous] {
+        for i in 0..tr.channels() {
+            v.extend(tr.channel(i).iter().map(|x| x.to_bits()));
+        }
+    }
+    v.extend(o.metrics.values().iter().map(|x| x.to_bits()));
+    (o.success, o.message.clone(), o.steps, o.t_end.to_bits(), v)
+}
+
+fn alone(s: &Scenario) -> (bool, String, usize, u64, Vec<u64>) {
+    bits(&simulate(s, &|| false).unwrap())
+}
+
+#[test]
+fn a_batch_gives_every_run_its_bits_alone() {
+    let runs: Vec<Scenario> = (0..4).map(|i| run(i, "hosm_smdo", 1.5)).collect();
+    assert!(runs.iter().all(|s| batchable(&runs[0], s)));
+    let refs: Vec<&Scenario> = runs.iter().collect();
+    let got = simulate_batch(&refs, &|| false);
+    for (s, o) in runs.iter().zip(&got) {
+        let o = o.as_ref().unwrap();
+        assert!(o.success, "{}", o.message);
+        assert_eq!(bits(o), alone(s));
+    }
+    // The same runs in another order and in smaller batches.
+    let rev: Vec<&Scenario> = runs.iter().rev().collect();
+    for (s, o) in rev.iter().zip(simulate_batch(&rev, &|| false)) {
+        assert_eq!(bits(&o.unwrap()), alone(s));
+    }
+    for (s, o) in refs[1..].iter().zip(simulate_batch(&refs[1..], &|| false)) {
+        assert_eq!(bits(&o.unwrap()), alone(s));
+    }
+}
+
+#[test]
+fn every_builtin_law_batches_bitwise() {
+    for law in ["hosm", "smc_sign", "smc_sat", "hosm_red"] {
+        let runs: Vec<Scenario> = (0..3).map(|i| run(i + 4, law, 0.6)).collect();
+        let refs: Vec<&Scenario> = runs.iter().collect();
+        for (s, o) in runs.iter().zip(simulate_batch(&refs, &|| false)) {
+            assert_eq!(bits(&o.unwrap()), alone(s), "{law}");
+        }
+    }
+}
+
+/// A lane that leaves the domain, one that starts outside it and one whose scenario is
+/// refused leave the others' bits alone, and fail as they fail alone.
+#[test]
+fn failing_lanes_are_masked() {
+    let good: Vec<Scenario> = (0..2).map(|i| run(i, "hosm_smdo", 0.8)).collect();
+    let mut leaves = good[0].clone();
+    leaves.x0[2] = leaves.truth.envelope.alpha_max - 1e-4; // alpha about to leave its range
+    leaves.x0[3] = 0.05;
+    let mut outside = good[1].clone();
+    outside.x0[0] = outside.truth.envelope.v_max + 1.0;
+    for batch in [[&good[0], &leaves, &good[1], &outside], [&leaves, &outside, &good[1], &good[0]]] {
+        assert!(batch.iter().all(|s| batchable(batch[0], s)));
+        let got = simulate_batch(&batch, &|| false);
+        for (s, o) in batch.iter().zip(got) {
+            assert_eq!(bits(&o.unwrap()), alone(s));
+        }
+    }
+    let alone_leaves = simulate(&leaves, &|| false).unwrap();
+    assert!(!alone_leaves.success && alone_leaves.message.contains("domain"), "{}", alone_leaves.message);
+    let mut refused = good[1].clone();
+    refused.sim.dt = -1.0;
+    assert!(!batchable(&good[0], &refused));
+}
+
+/// `simulate_many_lanes` gives the same bits at any width and worker count, in input order,
+/// and runs what cannot share a batch alone.
+#[test]
+fn many_runs_in_lanes_keep_their_order_and_bits() {
+    let mut runs: Vec<Scenario> = (0..7).map(|i| run(i, "hosm_smdo", 0.4)).collect();
+    runs[3].controller.kind = fahv_core::control::ControllerKind::Hosm; // not batchable with the others
+    let want: Vec<_> = runs.iter().map(alone).collect();
+    for (workers, lanes) in [(1, None), (2, Some(4)), (2, Some(3)), (1, Some(1)), (2, Some(2))] {
+        let got = simulate_many_lanes(&runs, workers, lanes, &|| false);
+        let got: Vec<_> = got.into_iter().map(|o| bits(&o.unwrap())).collect();
+        assert_eq!(got, want, "workers {workers} lanes {lanes:?}");
+    }
+    for bad in [0, 5, -1] {
+        let got = simulate_many_lanes(&runs, 1, Some(bad), &|| false);
+        assert!(got.iter().all(|o| matches!(o, Err(e) if e.field() == Some("lanes"))));
+    }
+}
