@@ -2,6 +2,10 @@
 //! the sliding-mode disturbance observer (and without it), and the traditional sliding-mode
 //! baselines with sign and saturation reaching laws. All share one design-model evaluation.
 
+mod lanes;
+
+pub use lanes::HosmLanes;
+
 use crate::discretization::Discretization;
 use crate::error::{check_positive, invalid, Error, Result};
 use crate::hosm::{implicit_controls, HongLaw, HongState};
@@ -234,8 +238,16 @@ impl Law {
     /// One sample, with the hot path's kernels evaluated by `M` (`num::MulAdd`).
     #[inline(always)]
     pub fn update<M: MulAdd>(&mut self, m: &Measurement, dt: f64) -> Result<ControlOutput> {
-        let io = self.base().evaluate::<M>(m);
-        self.update_from::<M>(m, &io, dt)
+        match self {
+            Law::Hosm(c) => {
+                let io = c.base.evaluate::<M>(m);
+                c.update_from::<M>(m, &io, dt)
+            }
+            Law::Smc(c) => {
+                let io = c.base.evaluate::<M>(m);
+                c.update_from(m, &io, dt)
+            }
+        }
     }
 
     /// [`Law::update`] with the design model's linearization at `m` given (the batched loop

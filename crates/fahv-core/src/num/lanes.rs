@@ -12,6 +12,8 @@
 //! into AVX2 instructions inside the x86-64-v3 loop (and into pairs of SSE2 instructions in
 //! the baseline one).
 
+#![allow(clippy::needless_range_loop)] // i is the lane: it indexes every per-lane array
+
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
 use super::{MulAdd, Scalar};
@@ -20,7 +22,7 @@ use super::{MulAdd, Scalar};
 pub const LANES: usize = 4;
 
 /// Four f64 lanes.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 #[repr(C, align(32))]
 pub struct F64x4(pub [f64; LANES]);
 
@@ -37,6 +39,12 @@ impl F64x4 {
             r[i] = f(self.0[i], o.0[i]);
         }
         F64x4(r)
+    }
+
+    /// f(self, o) lane by lane.
+    #[inline(always)]
+    pub fn zip_with(self, o: Self, f: impl Fn(f64, f64) -> f64) -> Self {
+        self.zip(o, f)
     }
 
     #[inline(always)]
