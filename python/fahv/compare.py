@@ -13,6 +13,7 @@ from typing import Optional
 import numpy as np
 
 from . import _core
+from ._lanes import check_lanes
 from .errors import InvalidInputError, UnknownNameError
 from .result import SimulationResult
 from .scenario import CONTROLLERS, Scenario, owns_scenario
@@ -119,7 +120,8 @@ def planned_runs(scenario: Scenario, controllers: Sequence[str] = ("hosm_smdo", 
 
 
 def compare(scenario: Scenario, controllers: Sequence[str] = ("hosm_smdo", "hosm", "smc_sign", "smc_sat"),
-            dts: Optional[Sequence[float]] = None, workers: Optional[int] = None) -> Comparison:
+            dts: Optional[Sequence[float]] = None, workers: Optional[int] = None,
+            lanes: Optional[int] = None) -> Comparison:
     """Run every controller at every step size on copies of `scenario` (Case 3); every run is
     checked before the first starts.
 
@@ -138,6 +140,8 @@ def compare(scenario: Scenario, controllers: Sequence[str] = ("hosm_smdo", "hosm
     workers : int, optional
         Native threads running the runs side by side (default: all cores). The
         results are bitwise the same whatever the number.
+    lanes : int, optional
+        As in `monte_carlo` (runs of different laws or steps never share a batch).
 
     Returns
     -------
@@ -157,11 +161,12 @@ def compare(scenario: Scenario, controllers: Sequence[str] = ("hosm_smdo", "hosm
     workers = (os.cpu_count() or 1) if workers is None else int(workers)
     if workers < 1:
         raise InvalidInputError(f"workers: must be >= 1, got {workers}", field="workers")
+    lanes = check_lanes(lanes)
     if workers == 1:
         return Comparison(scenario, names, dts, {key: simulate(sc) for key, sc in plans.items()})
     args = [sc.native_args() for sc in plans.values()]
     t0 = time.perf_counter()
-    outs = _core.simulate_many(args, workers)
+    outs = _core.simulate_many(args, workers, lanes)
     wall = (time.perf_counter() - t0) / max(len(plans), 1)
     results: dict[tuple, SimulationResult] = {}
     for (key, sc), arg, out in zip(plans.items(), args, outs):

@@ -24,6 +24,7 @@ import numpy as np
 from . import _core
 from ._campaign_store import MANIFEST, RUN_KEYS, TRACE_SIGNALS, CampaignStore, fingerprint
 from ._files import as_path
+from ._lanes import check_lanes
 from ._progress import Progress, ProgressArg
 from .errors import FahvError, InvalidInputError
 from .limits import human_bytes, whole
@@ -101,9 +102,10 @@ def _record(run: int, sc: Scenario, out: Any) -> dict:
 
 
 def run_chunk(scenario: Scenario, runs: Sequence[int], seed: int, bound: float, record_every: int,
-              threads: int = 1) -> list[dict]:
+              threads: int = 1, lanes: Optional[int] = None) -> list[dict]:
     """Run some of a campaign's runs; returns one plain record per run (picklable). A run
-    whose draws the model rejects (a value out of its domain) is a failed run with the reason."""
+    whose draws the model rejects (a value out of its domain) is a failed run with the reason.
+    `lanes`: runs per batch of the core's batched loop (None: its default; the same bits)."""
     scs = [_run_scenario(scenario, seed, i, bound, record_every) for i in runs]
     _, truth, design = scenario.native_args()  # one vehicle load for the chunk
     outs: list = [None] * len(scs)
@@ -113,7 +115,7 @@ def run_chunk(scenario: Scenario, runs: Sequence[int], seed: int, bound: float, 
             batch.append((k, (s.to_spec(), truth, design)))
         except FahvError as e:
             outs[k] = e
-    results = _core.simulate_many([b for _, b in batch], max(1, int(threads))) if batch else []
+    results = _core.simulate_many([b for _, b in batch], max(1, int(threads)), lanes) if batch else []
     for (k, _), out in zip(batch, results):
         outs[k] = out
     return [_record(i, sc, out) for i, sc, out in zip(runs, scs, outs)]
@@ -299,10 +301,11 @@ class _Plan:
     executor: Optional[Executor]
     out: Any
     repair: bool
+    lanes: Optional[int] = None
 
 
 def _check_arguments(scenario: Any, runs: Any, seed: Any, workers: Any, executor: Any, out: Any, progress: Any,
-                     record_every: Any, bound: Any, chunk_size: Any, repair: Any) -> _Plan:
+                     record_every: Any, bound: Any, chunk_size: Any, repair: Any, lanes: Any = None) -> _Plan:
     if not isinstance(scenario, Scenario):
         raise InvalidInputError(f"scenario: expected a fahv Scenario, got {type(scenario).__name__}", field="scenario")
     runs, seed = whole(runs, "runs", minimum=1), whole(seed, "seed", minimum=0)
@@ -324,7 +327,7 @@ def _check_arguments(scenario: Any, runs: Any, seed: Any, workers: Any, executor
     workers = min(workers, MAX_WORKERS)
     size = chunk_size or (4 * workers if executor is None else 4)
     return _Plan(copy.deepcopy(scenario), runs, seed, float(bound), record_every, workers, size, executor,
-                 None if out is None else as_path(out, "out"), repair)
+                 None if out is None else as_path(out, "out"), repair, check_lanes(lanes))
 
 
 def _check_memory(plan: _Plan, run_scenario: Scenario) -> None:
@@ -349,9 +352,9 @@ def _execute(plan: _Plan, todo: list, finish: Callable[[list], None]) -> None:
     args = (plan.seed, plan.bound, plan.record_every)
     if plan.executor is None:
         for chunk in chunks:
-            finish(run_chunk(plan.scenario, chunk, *args, plan.workers))
+            finish(run_chunk(plan.scenario, chunk, *args, plan.workers, plan.lanes))
         return
-    futures = [plan.executor.submit(run_chunk, plan.scenario, c, *args, 1) for c in chunks]
+    futures = [plan.executor.submit(run_chunk, plan.scenario, c, *args, 1, plan.lanes) for c in chunks]
     try:
         for fut in as_completed(futures):
             finish(fut.result())
@@ -364,7 +367,8 @@ def _execute(plan: _Plan, todo: list, finish: Callable[[list], None]) -> None:
 def monte_carlo(scenario: Scenario, runs: int = 200, seed: int = 0, workers: Optional[int] = None,
                 executor: Optional[Executor] = None, out: Union[str, os.PathLike, None] = None,
                 progress: ProgressArg = None, record_every: int = 100,
-                bound: float = 0.1, chunk_size: Optional[int] = None, repair: bool = False) -> Campaign:
+                bound: float = 0.1, chunk_size: Optional[int] = None, repair: bool = False,
+                lanes: Optional[int] = None) -> Campaign:
     """Run `runs` copies of `scenario` under the eq (4) aerodynamic uncertainty.
 
     The truth plant's C_L, C_D, C_M, C_T are multiplied by draws from
@@ -399,6 +403,10 @@ def monte_carlo(scenario: Scenario, runs: int = 200, seed: int = 0, workers: Opt
         Runs per unit of work.
     repair : bool
         Discard damaged or foreign run files in `out` and run them again.
+    lanes : int, optional
+        Runs the core advances together in one batch (SIMD lanes; default: 4). 1 runs one
+        at a time. Every run's result is bitwise the same whatever the value, the workers
+        and the chunks.
 
     Returns
     -------
@@ -414,7 +422,7 @@ def monte_carlo(scenario: Scenario, runs: int = 200, seed: int = 0, workers: Opt
         `fahv.set_limits` allows, before any run.
     """
     plan = _check_arguments(scenario, runs, seed, workers, executor, out, progress, record_every, bound,
-                            chunk_size, repair)
+                            chunk_size, repair, lanes)
     given = plan.scenario
     given.copy(record_every=plan.record_every).validate()  # dispersions included, before any work starts
     # The vehicle files are read once: every run, the fingerprint and remote workers use these texts.

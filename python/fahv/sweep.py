@@ -16,6 +16,7 @@ from concurrent.futures import Executor, as_completed
 from typing import Any, Optional
 
 from . import _core
+from ._lanes import check_lanes
 from ._progress import Progress, ProgressArg
 from .errors import FahvError, InvalidInputError
 from .plant import UNCERTAINTY_KEYS
@@ -106,9 +107,10 @@ def _grid(scenario: Scenario, fields: Mapping[str, Sequence]) -> tuple[list[str]
     return names, list(itertools.product(*values))
 
 
-def run_scenarios(scenarios: Sequence[Scenario], threads: int = 1) -> list[dict]:
+def run_scenarios(scenarios: Sequence[Scenario], threads: int = 1, lanes: Optional[int] = None) -> list[dict]:
     """Run scenarios in the core; one plain, picklable record per scenario (success,
-    message, t_end and the metrics). A scenario the core rejects gives success=False."""
+    message, t_end and the metrics). A scenario the core rejects gives success=False.
+    `lanes`: runs per batch of the core's batched loop (None: its default; the same bits)."""
     records: list[Optional[dict]] = [None] * len(scenarios)
     triples, where = [], []
     for i, sc in enumerate(scenarios):
@@ -117,7 +119,7 @@ def run_scenarios(scenarios: Sequence[Scenario], threads: int = 1) -> list[dict]
             where.append(i)
         except FahvError as e:
             records[i] = {"success": False, "message": f"rejected: {e}", "t_end": 0.0, "metrics": {}}
-    outs = _core.simulate_many(triples, max(1, int(threads))) if triples else []
+    outs = _core.simulate_many(triples, max(1, int(threads)), lanes) if triples else []
     for i, out in zip(where, outs):
         if isinstance(out, BaseException):
             records[i] = {"success": False, "message": f"rejected: {out}", "t_end": 0.0, "metrics": {}}
@@ -128,15 +130,15 @@ def run_scenarios(scenarios: Sequence[Scenario], threads: int = 1) -> list[dict]
 
 
 def _run_all(scs: list[Scenario], workers: int, executor: Optional[Executor], size: int,
-             bar: Progress) -> list[dict]:
+             bar: Progress, lanes: Optional[int] = None) -> list[dict]:
     records: list[Optional[dict]] = [None] * len(scs)
     starts = list(range(0, len(scs), size))
     if executor is None:
         for s in starts:
-            records[s: s + size] = run_scenarios(scs[s: s + size], workers)
+            records[s: s + size] = run_scenarios(scs[s: s + size], workers, lanes)
             bar.update(len(scs[s: s + size]))
         return records  # type: ignore[return-value]
-    futures = {executor.submit(run_scenarios, scs[s: s + size], 1): s for s in starts}
+    futures = {executor.submit(run_scenarios, scs[s: s + size], 1, lanes): s for s in starts}
     try:
         for fut in as_completed(futures):
             s = futures[fut]
@@ -152,7 +154,7 @@ def _run_all(scs: list[Scenario], workers: int, executor: Optional[Executor], si
 
 def sweep(scenario: Scenario, fields: Mapping[str, Sequence], workers: Optional[int] = None,
           executor: Optional[Executor] = None, progress: ProgressArg = None,
-          chunk_size: Optional[int] = None):
+          chunk_size: Optional[int] = None, lanes: Optional[int] = None):
     """Run `scenario` at every combination (cartesian product) of the swept values.
 
     Parameters
@@ -172,6 +174,9 @@ def sweep(scenario: Scenario, fields: Mapping[str, Sequence], workers: Optional[
         a callable ``progress(done, total)``.
     chunk_size : int, optional
         Runs per unit of work.
+    lanes : int, optional
+        As in `monte_carlo`: runs advanced together where they differ only in what a
+        campaign draws (uncertainty, mass, inertia, trim point); 1 runs one at a time.
 
     Returns
     -------
@@ -204,6 +209,7 @@ def sweep(scenario: Scenario, fields: Mapping[str, Sequence], workers: Optional[
     workers = (os.cpu_count() or 1) if workers is None else int(workers)
     if workers < 1:
         raise InvalidInputError(f"workers: must be >= 1, got {workers}", field="workers")
+    lanes = check_lanes(lanes)
     names, combos = _grid(scenario, fields)
     scs = []
     for combo in combos:
@@ -215,7 +221,7 @@ def sweep(scenario: Scenario, fields: Mapping[str, Sequence], workers: Optional[
     size = chunk_size or (4 * workers if executor is None else 1)
     bar = Progress(len(scs), progress, "sweep")
     try:
-        records = _run_all(scs, workers, executor, int(size), bar)
+        records = _run_all(scs, workers, executor, int(size), bar, lanes)
     finally:
         bar.close()
     rows = []

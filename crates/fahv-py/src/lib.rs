@@ -581,12 +581,19 @@ fn outcome_dict<'py>(py: Python<'py>, o: Outcome) -> PyResult<Bound<'py, PyDict>
 
 /// Run scenarios on a worker thread pool with the GIL released; the calling thread polls for
 /// Ctrl-C and tells the workers to stop. Returns results in input order.
-fn run_detached(py: Python<'_>, scenarios: Vec<Scenario>, workers: usize) -> PyResult<Vec<fahv_core::Result<Outcome>>> {
+/// `lanes` is the batch width of the batched loop (None: its default; 1: one run at a time).
+fn run_detached(
+    py: Python<'_>,
+    scenarios: Vec<Scenario>,
+    workers: usize,
+    lanes: Option<i64>,
+) -> PyResult<Vec<fahv_core::Result<Outcome>>> {
     let stop = AtomicBool::new(false);
     let (results, signal) = py.detach(|| {
         std::thread::scope(|scope| {
-            let handle =
-                scope.spawn(|| fahv_core::sim::simulate_many(&scenarios, workers, &|| stop.load(Ordering::Relaxed)));
+            let handle = scope.spawn(|| {
+                fahv_core::sim::simulate_many_lanes(&scenarios, workers, lanes, &|| stop.load(Ordering::Relaxed))
+            });
             let mut signal = None;
             while !handle.is_finished() {
                 std::thread::sleep(Duration::from_millis(20));
@@ -626,7 +633,7 @@ fn simulate<'py>(
         if let Some(f) = controller.filter(|c| !c.is_none()) {
             return simulate_python(py, &sc, f);
         }
-        let mut out = run_detached(py, vec![sc], 1)?;
+        let mut out = run_detached(py, vec![sc], 1, Some(1))?;
         let o = out.pop().expect("one result").map_err(to_py)?;
         if o.interrupted {
             return Err(PyKeyboardInterrupt::new_err("simulation interrupted"));
@@ -899,12 +906,15 @@ impl PyBuiltinLaw {
 
 /// Run a batch of (spec, truth, design) triples; returns one dict per run, or an exception
 /// instance where the scenario was rejected. Ctrl-C raises KeyboardInterrupt (results of the
-/// batch are lost; callers keep batches small).
+/// batch are lost; callers keep batches small). `lanes`: runs per batch of the batched loop
+/// (None: the core's default, 1: one run at a time; the results are the same bits).
 #[pyfunction]
+#[pyo3(signature = (scenarios, workers, lanes=None))]
 fn simulate_many<'py>(
     py: Python<'py>,
     scenarios: &Bound<'py, PyAny>,
     workers: &Bound<'py, PyAny>,
+    lanes: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyList>> {
     guard(|| {
         let workers: i64 = workers
@@ -913,6 +923,14 @@ fn simulate_many<'py>(
         if workers < 0 {
             return Err(invalid("workers", format!("must be >= 0 (0 means 1), got {workers}")));
         }
+        let lanes: Option<i64> = match lanes {
+            Some(l) if !l.is_none() => Some(
+                l.extract()
+                    .map_err(|_| invalid("lanes", format!("expected an integer or None, got {}", describe(l))))?,
+            ),
+            _ => None,
+        };
+        fahv_core::sim::lane_width(lanes).map_err(to_py)?;
         let expected =
             || invalid("scenarios", format!("expected a list of (spec, truth, design), got {}", describe(scenarios)));
         if scenarios.is_instance_of::<pyo3::types::PyString>() || scenarios.is_instance_of::<PyDict>() {
@@ -942,7 +960,7 @@ fn simulate_many<'py>(
         // More threads than scenarios only costs thread start-up.
         let workers = (workers.max(1) as usize).min(scs.len().max(1));
         let mut results: Vec<Option<fahv_core::Result<Outcome>>> =
-            run_detached(py, scs, workers)?.into_iter().map(Some).collect();
+            run_detached(py, scs, workers, lanes)?.into_iter().map(Some).collect();
         let out = PyList::empty(py);
         for slot in slots {
             match slot.map(|k| results[k].take().expect("each result once")) {
