@@ -1,6 +1,7 @@
 //! Criterion benches of the hot path (`cargo bench -p fahv-core`): plant derivatives, the
 //! design model's input-output linearization (single-pass and generic), one controller
-//! update, one closed-loop RK4 step, and a whole Case 1 run. Sample sizes and measurement
+//! update, one closed-loop RK4 step, a whole Case 1 run, and the batched loop's step (four
+//! Case 2 runs in lanes against the same four runs one at a time). Sample sizes and measurement
 //! times are small so the whole suite takes well under a minute; instruction counts that do
 //! not depend on machine load come from `benches/instructions.py`.
 
@@ -12,7 +13,7 @@ use fahv_core::control::{build, Measurement};
 use fahv_core::iolin::{design_state, io_linearization, io_linearization_generic, ElevatorLift};
 use fahv_core::num::Unfused;
 use fahv_core::plant::{derivatives, Uncertainty};
-use fahv_core::sim::{simulate, Scenario};
+use fahv_core::sim::{simulate, simulate_batch, Scenario};
 use fahv_core::Vehicle;
 
 fn case1() -> Scenario {
@@ -75,5 +76,35 @@ fn closed_loop(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, kernels, closed_loop);
+/// Four 1-s runs of Case 2 (multipliers 0.9..1.1, mass and inertia dispersed), on the rigid
+/// parker2007 truth.
+fn case2_family() -> Vec<Scenario> {
+    (0..4)
+        .map(|i| {
+            let mut sc = case1();
+            let f = i as f64 / 3.0;
+            sc.uncertainty =
+                fahv_core::Uncertainty { cl: 0.9 + 0.2 * f, cd: 1.1 - 0.2 * f, cm: 0.95 + 0.1 * f, ct: 1.0 };
+            sc.truth.m *= 1.0 + 0.02 * f;
+            sc.sim.duration = 1.0;
+            sc
+        })
+        .collect()
+}
+
+fn batched(c: &mut Criterion) {
+    let runs = case2_family();
+    let refs: Vec<&Scenario> = runs.iter().collect();
+    let mut g = c.benchmark_group("lanes");
+    g.sample_size(10).warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(3));
+    // Time per lane-step (one run's step): four runs of 1000 steps each.
+    g.throughput(Throughput::Elements(4 * 1000));
+    g.bench_function("batched_step_4_lanes", |b| b.iter(|| simulate_batch(black_box(&refs), &|| false)));
+    g.bench_function("single_run_step_x4", |b| {
+        b.iter(|| runs.iter().map(|s| simulate(black_box(s), &|| false).unwrap().steps).sum::<usize>())
+    });
+    g.finish();
+}
+
+criterion_group!(benches, kernels, closed_loop, batched);
 criterion_main!(benches);
