@@ -2,10 +2,6 @@
 //! the sliding-mode disturbance observer (and without it), and the traditional sliding-mode
 //! baselines with sign and saturation reaching laws. All share one design-model evaluation.
 
-mod lanes;
-
-pub use lanes::HosmLanes;
-
 use crate::discretization::Discretization;
 use crate::error::{check_positive, invalid, Error, Result};
 use crate::hosm::{implicit_controls, HongLaw, HongState};
@@ -238,6 +234,8 @@ impl Law {
     /// One sample, with the hot path's kernels evaluated by `M` (`num::MulAdd`).
     #[inline(always)]
     pub fn update<M: MulAdd>(&mut self, m: &Measurement, dt: f64) -> Result<ControlOutput> {
+        // Each variant evaluates its own linearization: through the shared `base()` the
+        // single-run loop took 2 % more instructions.
         match self {
             Law::Hosm(c) => {
                 let io = c.base.evaluate::<M>(m);

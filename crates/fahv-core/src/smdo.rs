@@ -3,10 +3,6 @@
 //! with the known part of its rate fed forward, so that zeta_1 estimates the unknown part
 //! Delta.
 
-mod lanes;
-
-pub use lanes::SmdoLanes;
-
 use crate::discretization::Discretization;
 use crate::hosm::spow;
 

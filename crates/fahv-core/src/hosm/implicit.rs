@@ -4,10 +4,6 @@
 //! (`powers.rs`, kept between samples in [`HongState`]), several laws advance together, and
 //! the iteration starts from the extrapolation of the last two roots.
 
-mod lanes;
-
-pub use lanes::{implicit_controls_lanes, HongLanes};
-
 use super::law::{spow_outer, HongLaw};
 use super::powers::{pow_slope, spow_exact, Binomial, PowerNear, SERIES_T};
 use crate::num::{MulAdd, Unfused};

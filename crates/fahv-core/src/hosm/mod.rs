@@ -11,5 +11,5 @@ mod implicit;
 mod law;
 mod powers;
 
-pub use implicit::{implicit_controls, implicit_controls_lanes, HongLanes, HongState};
+pub use implicit::{implicit_controls, HongState};
 pub use law::{spow, HongLaw};

@@ -2,7 +2,6 @@
 //! point where the power was taken exactly, [x]^c follows from it by a short binomial series
 //! instead of an exp and an ln. The implicit law (`implicit.rs`) takes its powers this way.
 
-use crate::num::lanes::Real;
 use crate::num::MulAdd;
 
 /// Coefficients of the binomial series (terms t^1..t^12; the constant is not stored), used
@@ -36,17 +35,10 @@ impl Binomial {
     /// levels instead of twelve: the series sits on the law's critical path).
     #[inline(always)]
     pub(super) fn minus_one<M: MulAdd>(&self, t: f64) -> f64 {
-        self.minus_one_by::<M, f64>(t)
-    }
-
-    /// [`Binomial::minus_one`] for one number or lane by lane (`num::lanes`).
-    #[inline(always)]
-    pub(super) fn minus_one_by<M: MulAdd, T: Real>(&self, t: T) -> T {
-        let (c, fma) = (&self.coef, T::mul_add::<M>);
-        let k = T::cst;
-        let (t2, p) = (t * t, |i: usize| fma(t, k(if i + 1 < SERIES { c[i + 1] } else { 0.0 }), k(c[i])));
+        let (c, fma) = (&self.coef, M::mul_add);
+        let (t2, p) = (t * t, |k: usize| fma(t, if k + 1 < SERIES { c[k + 1] } else { 0.0 }, c[k]));
         let t4 = t2 * t2;
-        let q = |i: usize| fma(t2, p(i + 2), p(i)); // coefficients i..i+3
+        let q = |k: usize| fma(t2, p(k + 2), p(k)); // coefficients k..k+3
         t * fma(t4 * t4, q(9), fma(t4, q(5), q(1)))
     }
 }

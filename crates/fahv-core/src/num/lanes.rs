@@ -22,7 +22,7 @@ use super::{MulAdd, Scalar};
 pub const LANES: usize = 4;
 
 /// Four f64 lanes.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(C, align(32))]
 pub struct F64x4(pub [f64; LANES]);
 
@@ -39,12 +39,6 @@ impl F64x4 {
             r[i] = f(self.0[i], o.0[i]);
         }
         F64x4(r)
-    }
-
-    /// f(self, o) lane by lane.
-    #[inline(always)]
-    pub fn zip_with(self, o: Self, f: impl Fn(f64, f64) -> f64) -> Self {
-        self.zip(o, f)
     }
 
     #[inline(always)]

@@ -20,7 +20,7 @@
 
 use super::integrate::NA;
 use super::{simulate, Outcome, Scenario, Stepper};
-use crate::control::{build, Control, ControlOutput, HosmLanes, Law, Measurement};
+use crate::control::{build, Control, ControlOutput, Law, Measurement};
 use crate::error::{invalid, Result};
 use crate::iolin::{design_state, io_linearization_by, ElevatorLift, IoLinearization, ND};
 use crate::num::lanes::{F64x4, LANES};
@@ -28,21 +28,16 @@ use crate::num::{MulAdd, Unfused};
 use crate::plant::{derivatives_by, ix, Coupling, Factors, Inertia, NU, NX};
 use crate::vehicle::Vehicle;
 
-/// A built-in law whose linearization at the coming sample the batch evaluated, or whose
-/// output the batch's lane law (`HosmLanes`) computed.
+/// A built-in law whose linearization at the coming sample the batch evaluated.
 pub(super) struct LaneLaw {
     law: Law,
     io: IoLinearization,
-    preset: Option<Result<ControlOutput>>,
 }
 
 impl Control for LaneLaw {
     #[inline(always)]
     fn control<M: MulAdd>(&mut self, _t: f64, m: &Measurement, dt: f64) -> Result<ControlOutput> {
-        match self.preset.take() {
-            Some(out) => out,
-            None => self.law.update_from::<M>(m, &self.io, dt),
-        }
+        self.law.update_from::<M>(m, &self.io, dt)
     }
 }
 
@@ -109,7 +104,7 @@ type Lane<'a> = Stepper<&'a Scenario, LaneLaw>;
 fn start_lane(sc: &Scenario) -> Result<Lane<'_>> {
     sc.steps()?;
     let law = build(&sc.controller, &sc.design, sc.u0[1])?;
-    Stepper::new(sc, LaneLaw { law, io: IoLinearization::default(), preset: None })
+    Stepper::new(sc, LaneLaw { law, io: IoLinearization::default() })
 }
 
 /// What the lanes share and what differs lane by lane in the truth plant's rate.
@@ -141,17 +136,12 @@ fn batch_loop<M: MulAdd>(scs: &[&Scenario], should_stop: &dyn Fn() -> bool) -> V
     };
     let (dt, prefilter) = (scs[0].sim.dt, scs[0].prefilter);
     let mut buf = Buffers::default();
-    let mut hosm: Option<HosmLanes> = None;
-    for k in 0.. {
+    loop {
         let sampling = lanes_where(&lanes, |st| st.awaiting_sample());
         if !sampling.iter().any(|l| *l) {
             break;
         }
-        sample_lanes::<M>(&mut lanes, sampling, hosm.as_mut(), dt);
-        if k == 0 {
-            // After the first sample (which starts the observers) the laws can go in lanes.
-            hosm = pack_laws(&lanes, sampling);
-        }
+        sample_lanes::<M>(&mut lanes, sampling);
         let stepping = lanes_where(&lanes, |st| st.awaiting_step());
         let Some(k) =
             stepping.iter().zip(&lanes).find_map(|(s, l)| l.as_ref().ok().filter(|_| *s)).map(|st| st.steps().0)
@@ -183,26 +173,10 @@ fn lanes_where(lanes: &[Result<Lane>], f: impl Fn(&Lane) -> bool) -> [bool; LANE
     std::array::from_fn(|i| matches!(lanes.get(i), Some(Ok(st)) if f(st)))
 }
 
-/// The lanes' laws in lanes (`HosmLanes`), when they are all the paper's law; the slots of
-/// lanes not `live` take the first live lane's.
-fn pack_laws(lanes: &[Result<Lane>], live: [bool; LANES]) -> Option<HosmLanes> {
-    let first = live.iter().position(|l| *l)?;
-    let law = |i: usize| match (live[i], &lanes[if live[i] { i } else { first }]) {
-        (_, Ok(st)) => Some(&st.controller().law),
-        _ => None,
-    };
-    let laws: [Option<&Law>; LANES] = std::array::from_fn(law);
-    if laws.iter().any(Option::is_none) {
-        return None;
-    }
-    HosmLanes::pack(laws.map(|l| l.unwrap()))
-}
-
 /// Take the sample of the lanes `live` at their step k: the linearizations together, then
-/// each lane's law (in lanes when `hosm` holds them), metrics and record (a lane whose law
-/// fails stops there).
+/// each lane's law, metrics and record (a lane whose law fails stops there).
 #[inline(always)]
-fn sample_lanes<M: MulAdd>(lanes: &mut [Result<Lane>], live: [bool; LANES], hosm: Option<&mut HosmLanes>, dt: f64) {
+fn sample_lanes<M: MulAdd>(lanes: &mut [Result<Lane>], live: [bool; LANES]) {
     let first = live.iter().position(|l| *l).unwrap_or(0);
     let mut ms: [Option<Measurement>; LANES] = [None; LANES];
     let (mut xd, mut frozen) = ([F64x4::splat(0.0); ND], [None::<f64>; LANES]);
@@ -228,30 +202,12 @@ fn sample_lanes<M: MulAdd>(lanes: &mut [Result<Lane>], live: [bool; LANES], hosm
             frozen[i] = frozen[first];
         }
     }
-    let mut frozen = frozen[first].map(|_| F64x4(std::array::from_fn(|i| frozen[i].unwrap_or(0.0))));
+    let frozen = frozen[first].map(|_| F64x4(std::array::from_fn(|i| frozen[i].unwrap_or(0.0))));
     let Ok(st) = &lanes[first] else { return };
-    let mut outs: Option<[Result<ControlOutput>; LANES]> = None;
-    if let Some(h) = hosm {
-        for i in (0..LANES).filter(|i| !live[*i]) {
-            h.copy_lane(first, i);
-        }
-        frozen = h.frozen();
-        let io = io_linearization_by::<M, F64x4>(st.controller().law.design(), &xd, frozen);
-        let full: [Measurement; LANES] = std::array::from_fn(|i| ms[i].or(ms[first]).expect("a live lane"));
-        outs = Some(h.update::<M>(&full, &io, dt));
-    }
-    let io = match outs {
-        Some(_) => IoLinearization::default(),
-        None => io_linearization_by::<M, F64x4>(st.controller().law.design(), &xd, frozen),
-    };
-    let mut outs = outs.map(|o| o.map(Some));
+    let io = io_linearization_by::<M, F64x4>(st.controller().law.design(), &xd, frozen);
     for (i, lane) in lanes.iter_mut().enumerate() {
         if let (Some(m), Ok(st)) = (ms[i], lane) {
-            let c = st.controller_mut();
-            match outs.as_mut() {
-                Some(o) => c.preset = o[i].take(),
-                None => c.io = io.lane(i),
-            }
+            st.controller_mut().io = io.lane(i);
             st.sample_from::<M>(m, None);
         }
     }
