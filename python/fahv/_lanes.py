@@ -13,5 +13,5 @@ def check_lanes(lanes: Any) -> Optional[int]:
     core accepts (1 runs one at a time); else InvalidInputError with field "lanes"."""
     if lanes is not None:
         lanes = whole(lanes, "lanes", minimum=1)
-    _core.simulate_many([], 1, lanes)  # the core checks the width
+    _core.lane_width(lanes)  # the core checks the width
     return lanes

@@ -512,6 +512,13 @@ fn recorded_samples(
     guard(|| resolved(spec, truth, design)?.recorded_samples().map_err(to_py))
 }
 
+/// The batch width `lanes` selects (None: the default), or InvalidInputError naming `lanes`.
+#[pyfunction]
+#[pyo3(signature = (lanes=None))]
+fn lane_width(lanes: Option<i64>) -> PyResult<usize> {
+    fahv_core::sim::lane_width(lanes).map_err(to_py)
+}
+
 /// The bytes one run may record (`FAHV_MAX_RECORD_BYTES`, or what `set_max_record_bytes` set).
 #[pyfunction]
 fn max_record_bytes() -> PyResult<u64> {
@@ -1099,6 +1106,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         wrap_pyfunction!(resolve_scenario, m)?,
         wrap_pyfunction!(recorded_samples, m)?,
         wrap_pyfunction!(max_record_bytes, m)?,
+        wrap_pyfunction!(lane_width, m)?,
         wrap_pyfunction!(set_max_record_bytes, m)?,
         wrap_pyfunction!(parse_scenario_file, m)?,
         wrap_pyfunction!(locate_field, m)?,
