@@ -307,9 +307,22 @@ fn truth_forces_with<M: MulAdd, T: Scalar>(
     u: &[T; NU],
     unc: &Uncertainty,
 ) -> Forces<T> {
+    truth_forces_by::<M, T, f64>(v, c, x, u, &Factors::of(unc))
+}
+
+/// The truth plant's forces at state `x` and inputs `u`, with multipliers that may differ
+/// lane by lane.
+#[inline(always)]
+fn truth_forces_by<M: MulAdd, T: Scalar, U: Factor<T>>(
+    v: &Vehicle,
+    c: Coupling,
+    x: &[T; NX],
+    u: &[T; NU],
+    unc: &Factors<U>,
+) -> Forces<T> {
     let eta = [x[ix::ETA[0]], x[ix::ETA[1]], x[ix::ETA[2]]];
     let surf = Surfaces { lift_drag: Some(u[1]), moment: u[1] };
-    forces::<M, T>(v, c, x[ix::V], x[ix::H], x[ix::ALPHA], x[ix::PHI], surf, eta, unc)
+    forces_by::<M, T, U>(v, c, x[ix::V], x[ix::H], x[ix::ALPHA], x[ix::PHI], surf, eta, unc)
 }
 
 /// Time derivative of the full 13-state plant.
@@ -343,9 +356,7 @@ pub fn derivatives_by<M: MulAdd, T: Scalar, U: Factor<T>>(
     unc: &Factors<U>,
     inertia: Inertia<U>,
 ) -> [T; NX] {
-    let eta = [x[ix::ETA[0]], x[ix::ETA[1]], x[ix::ETA[2]]];
-    let surf = Surfaces { lift_drag: Some(u[1]), moment: u[1] };
-    let f = forces_by::<M, T, U>(v, c, x[ix::V], x[ix::H], x[ix::ALPHA], x[ix::PHI], surf, eta, unc);
+    let f = truth_forces_by::<M, T, U>(v, c, x, u, unc);
     let r = rigid_rates_by::<M, T, U>(v, inertia, x[ix::V], x[ix::GAMMA], x[ix::ALPHA], x[ix::Q], &f);
     assemble(v, x, u, &f, r)
 }
@@ -379,10 +390,10 @@ pub fn derivatives_disturbed<M: MulAdd>(
     unc: &Uncertainty,
     d: &[f64; 4],
 ) -> [f64; NX] {
-    let eta = [x[ix::ETA[0]], x[ix::ETA[1]], x[ix::ETA[2]]];
-    let surf = Surfaces { lift_drag: Some(u[1]), moment: u[1] };
-    let alpha_aero = x[ix::ALPHA] + (d[3] / x[ix::V]).atan();
-    let f = forces::<M, f64>(v, c, x[ix::V], x[ix::H], alpha_aero, x[ix::PHI], surf, eta, unc);
+    // The forces at the gust's angle of attack; the kinematics keep the state's.
+    let mut aero = *x;
+    aero[ix::ALPHA] += (d[3] / x[ix::V]).atan();
+    let f = truth_forces_with::<M, f64>(v, c, &aero, u, unc);
     let mut r = rigid_rates::<M, f64>(v, x[ix::V], x[ix::GAMMA], x[ix::ALPHA], x[ix::Q], &f);
     r[0] += d[0];
     r[1] += d[1];

@@ -3,7 +3,7 @@
 
 use super::Scenario;
 use crate::control::Measurement;
-use crate::exogenous::ReferenceSpec;
+use crate::exogenous::{piecewise_linear, ReferenceSpec};
 use crate::num::MulAdd;
 use crate::plant::{derivatives_disturbed, derivatives_with, ix, Coupling, NU, NX};
 use crate::reference::FilterState;
@@ -56,7 +56,7 @@ impl Loop {
         match &sc.exogenous.reference {
             ReferenceSpec::Step => (p.output(fv, sc.command[0]), p.output(fh, sc.command[1])),
             ReferenceSpec::Table { timepts, v, h } => {
-                let r = |vals: &Vec<f64>| command_at(timepts, vals, t);
+                let r = |vals: &Vec<f64>| piecewise_linear(timepts, vals, t);
                 let ((rv, dv), (rh, dh)) = (r(v), r(h));
                 (p.output_ramp(fv, rv, dv), p.output_ramp(fh, rh, dh))
             }
@@ -69,7 +69,9 @@ impl Loop {
     fn commands(sc: &Scenario, t: f64) -> [f64; 2] {
         match &sc.exogenous.reference {
             ReferenceSpec::Step => sc.command,
-            ReferenceSpec::Table { timepts, v, h } => [command_at(timepts, v, t).0, command_at(timepts, h, t).0],
+            ReferenceSpec::Table { timepts, v, h } => {
+                [piecewise_linear(timepts, v, t).0, piecewise_linear(timepts, h, t).0]
+            }
             ReferenceSpec::Samples { dt, v, h } => [sampled(v, *dt, t)[0], sampled(h, *dt, t)[0]],
         }
     }
@@ -86,24 +88,9 @@ impl Loop {
         Measurement { x: *x, ref_v, ref_h, int_e }
     }
 
-    /// The paper's loop's rate at state `a` (step command, no disturbance, true V and h in
-    /// the error integrals), written into `out`.
-    #[inline(always)]
-    fn rate_paper<M: MulAdd>(&self, sc: &Scenario, a: &[f64; NA], u: &[f64; NU], out: &mut [f64; NA]) {
-        let (x, fv, fh, _) = Self::split(a);
-        let dx = derivatives_with::<M, f64>(&sc.truth, self.coupling, x, u, &sc.uncertainty);
-        let p = &sc.prefilter;
-        let (rv, rh) = (p.rate(&fv, sc.command[0]), p.rate(&fh, sc.command[1]));
-        out[..NX].copy_from_slice(&dx);
-        out[NX..NX + 4].copy_from_slice(&rv);
-        out[NX + 4..NX + 8].copy_from_slice(&rh);
-        // Error integrals: the reference is the last filter stage's output.
-        out[NX + 8] = x[ix::V] - p.value(&fv);
-        out[NX + 9] = x[ix::H] - p.value(&fh);
-    }
-
     /// The augmented state's rate at time t and state `a` under the exogenous inputs,
-    /// written into `out`.
+    /// written into `out`. `PAPER` (the paper's loop: step command, no disturbance, ideal
+    /// sensor) folds their tests away at compile time.
     #[inline(always)]
     fn rate<M: MulAdd, const PAPER: bool>(
         &self,
@@ -114,18 +101,15 @@ impl Loop {
         y: Option<[f64; 2]>,
         out: &mut [f64; NA],
     ) {
-        if PAPER {
-            return self.rate_paper::<M>(sc, a, u, out);
-        }
         let (x, fv, fh, _) = Self::split(a);
         let d = &sc.exogenous.disturbances;
-        let dx = if d.is_empty() {
+        let dx = if PAPER || d.is_empty() {
             derivatives_with::<M, f64>(&sc.truth, self.coupling, x, u, &sc.uncertainty)
         } else {
             derivatives_disturbed::<M>(&sc.truth, self.coupling, x, u, &sc.uncertainty, &d.at(t))
         };
         let p = &sc.prefilter;
-        let r = Self::commands(sc, t);
+        let r = if PAPER { sc.command } else { Self::commands(sc, t) };
         let (rv, rh) = (p.rate(&fv, r[0]), p.rate(&fh, r[1]));
         out[..NX].copy_from_slice(&dx);
         out[NX..NX + 4].copy_from_slice(&rv);
@@ -133,10 +117,10 @@ impl Loop {
         // Error integrals: the reference is the last filter stage's output (or the samples');
         // behind a sensor model, of the measured V and h held over the step.
         let (ref_v, ref_h) = match &sc.exogenous.reference {
-            ReferenceSpec::Samples { .. } => (r[0], r[1]),
+            ReferenceSpec::Samples { .. } if !PAPER => (r[0], r[1]),
             _ => (p.value(&fv), p.value(&fh)),
         };
-        let [yv, yh] = y.unwrap_or([x[ix::V], x[ix::H]]);
+        let [yv, yh] = if PAPER { [x[ix::V], x[ix::H]] } else { y.unwrap_or([x[ix::V], x[ix::H]]) };
         out[NX + 8] = yv - ref_v;
         out[NX + 9] = yh - ref_h;
     }
@@ -217,12 +201,6 @@ impl Loop {
         }
         None
     }
-}
-
-/// A piecewise-linear command at t and its slope.
-#[inline(always)]
-fn command_at(timepts: &[f64], values: &[f64], t: f64) -> (f64, f64) {
-    crate::exogenous::piecewise_linear(timepts, values, t)
 }
 
 /// A sampled reference at t: the Taylor polynomial of degree 4 from the sample at or before
