@@ -100,17 +100,23 @@ def _done(fig, axes, ax, title: str):
     return axes.reshape(np.shape(ax)) if np.ndim(ax) else axes.flat[0]
 
 
+def _tracking_panels(ax, res) -> None:
+    """V and h against their references, on the two Axes `ax`."""
+    t = res.time
+    plot_trace(ax[0], t, res.references["V_d"], "--", label=r"$V_d$")
+    plot_trace(ax[0], t, res.states[0], label="$V$")
+    ax[0].set_ylabel("Velocity tracking [ft/s]")
+    plot_trace(ax[1], t, res.references["h_d"], "--", label=r"$h_d$")
+    plot_trace(ax[1], t, res.states[4], label="$h$")
+    ax[1].set_ylabel("Altitude tracking [ft]")
+
+
 def plot_tracking(res, title: str | None = None, ax=None):
     """Fig 2(a): V and h against their references; phi_c and delta_e."""
     ax_in = ax
     fig, ax = _fig(2, 2, ax=ax_in)
     t = res.time
-    plot_trace(ax[0, 0], t, res.references["V_d"], "--", label=r"$V_d$")
-    plot_trace(ax[0, 0], t, res.states[0], label="$V$")
-    ax[0, 0].set_ylabel("Velocity tracking [ft/s]")
-    plot_trace(ax[0, 1], t, res.references["h_d"], "--", label=r"$h_d$")
-    plot_trace(ax[0, 1], t, res.states[4], label="$h$")
-    ax[0, 1].set_ylabel("Altitude tracking [ft]")
+    _tracking_panels(ax[0], res)
     plot_trace(ax[1, 0], t, res.inputs[0])
     ax[1, 0].set_ylabel(r"$\phi_c$ control input")
     plot_trace(ax[1, 1], t, np.degrees(res.inputs[1]))
@@ -241,12 +247,7 @@ def plot_exogenous(res, title: str | None = None, ax=None):
     ax_in = ax
     fig, ax = _fig(4, 2, size=(11, 10), ax=ax_in)
     t, exo = res.time, res.exogenous
-    plot_trace(ax[0, 0], t, res.references["V_d"], "--", label=r"$V_d$")
-    plot_trace(ax[0, 0], t, res.states[0], label="$V$")
-    ax[0, 0].set_ylabel("Velocity [ft/s]")
-    plot_trace(ax[0, 1], t, res.references["h_d"], "--", label=r"$h_d$")
-    plot_trace(ax[0, 1], t, res.states[4], label="$h$")
-    ax[0, 1].set_ylabel("Altitude [ft]")
+    _tracking_panels(ax[0], res)
     for a in ax[0]:
         a.ticklabel_format(axis="y", useOffset=False)
     panels = ((ax[1, 0], "d_V", 1.0, r"$d_V$ on $\dot V$ [ft/s$^2$]"),
