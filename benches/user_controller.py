@@ -34,6 +34,7 @@ from pathlib import Path
 
 import fahv
 import numpy as np
+from compare import cpu_model  # benches/compare.py, beside this script
 from fahv import _core
 from fahv.controllers import CONTROLLER_CFUNCTYPE, NUMBA_SIGNATURE, REF_NAMES, CFunction
 
@@ -272,7 +273,7 @@ def main() -> None:
         "scenario": {"name": "case1", "duration_s": duration, "dt": sc.dt, "steps": steps,
                      "record_every": sc.record_every},
         "law": "fixed-gain LQR with integral action at the initial trim (design model), the same in every version",
-        "machine": {"cpu": _cpu_model(), "logical_cpus": os.cpu_count(), "platform": platform.platform(),
+        "machine": {"cpu": cpu_model(), "logical_cpus": os.cpu_count(), "platform": platform.platform(),
                     "python": platform.python_version(), "numpy": np.__version__, "fahv": fahv.__version__,
                     "numba": _version("numba"), "fahv_cpu_path": _core.CPU_PATH,
                     "load_average_at_start": load_start, "load_average_at_end": os.getloadavg()},
@@ -341,16 +342,6 @@ def write_doc(out: dict) -> None:
     else:
         text = text.rstrip("\n") + "\n\n" + block
     DOC.write_text(text)
-
-
-def _cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
 
 
 def _version(mod: str):

@@ -20,6 +20,17 @@ def load_script(filename: str):
     return sys.modules[name]
 
 
+def same_run(a, b):
+    """Assert two `SimulationResult`s bitwise equal: time, states, inputs, every metric."""
+    import numpy as np
+
+    assert np.array_equal(a.time, b.time)
+    assert np.array_equal(a.states, b.states)
+    assert np.array_equal(a.inputs, b.inputs)
+    for k in a.metrics:
+        assert np.array_equal(a.metrics[k], b.metrics[k], equal_nan=True), k
+
+
 def load_fit_script():
     """tools/fit_derived.py as a module."""
     return load_script("fit_derived.py")

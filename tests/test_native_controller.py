@@ -11,6 +11,7 @@ import threading
 import fahv
 import numpy as np
 import pytest
+from _support import same_run as same
 from fahv.controllers import CONTROLLER_CFUNCTYPE, NUMBA_SIGNATURE, REF_NAMES, CFunction
 
 V, H = fahv.STATE_NAMES.index("V"), fahv.STATE_NAMES.index("h")
@@ -18,14 +19,6 @@ V, H = fahv.STATE_NAMES.index("V"), fahv.STATE_NAMES.index("h")
 
 def short(duration=0.3):
     return fahv.scenarios.case1().copy(duration=duration)
-
-
-def same(a, b):
-    assert np.array_equal(a.time, b.time)
-    assert np.array_equal(a.states, b.states)
-    assert np.array_equal(a.inputs, b.inputs)
-    for k in a.metrics:
-        assert np.array_equal(a.metrics[k], b.metrics[k], equal_nan=True), k
 
 
 def as_native(law):

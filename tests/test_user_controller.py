@@ -6,20 +6,13 @@ import dataclasses
 import fahv
 import numpy as np
 import pytest
+from _support import same_run as same
 
 V, H = fahv.STATE_NAMES.index("V"), fahv.STATE_NAMES.index("h")
 
 
 def short(duration=0.3, **kw):
     return dataclasses.replace(fahv.scenarios.case1(), duration=duration, **kw)
-
-
-def same(a, b):
-    assert np.array_equal(a.time, b.time)
-    assert np.array_equal(a.states, b.states)
-    assert np.array_equal(a.inputs, b.inputs)
-    for k in a.metrics:
-        assert np.array_equal(a.metrics[k], b.metrics[k], equal_nan=True), k
 
 
 def test_the_builtin_law_as_a_component_reproduces_the_builtin_run_bitwise():
