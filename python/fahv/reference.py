@@ -96,8 +96,9 @@ class Reference:
         return self._sampled(dt, duration)
 
     def _sampled(self, dt: float, duration: float) -> dict:
-        steps = int(np.floor(duration / dt + 1e-9))
-        t = np.arange(steps + 1) * dt
+        # Every sample of the horizon, whichever way the core rounds duration / dt (one more
+        # sample past it is held unused).
+        t = np.arange(int(np.ceil(duration / dt)) + 1) * dt
         try:
             got = self.fn(t)
         except Exception as e:
@@ -107,10 +108,7 @@ class Reference:
         if missing:
             raise InvalidInputError(f"reference: the reference function must return the keys {REFERENCE_KEYS}; "
                                     f"missing {tuple(missing)}", field="reference")
-        cols = {}
-        for k in REFERENCE_KEYS:
-            v = np.broadcast_to(np.asarray(got[k], dtype=float), t.shape)
-            cols[k] = v
+        cols = {k: np.broadcast_to(np.asarray(got[k], dtype=float), t.shape) for k in REFERENCE_KEYS}
         out = {"kind": "samples", "dt": float(dt)}
         for ch in ("V", "h"):
             block = np.stack([cols[k] for k in REFERENCE_KEYS if k.startswith(ch + "_")], axis=1)
