@@ -8,12 +8,14 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from peer_common import Setup, hong_exponents, hong_implicit, lie_module, smdo_implicit
+from peer_common import Setup, hong_explicit, hong_exponents, hong_implicit, lie_module, smdo_explicit, smdo_implicit
 
 
-def build(s: Setup):
+def build(s: Setup, explicit: bool = False):
     """Compile the loop for this set-up; returns run(steps, record_every) -> (states,
-    inputs) with samples 0, record_every, 2 record_every, ... and the last one."""
+    inputs) with samples 0, record_every, 2 record_every, ... and the last one. `explicit`:
+    the observer by explicit Euler and Hong's law explicit at every level (fahv's
+    `observer_step = law_step = "explicit"`)."""
     try:
         import numba
     except ImportError:  # pragma: no cover
@@ -43,6 +45,7 @@ def build(s: Setup):
     # Observer gains of the non-recursive form: c1 = lambda_1 L^(1/2) c0^(1/2).
     c0 = s.smdo_lambda[0] * s.smdo_L ** (1.0 / 3.0)
     c1, c2 = s.smdo_lambda[1] * math.sqrt(s.smdo_L) * math.sqrt(c0), s.smdo_lambda[2] * s.smdo_L
+    rec1 = s.smdo_lambda[1] * math.sqrt(s.smdo_L)  # the recursive form's lambda_1 L^(1/2)
     x0, de0 = s.x0.copy(), float(s.u0[1])
 
     @njit
@@ -119,13 +122,17 @@ def build(s: Setup):
             ar_v, ar_h = -rv3 + lv * ev2, -rh4 + lh * eh3
             if k == 0:
                 obs_v[0], obs_h[0] = zv[2], zh[3]
-            else:
+            elif not explicit:
                 obs_v[0], obs_v[1], obs_v[2] = smdo_implicit(obs_v[0], obs_v[1], obs_v[2], zv[2], held[0], held[1],
                                                              dt, c0, c1, c2)
                 obs_h[0], obs_h[1], obs_h[2] = smdo_implicit(obs_h[0], obs_h[1], obs_h[2], zh[3], held[2], held[3],
                                                              dt, c0, c1, c2)
-            nu0 = hong_implicit(zv, gains_v, beta_v, outer_v, dt, roots_v) - obs_v[1] - ar_v
-            nu1 = hong_implicit(zh, gains_h, beta_h, outer_h, dt, roots_h) - obs_h[1] - ar_h
+            if explicit:
+                nu0 = hong_explicit(zv, gains_v, beta_v, outer_v) - obs_v[1] - ar_v
+                nu1 = hong_explicit(zh, gains_h, beta_h, outer_h) - obs_h[1] - ar_h
+            else:
+                nu0 = hong_implicit(zv, gains_v, beta_v, outer_v, dt, roots_v) - obs_v[1] - ar_v
+                nu1 = hong_implicit(zh, gains_h, beta_h, outer_h, dt, roots_h) - obs_h[1] - ar_h
             det = b11 * b22 - b12 * b21
             r0, r1 = nu0 - fV, nu1 - fh
             u0 = (b22 * r0 - b12 * r1) / det
@@ -133,6 +140,11 @@ def build(s: Setup):
             de_f += dt / (tau + dt) * (u1 - de_f)
             held[0], held[1] = fV + ar_v, b11 * u0 + b12 * u1
             held[2], held[3] = fh + ar_h, b21 * u0 + b22 * u1
+            if explicit:  # the explicit observer steps from this sample at once
+                obs_v[0], obs_v[1], obs_v[2] = smdo_explicit(obs_v[0], obs_v[1], obs_v[2], zv[2], held[0], held[1],
+                                                             dt, c0, rec1, c2)
+                obs_h[0], obs_h[1], obs_h[2] = smdo_explicit(obs_h[0], obs_h[1], obs_h[2], zh[3], held[2], held[3],
+                                                             dt, c0, rec1, c2)
             if k % record_every == 0 or k == steps:
                 states[:, j] = a[:13]
                 inputs[0, j], inputs[1, j] = u0, u1

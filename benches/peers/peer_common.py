@@ -11,6 +11,7 @@ the commanded deflection, and RK4 with zero-order-hold control at dt.
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 import math
 import sys
@@ -61,21 +62,32 @@ class Setup:
         return round(self.duration / self.dt)
 
 
-def case1_setup(duration: float | None = None, dt: float | None = None):
-    """The Case 1 scenario as fahv runs it (fahv.scenarios.case1("parker2007")), plus that scenario."""
+def case1(explicit: bool = False):
+    """fahv's Case 1 on the rigid parker2007; `explicit`: the observer and the whole of Hong's
+    law evaluated explicitly (`observer_step = law_step = "explicit"`)."""
     import fahv
 
     sc = fahv.scenarios.case1("parker2007")
+    if explicit:
+        sc.controller_options = dataclasses.replace(sc.controller_options, observer_step="explicit",
+                                                    law_step="explicit")
+    return sc
+
+
+def case1_setup(duration: float | None = None, dt: float | None = None, explicit: bool = False):
+    """The Case 1 scenario as fahv runs it (`case1(explicit)`), plus that scenario."""
+    sc = case1(explicit)
     if duration is not None:
         sc.duration = duration
     if dt is not None:
         sc.dt = dt
     n = sc.to_spec()
     c = n["controller_options"]
+    step = "explicit" if explicit else "implicit"
     if (n["controller"] != "hosm_smdo" or c["elevator_lift"] != "filtered" or c["limits"] is not None
-            or n["prefilter"]["order"] != 2 or c["observer_step"] != "implicit" or c["law_step"] != "implicit"):
+            or n["prefilter"]["order"] != 2 or c["observer_step"] != step or c["law_step"] != step):
         raise ValueError("the peers implement hosm_smdo with the filtered elevator lift, no limits, 2nd-order prefilter, "
-                         "implicit observer and top level of Hong's law")
+                         "and the observer and top level of Hong's law both implicit or both explicit")
     if any(m != 1.0 for m in n["uncertainty"].values()) or n["mass_scale"] != 1.0 or n["inertia_scale"] != 1.0:
         raise ValueError("the peers implement the nominal plant")
     x0, u0 = sc.initial_condition()
@@ -99,11 +111,11 @@ def case1_setup(duration: float | None = None, dt: float | None = None):
     return setup, sc
 
 
-def fahv_reference(duration: float):
+def fahv_reference(duration: float, explicit: bool = False):
     """fahv's own Case 1 over `duration`, every step recorded: what each peer must reproduce."""
     import fahv
 
-    sc = fahv.scenarios.case1("parker2007")
+    sc = case1(explicit)
     sc.duration = duration
     sc.record_every = 1
     r = fahv.simulate(sc)
@@ -191,6 +203,27 @@ def hong_implicit(z, gains, beta, outer, dt, roots):
             break
     roots[1], roots[0] = roots[0], u
     return -l * u
+
+
+@register_jitable
+def hong_explicit(z, gains, beta, outer):
+    """Hong's law evaluated explicitly: w_(k+1) = -l_k [[z_k]^b_k - [w_k]^b_k]^e_k, w_0 = 0."""
+    prev = 0.0
+    for k in range(len(gains)):
+        b = beta[k]
+        prev = -gains[k] * spow(spow(z[k], b) - spow(prev, b), outer[k])
+    return prev
+
+
+@register_jitable
+def smdo_explicit(z0, z1, z2, s, a, u, dt, k0, k1, k2):
+    """Observer state after one explicit Euler step from sample s (a, u held over the
+    interval), in the recursive form with k0, k1, k2 = lambda_0 L^(1/3), lambda_1 L^(1/2),
+    lambda_2 L."""
+    v0 = -k0 * spow(z0 - s, 2.0 / 3.0) + z1
+    v1 = -k1 * spow(z1 - v0, 0.5) + z2
+    sgn = 0.0 if z2 == v1 else math.copysign(1.0, z2 - v1)
+    return z0 + dt * (v0 + a + u), z1 + dt * v1, z2 - dt * k2 * sgn
 
 
 @register_jitable

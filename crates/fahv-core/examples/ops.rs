@@ -1,11 +1,13 @@
 //! Runs one core operation `n` times, for instruction counting with callgrind
 //! (`benches/instructions.py`) and for profiling with perf.
 //!
-//! Usage: `ops <derivatives|iolin|update|step|case1|case1_short> [n]`.
+//! Usage: `ops <derivatives|iolin|update|step|case1|case1_short> [n] [explicit]`
+//! (`explicit`: the observer and Hong's law evaluated explicitly).
 
 use std::hint::black_box;
 
 use fahv_core::control::{build, Measurement};
+use fahv_core::discretization::Discretization;
 use fahv_core::iolin::{design_state, io_linearization, ElevatorLift};
 use fahv_core::num::Unfused;
 use fahv_core::plant::{derivatives, Uncertainty};
@@ -16,7 +18,11 @@ fn main() {
     let args: Vec<String> = std::env::args().collect();
     let op = args.get(1).map(String::as_str).unwrap_or("case1");
     let n: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(1);
-    let sc = Scenario::from_trim(Vehicle::parker2007(), 7710.0, 85000.0, 100.0, 2000.0).unwrap();
+    let mut sc = Scenario::from_trim(Vehicle::parker2007(), 7710.0, 85000.0, 100.0, 2000.0).unwrap();
+    if args.get(3).map(String::as_str) == Some("explicit") {
+        sc.controller.observer_step = Discretization::Explicit;
+        sc.controller.law_step = Discretization::Explicit;
+    }
     let mut x = sc.x0;
     // Off trim so that no term vanishes.
     x[1] = 0.01;

@@ -4,7 +4,7 @@
 
 use crate::discretization::Discretization;
 use crate::error::{check_positive, invalid, Error, Result};
-use crate::hosm::{implicit_controls, HongLaw, HongState};
+use crate::hosm::{explicit_controls, implicit_controls, HongLaw, HongState};
 use crate::iolin::{design_state, io_linearization_with, ElevatorLift, IoLinearization};
 use crate::measured::MeasuredChains;
 use crate::num::MulAdd;
@@ -458,12 +458,10 @@ impl HosmController {
             Some(chains) => chains.disturbance(dt),
             None => self.observer.map_or([0.0; 2], |o| [o[0].estimate(), o[1].estimate()]),
         };
+        let [sv, sh] = &mut self.law_state;
         let w = match self.law_step {
-            Discretization::Explicit => [self.law_v.control(&zv), self.law_h.control(&zh)],
-            Discretization::Implicit => {
-                let [sv, sh] = &mut self.law_state;
-                implicit_controls::<M, 2>([&self.law_v, &self.law_h], [sv, sh], [&zv, &zh], dt)
-            }
+            Discretization::Explicit => explicit_controls::<M, 2>([&self.law_v, &self.law_h], [sv, sh], [&zv, &zh]),
+            Discretization::Implicit => implicit_controls::<M, 2>([&self.law_v, &self.law_h], [sv, sh], [&zv, &zh], dt),
         };
         // u~ = -A - d_hat + w  <=>  B u = nu - f with nu = -A_ref - d_hat + w.
         let nu = [w[0] - d_hat[0] - a_ref[0], w[1] - d_hat[1] - a_ref[1]];

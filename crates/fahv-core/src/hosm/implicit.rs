@@ -91,49 +91,18 @@ pub struct HongState {
 /// [w_(k+1)]^beta_(k+1) = -gains_k^beta_(k+1) [d_k]^(outer_k beta_(k+1)), and the control is
 /// the implicit solution of the top level (see [`TopSolve`]).
 #[inline(always)]
-#[allow(clippy::needless_range_loop)] // k is the level: it indexes every per-level array
 pub fn implicit_controls<M: MulAdd, const N: usize>(
     laws: [&HongLaw; N],
-    states: [&mut HongState; N],
+    mut states: [&mut HongState; N],
     z: [&[f64]; N],
     dt: f64,
 ) -> [f64; N] {
-    let mut zb = [[0.0f64; 4]; N];
-    for j in 0..N {
-        let law = laws[j];
-        for k in 0..law.r {
-            zb[j][k] = states[j].z[k].get::<M>(z[j][k], &law.implicit.z_series[k], |x| spow_exact(x, law.beta[k]));
-        }
-    }
-    // wb[j]: [w_k]^beta_k of the level being formed (0 at the first).
-    let mut wb = [0.0f64; N];
-    let levels = laws.iter().map(|l| l.r).max().unwrap_or(1);
-    for k in 0..levels - 1 {
-        for j in 0..N {
-            let law = laws[j];
-            if k + 1 < law.r {
-                let (d, c) = (zb[j][k] - wb[j], law.outer[k] * law.beta[k + 1]);
-                wb[j] = -law.implicit.d_gain[k + 1]
-                    * states[j].d[k + 1].get::<M>(d, &law.implicit.d_series[k + 1], |x| spow_exact(x, c));
-            }
-        }
-    }
+    let inputs = explicit_tops::<M, N>(laws, &mut states, z);
     // (Arrays are filled by loops: `array::from_fn` was left out of line, in baseline code.)
     let mut top: [Option<TopSolve>; N] = [const { None }; N];
     for j in 0..N {
-        let (law, z, top_k) = (laws[j], z[j], laws[j].r - 1);
-        let (mut zbt, mut c) = (zb[j][top_k], wb[j]);
-        let (d, e) = (zbt - c, law.outer[top_k]);
-        let mut explicit = -law.gains[top_k]
-            * if e == 1.0 || e == 0.5 {
-                spow_outer(d, e)
-            } else {
-                states[j].outer.get::<M>(d, &law.implicit.top_outer, |x| spow_exact(x, e))
-            };
-        if !(explicit.is_finite() && c.is_finite() && zbt.is_finite()) && z[..=top_k].iter().all(|v| !v.is_nan()) {
-            (explicit, zbt, c) = law.exact_top_inputs(z);
-        }
-        top[j] = Some(TopSolve::new(law, states[j], z[top_k], explicit, zbt, c, dt));
+        let (explicit, zbt, c) = inputs[j];
+        top[j] = Some(TopSolve::new(laws[j], states[j], z[j][laws[j].r - 1], explicit, zbt, c, dt));
     }
     for _ in 0..60 {
         let mut all_done = true;
@@ -156,6 +125,73 @@ pub fn implicit_controls<M: MulAdd, const N: usize>(
         }
     }
     w
+}
+
+/// Hong's law evaluated explicitly at every level (`law_step = "explicit"`), with the powers
+/// from the last exact ones as the implicit law takes them: each result is the law's
+/// explicit control to a few ulps, at a fraction of the exp and ln calls of
+/// [`HongLaw::control`].
+#[inline(always)]
+pub fn explicit_controls<M: MulAdd, const N: usize>(
+    laws: [&HongLaw; N],
+    mut states: [&mut HongState; N],
+    z: [&[f64]; N],
+) -> [f64; N] {
+    let inputs = explicit_tops::<M, N>(laws, &mut states, z);
+    let mut w = [0.0; N];
+    for j in 0..N {
+        w[j] = inputs[j].0;
+    }
+    w
+}
+
+/// For each law, its top level's inputs: the explicit control -gains_r [d]^outer_r, [z_r]^beta_r
+/// and c = [w_(r-1)]^beta_r, with the powers near their last exact ones (the caches in
+/// `states` advance).
+#[inline(always)]
+#[allow(clippy::needless_range_loop)] // k is the level: it indexes every per-level array
+fn explicit_tops<M: MulAdd, const N: usize>(
+    laws: [&HongLaw; N],
+    states: &mut [&mut HongState; N],
+    z: [&[f64]; N],
+) -> [(f64, f64, f64); N] {
+    let mut zb = [[0.0f64; 4]; N];
+    for j in 0..N {
+        let law = laws[j];
+        for k in 0..law.r {
+            zb[j][k] = states[j].z[k].get::<M>(z[j][k], &law.implicit.z_series[k], |x| spow_exact(x, law.beta[k]));
+        }
+    }
+    // wb[j]: [w_k]^beta_k of the level being formed (0 at the first).
+    let mut wb = [0.0f64; N];
+    let levels = laws.iter().map(|l| l.r).max().unwrap_or(1);
+    for k in 0..levels - 1 {
+        for j in 0..N {
+            let law = laws[j];
+            if k + 1 < law.r {
+                let (d, c) = (zb[j][k] - wb[j], law.outer[k] * law.beta[k + 1]);
+                wb[j] = -law.implicit.d_gain[k + 1]
+                    * states[j].d[k + 1].get::<M>(d, &law.implicit.d_series[k + 1], |x| spow_exact(x, c));
+            }
+        }
+    }
+    let mut out = [(0.0, 0.0, 0.0); N];
+    for j in 0..N {
+        let (law, z, top_k) = (laws[j], z[j], laws[j].r - 1);
+        let (mut zbt, mut c) = (zb[j][top_k], wb[j]);
+        let (d, e) = (zbt - c, law.outer[top_k]);
+        let mut explicit = -law.gains[top_k]
+            * if e == 1.0 || e == 0.5 {
+                spow_outer(d, e)
+            } else {
+                states[j].outer.get::<M>(d, &law.implicit.top_outer, |x| spow_exact(x, e))
+            };
+        if !(explicit.is_finite() && c.is_finite() && zbt.is_finite()) && z[..=top_k].iter().all(|v| !v.is_nan()) {
+            (explicit, zbt, c) = law.exact_top_inputs(z);
+        }
+        out[j] = (explicit, zbt, c);
+    }
+    out
 }
 
 /// The top level's implicit equation of one law and the state of its safeguarded Halley
@@ -450,6 +486,34 @@ mod tests {
             "the difference grows: {early:e} in the first 2 s, {late:e} in the last 2 s"
         );
         eprintln!("law with memory: residual <= {worst_res:e} (fresh: {worst_fresh:e}); vs fresh: median {median:e}, 99 % {p99:e}, largest {worst_rel:e}; first 2 s {early:e}, last 2 s {late:e}");
+    }
+
+    /// The explicit law with the cached powers gives the exact chain's control (`control`)
+    /// to the rounding of the powers along a slowly moving chain, including its sign changes
+    /// and jumps, and takes the rescaled route where the powers overflow.
+    #[test]
+    fn the_explicit_law_with_memory_is_the_explicit_law() {
+        let laws = [HongLaw::new(&[0.5, 0.5, 5.0], -0.1).unwrap(), HongLaw::new(&[0.2, 0.3, 0.5, 7.0], -0.1).unwrap()];
+        let mut states = [HongState::default(); 2];
+        let mut rel = Vec::new();
+        for n in 0..20_000 {
+            let t = n as f64 * 1e-3;
+            let jump = if n % 5000 == 2500 { 0.7 } else { 1.0 };
+            let z = |k: usize| jump * 0.3 * (-(0.2 + 0.1 * k as f64) * t).exp() * (1.3 * t + k as f64).cos();
+            let (zv, zh) = ([z(0), z(1), z(2)], [z(3), z(4), z(5), z(6)]);
+            let [sv, sh] = &mut states;
+            let w = explicit_controls::<Unfused, 2>([&laws[0], &laws[1]], [sv, sh], [&zv[..], &zh[..]]);
+            for (i, z) in [&zv[..], &zh[..]].into_iter().enumerate() {
+                let want = laws[i].control(z);
+                rel.push((w[i] - want).abs() / want.abs().max(1e-300));
+            }
+        }
+        rel.sort_by(f64::total_cmp);
+        let (median, p99) = (rel[rel.len() / 2], rel[rel.len() * 99 / 100]);
+        assert!(median <= 4.0 * f64::EPSILON && p99 <= 64.0 * f64::EPSILON, "median {median:e}, 99 % {p99:e}");
+        let z = [1e300, -1e299, 1e298, 1.0];
+        let w = explicit_controls::<Unfused, 1>([&laws[1]], [&mut HongState::default()], [&z[..]])[0];
+        assert!(w.is_finite() && w == laws[1].control(&z), "{w} vs {}", laws[1].control(&z));
     }
 
     /// Chain states whose powers overflow take the rescaled route in the implicit law too.

@@ -4,12 +4,13 @@
 //! - `law.rs`: the law as the paper states it: [`spow`], [`HongLaw`] with its gains and
 //!   exponents, [`HongLaw::virtual_controls`] and the explicit [`HongLaw::control`];
 //! - `implicit.rs`: the top level taken implicitly at a fixed sample (docs/paper-deviations.md
-//!   D22): [`HongLaw::control_implicit`], [`implicit_controls`] and its memory [`HongState`];
+//!   D22): [`HongLaw::control_implicit`], [`implicit_controls`] and its memory [`HongState`],
+//!   which [`explicit_controls`] (the explicit law with the same cached powers) shares;
 //! - `powers.rs`: powers near a known one by a binomial series, the implicit law's speed-up.
 
 mod implicit;
 mod law;
 mod powers;
 
-pub use implicit::{implicit_controls, HongState};
+pub use implicit::{explicit_controls, implicit_controls, HongState};
 pub use law::{spow, HongLaw};
