@@ -21,20 +21,21 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 OPS = {
-    # name: (ops argument, n, steps per repetition to report per step as well)
-    "plant derivatives (13 states)": ("derivatives", 20000, None),
-    "io_linearization (single pass)": ("iolin", 20000, None),
-    "controller update (HOSM + SMDO)": ("update", 20000, None),
-    "closed-loop step (1-s run / 1000)": ("case1_short", 4, 1000),
-    "Case 1, 300 s at 1 ms (whole run)": ("case1", 1, None),
+    # name: (ops argument, n, steps per repetition to report per step as well, extra arguments)
+    "plant derivatives (13 states)": ("derivatives", 20000, None, ()),
+    "io_linearization (single pass)": ("iolin", 20000, None, ()),
+    "controller update (HOSM + SMDO)": ("update", 20000, None, ()),
+    "closed-loop step (1-s run / 1000)": ("case1_short", 4, 1000, ()),
+    "closed-loop step, explicit observer and law (1-s run / 1000)": ("case1_short", 4, 1000, ("explicit",)),
+    "Case 1, 300 s at 1 ms (whole run)": ("case1", 1, None, ()),
 }
 
 
-def count(exe: Path, op: str, n: int, out: Path, cpu: str = "baseline") -> int:
-    """Instructions of `ops op n`; `cpu` is FAHV_CPU for the step loop (the baseline loop by
-    default, so that the counts do not depend on the host's instruction set)."""
+def count(exe: Path, op: str, n: int, out: Path, cpu: str = "baseline", extra: tuple = ()) -> int:
+    """Instructions of `ops op n [extra]`; `cpu` is FAHV_CPU for the step loop (the baseline
+    loop by default, so that the counts do not depend on the host's instruction set)."""
     env = dict(os.environ, FAHV_CPU=cpu)
-    p = subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", str(exe), op, str(n)],
+    p = subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", str(exe), op, str(n), *extra],
                        capture_output=True, text=True, check=True, env=env)
     m = re.search(r"Collected\s*:\s*(\d+)", p.stderr)
     if not m:
@@ -67,12 +68,13 @@ def main() -> None:
     outdir = ROOT / "target" / "callgrind"
     outdir.mkdir(parents=True, exist_ok=True)
     per_op = {}
-    for name, (op, n, steps) in OPS.items():
-        full = count(exe, op, n, outdir / f"{op}.{n}.out")
-        base = count(exe, op, 0, outdir / f"{op}.0.out")
+    for name, (op, n, steps, extra) in OPS.items():
+        tag = "".join(f".{e}" for e in extra)
+        full = count(exe, op, n, outdir / f"{op}{tag}.{n}.out", extra=extra)
+        base = count(exe, op, 0, outdir / f"{op}{tag}.0.out", extra=extra)
         per = (full - base) / n
         per_op[name] = per / steps if steps else per
-        print(f"{name:40s} {per_op[name]:>14,.0f} instructions")
+        print(f"{name:62s} {per_op[name]:>14,.0f} instructions")
     # Heap allocations per run: a 1-s run (1000 steps) and the 300-s run (300 000 steps)
     # must allocate the same number of times if the step loop does not allocate.
     allocs = {
