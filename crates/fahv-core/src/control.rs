@@ -2,6 +2,7 @@
 //! the sliding-mode disturbance observer (and without it), and the traditional sliding-mode
 //! baselines with sign and saturation reaching laws. All share one design-model evaluation.
 
+use crate::accelerations::AccelerationChains;
 use crate::discretization::Discretization;
 use crate::error::{check_positive, invalid, Error, Result};
 use crate::hosm::{implicit_controls, HongLaw, HongState};
@@ -11,6 +12,7 @@ use crate::num::MulAdd;
 use crate::plant::{ix, NX};
 use crate::smdo::{Smdo, SmdoGains};
 use crate::vehicle::Vehicle;
+use serde::{Deserialize, Serialize};
 
 /// Which law, selected by name in a scenario.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -93,6 +95,11 @@ pub struct ControllerConfig {
     pub red_lipschitz: [f64; 2],
     /// `hosm_red`'s low-pass time constants (s) of the lower model errors and of Delta.
     pub red_tau: [f64; 2],
+    /// Where `hosm_red` takes its chains from.
+    pub red_chains: RedChains,
+    /// Bandwidths (rad/s) of the observers of the accelerations of V, gamma and Q that the
+    /// design model misses (`RedChains::Accelerations`).
+    pub red_omega: [f64; 3],
 }
 
 impl Default for ControllerConfig {
@@ -210,6 +217,19 @@ pub struct HosmController {
     use_observer: bool,
     /// `hosm_red`: the chains from the measured V and h (None: from the design model).
     measured: Option<MeasuredChains>,
+    /// `hosm_red` with `RedChains::Accelerations`.
+    accelerations: Option<AccelerationChains>,
+}
+
+/// The two sources of `hosm_red`'s chains (docs/paper-deviations.md E1).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RedChains {
+    /// Levant differentiators of the measured V and h, their model errors low-passed.
+    Differentiators,
+    /// The design model with the accelerations of V, gamma and Q that linear observers of
+    /// the measured states find missing; the paper's observer takes the rest at the top.
+    Accelerations,
 }
 
 /// Traditional sliding-mode control on the same linearization: a non-adaptive version of
@@ -344,6 +364,7 @@ pub fn build(cfg: &ControllerConfig, design: &Vehicle, de0: f64) -> Result<Law> 
     let base = DesignLoop { design: design.clone(), lift: cfg.lift, frozen_de: de0, limits: cfg.limits };
     Ok(match cfg.kind {
         ControllerKind::HosmSmdo | ControllerKind::Hosm | ControllerKind::HosmRed => {
+            let red = (cfg.kind == ControllerKind::HosmRed).then_some(cfg.red_chains);
             let law_v = hong_law(&cfg.gains_v, cfg.p, "gains_V")?;
             let law_h = hong_law(&cfg.gains_h, cfg.p, "gains_h")?;
             Law::Hosm(HosmController {
@@ -356,9 +377,11 @@ pub fn build(cfg: &ControllerConfig, design: &Vehicle, de0: f64) -> Result<Law> 
                 observer_step: cfg.observer_step,
                 law_step: cfg.law_step,
                 observer: None,
-                use_observer: cfg.kind == ControllerKind::HosmSmdo,
-                measured: (cfg.kind == ControllerKind::HosmRed)
+                use_observer: cfg.kind == ControllerKind::HosmSmdo || red == Some(RedChains::Accelerations),
+                measured: (red == Some(RedChains::Differentiators))
                     .then(|| MeasuredChains::new(cfg.red_lipschitz, cfg.red_tau, de0)),
+                accelerations: (red == Some(RedChains::Accelerations))
+                    .then(|| AccelerationChains::new(cfg.red_omega, de0)),
             })
         }
         ControllerKind::SmcSign | ControllerKind::SmcSat => {
@@ -401,6 +424,7 @@ fn check_config(cfg: &ControllerConfig) -> Result<()> {
     positive("smc_k", &cfg.smc.k)?;
     positive("smc_boundary", &cfg.smc.boundary)?;
     positive("red_L", &cfg.red_lipschitz)?;
+    positive("red_omega", &cfg.red_omega)?;
     if !cfg.red_tau.iter().all(|t| t.is_finite() && *t >= 0.0) {
         return Err(invalid("controller_options.red_tau", format!("must be finite and >= 0, got {:?}", cfg.red_tau)));
     }
@@ -429,18 +453,27 @@ fn paper_chains(e: &Errors, int_e: [f64; 2], lambda: [f64; 2]) -> ([f64; 3], [f6
 impl HosmController {
     #[inline(always)]
     fn update_from<M: MulAdd>(&mut self, m: &Measurement, io: &IoLinearization, dt: f64) -> Result<ControlOutput> {
-        let e = match self.measured.as_mut() {
-            None => errors(m, io),
-            Some(chains) => {
+        let e = match (self.measured.as_mut(), self.accelerations.as_mut()) {
+            (Some(chains), _) => {
                 let (v, h) = chains.errors(&m.x, &m.ref_v, &m.ref_h, io, dt);
                 Errors { v, h }
             }
+            (None, Some(chains)) => {
+                let (v, h) = chains.errors(&self.base.design, m, io, self.base.elevator_lift(), dt);
+                Errors { v, h }
+            }
+            (None, None) => errors(m, io),
         };
         let (zv, zh) = paper_chains(&e, m.int_e, self.lambda);
         let (lv, lh) = (self.lambda[0], self.lambda[1]);
         // A_i of eq (10) without f (f is added back by the input map).
         let a_ref = [-m.ref_v[3] + lv * e.v[2], -m.ref_h[4] + lh * e.h[3]];
-        let a = [io.f[0] + a_ref[0], io.f[1] + a_ref[1]];
+        // The drift with the measured accelerations: the observer takes only the rest.
+        let df = self.accelerations.as_ref().map(AccelerationChains::drift_correction);
+        let a = match df {
+            Some(df) => [io.f[0] + df[0] + a_ref[0], io.f[1] + df[1] + a_ref[1]],
+            None => [io.f[0] + a_ref[0], io.f[1] + a_ref[1]],
+        };
         let s = [zv[2], zh[3]];
         let (gains, method) = (self.smdo_gains, self.observer_step);
         match self.observer.as_mut() {
@@ -454,10 +487,13 @@ impl HosmController {
             }
             None => {}
         }
-        let d_hat = match self.measured.as_mut() {
+        let mut d_hat = match self.measured.as_mut() {
             Some(chains) => chains.disturbance(dt),
             None => self.observer.map_or([0.0; 2], |o| [o[0].estimate(), o[1].estimate()]),
         };
+        if let Some(df) = df {
+            d_hat = [d_hat[0] + df[0], d_hat[1] + df[1]];
+        }
         let w = match self.law_step {
             Discretization::Explicit => [self.law_v.control(&zv), self.law_h.control(&zh)],
             Discretization::Implicit => {
@@ -475,6 +511,9 @@ impl HosmController {
         }
         if let Some(chains) = self.measured.as_mut() {
             chains.hold(&self.base.design, &m.x, io, u, bu);
+        }
+        if let Some(chains) = self.accelerations.as_mut() {
+            chains.hold(&self.base.design, &m.x, u[1]);
         }
         Ok(ControlOutput { u, chain_v: zv, chain_h: zh, d_hat, surface: s, saturated })
     }

@@ -2,6 +2,7 @@
 //! its trim and linearizations, and the continuous HOSM controller with a sliding-mode
 //! disturbance observer. No Python here: `cargo test -p fahv-core` runs on its own.
 
+pub mod accelerations;
 pub mod control;
 pub mod discretization;
 pub mod error;

@@ -9,7 +9,7 @@ pub use file::{locate_field, CompareSettings, MonteCarloSettings, ScenarioDocume
 
 use serde::{Deserialize, Serialize};
 
-use crate::control::{ControllerConfig, ControllerKind, LiftTreatment, Limits, SmcGains};
+use crate::control::{ControllerConfig, ControllerKind, LiftTreatment, Limits, RedChains, SmcGains};
 use crate::discretization::Discretization;
 use crate::error::{check_finite, check_number, check_positive, invalid, Error, Result};
 use crate::exogenous::{ActuatorSpec, Disturbances, ReferenceSpec, SensorSpec};
@@ -138,6 +138,12 @@ pub struct ControllerOptions {
     /// `hosm_red`: low-pass time constants (s) of the measured lower model errors and of the
     /// disturbance estimate.
     pub red_tau: [f64; 2],
+    /// `hosm_red`: its chains from Levant differentiators of the measured V and h
+    /// ("differentiators") or from the design model with the accelerations that observers of
+    /// the measured V, gamma and Q find missing ("accelerations").
+    pub red_chains: RedChains,
+    /// `hosm_red` with "accelerations": the observers' bandwidths (rad/s) for V, gamma and Q.
+    pub red_omega: [f64; 3],
 }
 
 impl Default for ControllerOptions {
@@ -162,6 +168,8 @@ impl Default for ControllerOptions {
             limits: None,
             red_L: [2.0, 10.0],
             red_tau: [2.0, 0.5],
+            red_chains: RedChains::Differentiators,
+            red_omega: [5.0, 5.0, 10.0],
         }
     }
 }
@@ -186,6 +194,8 @@ impl ControllerOptions {
             limits: self.limits,
             red_lipschitz: self.red_L,
             red_tau: self.red_tau,
+            red_chains: self.red_chains,
+            red_omega: self.red_omega,
         }
     }
 }

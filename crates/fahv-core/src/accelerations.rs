@@ -1,0 +1,200 @@
+//! The output chains of `hosm_red` with `red_chains = "accelerations"` (docs/paper-deviations.md
+//! E1): the design model's lower derivatives of V and h, and its drift at the top of each
+//! chain, with the accelerations the design model misses added. Linear extended-state
+//! observers of the measured V, gamma and Q, with the design model's rates as known input,
+//! estimate these accelerations.
+
+use crate::control::Measurement;
+use crate::iolin::{design_rhs, design_state, ElevatorLift, IoLinearization, ND};
+use crate::num::Jet;
+use crate::plant::{ix, NX};
+use crate::vehicle::Vehicle;
+
+/// The observers of the missing accelerations of V', gamma' and Q' and what they imply.
+#[derive(Clone, Debug)]
+pub struct AccelerationChains {
+    /// Bandwidths (rad/s) of the V, gamma and Q observers (a triple pole at -omega each).
+    omega: [f64; 3],
+    /// Per channel (y, a, a'): the measured state, the missing acceleration and its rate;
+    /// None until the first sample.
+    z: Option<[[f64; 3]; 3]>,
+    /// The design model's V', gamma', Q' at the last sample, with the deflection applied since.
+    f_start: [f64; 3],
+    /// The elevator deflection applied since the last sample.
+    de: f64,
+    /// The corrected drift (V''', h'''' at u = 0) less the design model's, at the last sample.
+    df: [f64; 2],
+}
+
+/// The design model's V', gamma' and Q' with the elevator (lift, drag and moment) at `de`.
+fn design_rates(design: &Vehicle, x: &[f64; ND], de: f64) -> [f64; 3] {
+    let r = design_rhs::<f64>(design, x, [0.0, de], ElevatorLift::Frozen(de));
+    [r[0], r[1], r[3]]
+}
+
+/// V', V'', h', h'', h''' and the drift (V''', h'''' at u = 0) of the design model at `x`
+/// with accelerations a_i + b_i t added to V', gamma' and Q' (and gamma's subtracted from
+/// alpha' = Q - gamma'): the Taylor passes of `iolin::taylor` over the augmented right side.
+/// `d` = (a_V, a_gamma, a_Q, b_V, b_gamma, b_Q).
+pub fn corrected_derivatives(design: &Vehicle, x: &[f64; ND], lift: ElevatorLift, d: [f64; 6]) -> [f64; 7] {
+    let mut c = [[0.0; 5]; ND];
+    for i in 0..ND {
+        c[i][0] = x[i];
+    }
+    let acc = |i: usize| Jet { c: [d[i], d[i + 3], 0.0, 0.0] };
+    // Pass k knows coefficients 0..=k of x, which fix coefficient k of x' exactly.
+    for k in 0..4 {
+        let xj: [Jet<4>; ND] = std::array::from_fn(|i| Jet { c: [c[i][0], c[i][1], c[i][2], c[i][3]] });
+        let mut dx = design_rhs(design, &xj, [0.0, 0.0], lift);
+        dx[0] = dx[0] + acc(0);
+        dx[1] = dx[1] + acc(1);
+        dx[2] = dx[2] - acc(1);
+        dx[3] = dx[3] + acc(2);
+        for i in 0..ND {
+            c[i][k + 1] = dx[i].c[k] / (k + 1) as f64;
+        }
+    }
+    [c[0][1], 2.0 * c[0][2], c[4][1], 2.0 * c[4][2], 6.0 * c[4][3], 6.0 * c[0][3], 24.0 * c[4][4]]
+}
+
+impl AccelerationChains {
+    /// Observers of bandwidths `omega` (V, gamma, Q) for a run starting at the trim's
+    /// elevator deflection `de0`.
+    pub fn new(omega: [f64; 3], de0: f64) -> Self {
+        AccelerationChains { omega, z: None, f_start: [0.0; 3], de: de0, df: [0.0; 2] }
+    }
+
+    /// Close the interval that ended at the sample `y` (V, gamma, Q). Over it y' = w + a,
+    /// a' = b, b' = 0, with w the design rates at the applied deflection, taken as their mean
+    /// at the two ends (error O(dt^3) per step); the prediction is exact for that chain, and
+    /// the innovation corrects with dt (3 omega, 3 omega^2, omega^3): the continuous gains of
+    /// a triple pole at -omega, to first order in omega dt (0.01 at 1 ms).
+    fn observe(&mut self, y: [f64; 3], f_end: [f64; 3], dt: f64) {
+        let Some(z) = self.z.as_mut() else {
+            self.z = Some(std::array::from_fn(|i| [y[i], 0.0, 0.0]));
+            return;
+        };
+        for (i, zi) in z.iter_mut().enumerate() {
+            let (om, w) = (self.omega[i], 0.5 * (self.f_start[i] + f_end[i]));
+            let p = [zi[0] + dt * (zi[1] + w) + 0.5 * dt * dt * zi[2], zi[1] + dt * zi[2], zi[2]];
+            let r = y[i] - p[0];
+            *zi = [p[0] + 3.0 * om * dt * r, p[1] + 3.0 * om * om * dt * r, p[2] + om.powi(3) * dt * r];
+        }
+    }
+
+    /// The output errors at a sample (e_V chain, e_h chain): V and h as measured, their
+    /// derivatives from the design model at the measured state with the estimated
+    /// accelerations added; `io` is the design model's linearization there with `lift`.
+    pub fn errors(
+        &mut self,
+        design: &Vehicle,
+        m: &Measurement,
+        io: &IoLinearization,
+        lift: ElevatorLift,
+        dt: f64,
+    ) -> ([f64; 3], [f64; 4]) {
+        let x = design_state(&m.x);
+        let f_end = design_rates(design, &x, self.de);
+        self.observe([m.x[ix::V], m.x[ix::GAMMA], m.x[ix::Q]], f_end, dt);
+        let z = self.z.expect("observed");
+        let y = corrected_derivatives(design, &x, lift, [z[0][1], z[1][1], z[2][1], z[0][2], z[1][2], z[2][2]]);
+        self.df = [y[5] - io.f[0], y[6] - io.f[1]];
+        let (rv, rh) = (&m.ref_v, &m.ref_h);
+        (
+            [m.x[ix::V] - rv[0], y[0] - rv[1], y[1] - rv[2]],
+            [m.x[ix::H] - rh[0], y[2] - rh[1], y[3] - rh[2], y[4] - rh[3]],
+        )
+    }
+
+    /// The corrected drift less the design model's at the last sample (after `errors`): the
+    /// part of each chain's top the estimated accelerations explain.
+    pub fn drift_correction(&self) -> [f64; 2] {
+        self.df
+    }
+
+    /// After the control: `de` is applied over the coming interval.
+    pub fn hold(&mut self, design: &Vehicle, x: &[f64; NX], de: f64) {
+        self.de = de;
+        self.f_start = design_rates(design, &design_state(x), de);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::iolin::io_linearization_generic;
+    use crate::plant::Uncertainty;
+    use crate::trim::trim;
+
+    fn off_trim() -> (Vehicle, [f64; ND]) {
+        let v = Vehicle::parker2007();
+        let t = trim(&v, 7710.0, 85000.0, &Uncertainty::default()).unwrap();
+        let mut x = design_state(&t.state);
+        x[1] = 0.02;
+        x[3] = 0.004;
+        x[5] += 0.05;
+        x[6] = 0.03;
+        (v, x)
+    }
+
+    /// With no added acceleration the chain is the design model's (the controller's `io`).
+    #[test]
+    fn zero_accelerations_give_the_design_models_derivatives() {
+        let (v, x) = off_trim();
+        let lift = ElevatorLift::Frozen(0.2);
+        let io = io_linearization_generic(&v, &x, lift);
+        let y = corrected_derivatives(&v, &x, lift, [0.0; 6]);
+        let want = [io.v_dot, io.v_ddot, io.h_dot, io.h_ddot, io.h_dddot, io.f[0], io.f[1]];
+        for (a, b) in y.iter().zip(want) {
+            assert!((a - b).abs() <= 1e-12 * (1.0 + b.abs()), "{a} vs {b}");
+        }
+    }
+
+    /// A constant acceleration a_V adds a_V to V' and its effect through the state to V''
+    /// (checked against a central difference of the design model along the corrected flow).
+    #[test]
+    fn an_added_acceleration_enters_the_chain_through_the_state() {
+        let (v, x) = off_trim();
+        let lift = ElevatorLift::Frozen(0.2);
+        let d = [0.3, 2e-4, 1e-3, 0.0, 0.0, 0.0];
+        let y = corrected_derivatives(&v, &x, lift, d);
+        let y0 = corrected_derivatives(&v, &x, lift, [0.0; 6]);
+        assert!((y[0] - y0[0] - 0.3).abs() < 1e-12);
+        // V'' = d/dt V'(x(t)) along x' = f(x) + (a_V, a_gamma, -a_gamma, a_Q, 0, 0, 0).
+        let rhs = |x: &[f64; ND]| {
+            let mut r = design_rhs::<f64>(&v, x, [0.0, 0.0], lift);
+            r[0] += d[0];
+            r[1] += d[1];
+            r[2] -= d[1];
+            r[3] += d[2];
+            r
+        };
+        let eps = 1e-4;
+        let f = rhs(&x);
+        let step = |s: f64| std::array::from_fn::<f64, ND, _>(|i| x[i] + s * eps * f[i]);
+        let vdd = (rhs(&step(1.0))[0] - rhs(&step(-1.0))[0]) / (2.0 * eps);
+        assert!((y[1] - vdd).abs() < 1e-6 * (1.0 + vdd.abs()), "{} vs {vdd}", y[1]);
+    }
+
+    /// The observers recover a ramp of acceleration exactly in the limit: y' = w + a0 + a1 t
+    /// with a known, varying w.
+    #[test]
+    fn the_observer_follows_a_ramp_of_acceleration() {
+        let (dt, om) = (1e-3, 5.0);
+        let mut c = AccelerationChains::new([om; 3], 0.0);
+        let w = |t: f64| 0.5 * (2.0 * t).sin();
+        let (a0, a1) = (0.3, -0.02);
+        // y(t) = int w + a0 t + a1 t^2 / 2, y(0) = 1.
+        let y = |t: f64| 1.0 + 0.25 * (1.0 - (2.0 * t).cos()) + a0 * t + 0.5 * a1 * t * t;
+        c.observe([y(0.0); 3], [0.0; 3], dt);
+        for k in 1..=20_000 {
+            let t = k as f64 * dt;
+            c.f_start = [w(t - dt); 3];
+            c.observe([y(t); 3], [w(t); 3], dt);
+        }
+        let z = c.z.unwrap()[0];
+        let t = 20.0;
+        assert!((z[1] - (a0 + a1 * t)).abs() < 1e-6, "{z:?}");
+        assert!((z[2] - a1).abs() < 1e-6, "{z:?}");
+    }
+}
