@@ -1,8 +1,12 @@
 """hosm_red (docs/paper-deviations.md E1) on the flexible truth, where the paper's law keeps
 an altitude error of several feet at the corners of eq (4), and under measurement noise."""
 
+import dataclasses
+import itertools
+
 import fahv
 import numpy as np
+import pytest
 
 #: The flexible truth's worst corner for hosm_smdo (docs/controller-comparison.md).
 CORNER = {"C_L": 0.9, "C_D": 0.9, "C_M": 0.9, "C_T": 1.1}
@@ -49,3 +53,42 @@ def test_no_period_two_oscillation_of_the_elevator():
     window = round(1.0 / r.scenario.dt)
     worst = np.convolve(alternating, np.ones(window) / window, mode="valid").max()
     assert worst < 0.2, worst
+
+
+CORNERS = [dict(zip(("C_L", "C_D", "C_M", "C_T"), c)) for c in itertools.product((0.9, 1.1), repeat=4)]
+
+
+def accelerations(sc: fahv.Scenario) -> fahv.Scenario:
+    """`sc` with hosm_red's chains from the observed missing accelerations (E1)."""
+    return sc.copy(controller="hosm_red",
+                   controller_options=dataclasses.replace(sc.controller_options, red_chains="accelerations"))
+
+
+@pytest.mark.parametrize("truth", ["parker2007", "parker2007-flex"])
+def test_accelerations_meet_the_corner_bounds_of_issue_19(truth):
+    """At all 16 corners of eq (4): from 30 s |e_V| <= 0.05 ft/s and |e_h| <= 2 ft, from 60 s
+    0.005 ft/s and 0.05 ft (100-s runs; the worst errors occur before 100 s)."""
+    sc = accelerations(fahv.scenarios.case1(truth).copy(duration=100.0, record_every=1000))
+    df = fahv.sweep(sc, {"uncertainty": CORNERS, "tracking_from": [30.0, 60.0]}, workers=1, progress=False)
+    assert df["success"].all()
+    worst = df.groupby("tracking_from")[["max_abs_err_V_after", "max_abs_err_h_after"]].max()
+    assert worst.loc[30.0, "max_abs_err_V_after"] <= 0.05, worst
+    assert worst.loc[30.0, "max_abs_err_h_after"] <= 2.0, worst
+    assert worst.loc[60.0, "max_abs_err_V_after"] <= 0.005, worst
+    assert worst.loc[60.0, "max_abs_err_h_after"] <= 0.05, worst
+
+
+@pytest.mark.parametrize("truth", ["parker2007", "parker2007-flex"])
+def test_accelerations_case1_is_as_smooth_as_the_papers_law(truth):
+    """Case 1: within the 30-s and final bounds, the chains settle below 1e-3 and stay, and
+    TV(delta_e) is within twice hosm_smdo's and changes by less than 20 % at dt / 2."""
+    sc = accelerations(fahv.scenarios.case1(truth).copy(record_every=1000))
+    red, half = fahv.simulate(sc), fahv.simulate(sc.copy(dt=sc.dt / 2, record_every=2000))
+    paper = fahv.simulate(sc.copy(controller="hosm_smdo"))
+    m = red.metrics
+    assert red.success and half.success and paper.success
+    assert m["max_abs_err_V_after"] <= 0.05 and m["max_abs_err_h_after"] <= 1.0, m
+    assert m["final_abs_err_V"] <= 1e-3 and m["final_abs_err_h"] <= 1e-2, m
+    assert np.isfinite(m["settle_time_s1"]) and np.isfinite(m["settle_time_s2"]), m
+    assert m["tv_delta_e"] <= 2.0 * paper.metrics["tv_delta_e"], (m["tv_delta_e"], paper.metrics["tv_delta_e"])
+    assert abs(half.metrics["tv_delta_e"] / m["tv_delta_e"] - 1.0) < 0.2
