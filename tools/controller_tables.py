@@ -20,7 +20,7 @@ import pandas as pd
 
 #: (row label, controller, controller_options changed from the defaults).
 LAWS = (("hosm_smdo", "hosm_smdo", {}), ("hosm_red", "hosm_red", {}),
-        ("hosm_red accelerations", "hosm_red", {"red_chains": "accelerations"}), ("smc_sat", "smc_sat", {}))
+        ("hosm_red differentiators", "hosm_red", {"red_chains": "differentiators"}), ("smc_sat", "smc_sat", {}))
 TRUTHS = ("parker2007", "parker2007-flex")
 #: The noise of issue 19: per-sample sigma on the measured states.
 NOISE = {"noise": {"V": 0.1, "h": 1.0, "alpha": 1e-4, "gamma": 1e-4, "Q": 1e-4}, "seed": 1}

@@ -71,9 +71,10 @@ class ControllerOptions:
     #: hosm_red: low-pass time constants (s) of the measured lower model errors and of the
     #: disturbance estimate.
     red_tau: tuple = _default(_OPTIONS, "red_tau")
-    #: hosm_red: "differentiators" (the above) or "accelerations": the design model with the
-    #: accelerations of V, gamma and Q that linear observers of the measured states find
-    #: missing, the paper's observer taking the rest at the top of each chain (E1).
+    #: hosm_red: "accelerations" (the default): the design model with the accelerations of V,
+    #: gamma and Q that linear observers of the measured states find missing, the paper's
+    #: observer taking the rest at the top of each chain; or "differentiators": Levant
+    #: differentiators of the measured V and h (red_L, red_tau above) (E1).
     red_chains: str = _default(_OPTIONS, "red_chains")
     #: hosm_red with "accelerations": the observers' bandwidths (rad/s) for V, gamma and Q.
     red_omega: tuple = _default(_OPTIONS, "red_omega")

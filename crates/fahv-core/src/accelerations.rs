@@ -69,10 +69,9 @@ impl AccelerationChains {
     /// at the two ends (error O(dt^3) per step); the prediction is exact for that chain, and
     /// the innovation corrects with dt (3 omega, 3 omega^2, omega^3): the continuous gains of
     /// a triple pole at -omega, to first order in omega dt (0.01 at 1 ms).
-    fn observe(&mut self, y: [f64; 3], f_end: [f64; 3], dt: f64) {
+    fn observe(&mut self, y: [f64; 3], f_end: [f64; 3], dt: f64) -> [[f64; 3]; 3] {
         let Some(z) = self.z.as_mut() else {
-            self.z = Some(std::array::from_fn(|i| [y[i], 0.0, 0.0]));
-            return;
+            return *self.z.insert(std::array::from_fn(|i| [y[i], 0.0, 0.0]));
         };
         for (i, zi) in z.iter_mut().enumerate() {
             let (om, w) = (self.omega[i], 0.5 * (self.f_start[i] + f_end[i]));
@@ -80,6 +79,7 @@ impl AccelerationChains {
             let r = y[i] - p[0];
             *zi = [p[0] + 3.0 * om * dt * r, p[1] + 3.0 * om * om * dt * r, p[2] + om.powi(3) * dt * r];
         }
+        *z
     }
 
     /// The output errors at a sample (e_V chain, e_h chain): V and h as measured, their
@@ -95,8 +95,7 @@ impl AccelerationChains {
     ) -> ([f64; 3], [f64; 4]) {
         let x = design_state(&m.x);
         let f_end = design_rates(design, &x, self.de);
-        self.observe([m.x[ix::V], m.x[ix::GAMMA], m.x[ix::Q]], f_end, dt);
-        let z = self.z.expect("observed");
+        let z = self.observe([m.x[ix::V], m.x[ix::GAMMA], m.x[ix::Q]], f_end, dt);
         let y = corrected_derivatives(design, &x, lift, [z[0][1], z[1][1], z[2][1], z[0][2], z[1][2], z[2][2]]);
         self.df = [y[5] - io.f[0], y[6] - io.f[1]];
         let (rv, rh) = (&m.ref_v, &m.ref_h);

@@ -138,9 +138,9 @@ pub struct ControllerOptions {
     /// `hosm_red`: low-pass time constants (s) of the measured lower model errors and of the
     /// disturbance estimate.
     pub red_tau: [f64; 2],
-    /// `hosm_red`: its chains from Levant differentiators of the measured V and h
-    /// ("differentiators") or from the design model with the accelerations that observers of
-    /// the measured V, gamma and Q find missing ("accelerations").
+    /// `hosm_red`: its chains from the design model with the accelerations that observers of
+    /// the measured V, gamma and Q find missing ("accelerations", the default) or from Levant
+    /// differentiators of the measured V and h ("differentiators").
     pub red_chains: RedChains,
     /// `hosm_red` with "accelerations": the observers' bandwidths (rad/s) for V, gamma and Q.
     pub red_omega: [f64; 3],
@@ -168,7 +168,7 @@ impl Default for ControllerOptions {
             limits: None,
             red_L: [2.0, 10.0],
             red_tau: [2.0, 0.5],
-            red_chains: RedChains::Differentiators,
+            red_chains: RedChains::Accelerations,
             red_omega: [5.0, 5.0, 10.0],
         }
     }
