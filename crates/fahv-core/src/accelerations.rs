@@ -175,6 +175,57 @@ mod tests {
         assert!((y[1] - vdd).abs() < 1e-6 * (1.0 + vdd.abs()), "{} vs {vdd}", y[1]);
     }
 
+    /// Started on a trajectory of its own model (y' = w + a + b t with w linear in t, which the
+    /// mean of the two ends integrates exactly), the observer stays on it: every innovation is
+    /// zero to rounding, so no state drifts (the prediction is exact, not first order).
+    #[test]
+    fn exact_on_the_polynomials_of_its_model() {
+        let (dt, om) = (1e-3, 5.0);
+        let mut c = AccelerationChains::new([om; 3], 0.0);
+        let w = |t: f64| 0.4 - 0.3 * t;
+        let (a0, b) = (0.25, 0.05);
+        let y = |t: f64| 2.0 + 0.4 * t - 0.15 * t * t + a0 * t + 0.5 * b * t * t;
+        c.z = Some([[y(0.0), a0, b]; 3]);
+        for k in 1..=5000 {
+            let t = k as f64 * dt;
+            c.f_start = [w(t - dt); 3];
+            let z = c.observe([y(t); 3], [w(t); 3], dt)[0];
+            let want = [y(t), a0 + b * t, b];
+            for (i, (zi, wi)) in z.iter().zip(want).enumerate() {
+                assert!((zi - wi).abs() <= 1e-12 * (1.0 + wi.abs()), "step {k}, state {i}: {zi} vs {wi}");
+            }
+        }
+    }
+
+    /// The update is linear in the measurements and the known rates: the observer of a sum
+    /// of two signals is the sum of their observers (to rounding), so the observed acceleration
+    /// of -y is the mirror of y's and a bounded innovation moves the state by a bounded step.
+    #[test]
+    fn linear_and_odd() {
+        let (dt, om) = (1e-3, [5.0, 5.0, 10.0]);
+        let signal = |t: f64| [((1.3 * t).sin(), (0.5 * t).cos()), (0.2 * t * t - (0.7 * t).cos(), -0.1 * t)];
+        // Observers of signal 0, signal 1, their sum and signal 0 mirrored: (y, w) of each.
+        let of = |t: f64| {
+            let [(ya, wa), (yb, wb)] = signal(t);
+            [(ya, wa), (yb, wb), (ya + yb, wa + wb), (-ya, -wa)]
+        };
+        let mut obs: [AccelerationChains; 4] = std::array::from_fn(|_| AccelerationChains::new(om, 0.0));
+        for k in 0..4000 {
+            let t = k as f64 * dt;
+            let z: [[[f64; 3]; 3]; 4] = std::array::from_fn(|j| {
+                obs[j].f_start = [of(t - dt)[j].1; 3];
+                obs[j].observe([of(t)[j].0; 3], [of(t)[j].1; 3], dt)
+            });
+            let flat = |j: usize| z[j].iter().flatten().copied().collect::<Vec<f64>>();
+            let (a, b, sum, neg) = (flat(0), flat(1), flat(2), flat(3));
+            for i in 0..a.len() {
+                let want = a[i] + b[i];
+                assert!((sum[i] - want).abs() <= 1e-9 * (1.0 + want.abs()), "{k} {i}: {} vs {want}", sum[i]);
+                assert_eq!(neg[i], -a[i], "{k} {i}");
+            }
+        }
+    }
+
     /// The observers recover a ramp of acceleration exactly in the limit: y' = w + a0 + a1 t
     /// with a known, varying w.
     #[test]
