@@ -215,10 +215,54 @@ pub struct HosmController {
     law_step: Discretization,
     observer: Option<[Smdo; 2]>,
     use_observer: bool,
-    /// `hosm_red`: the chains from the measured V and h (None: from the design model).
-    measured: Option<MeasuredChains>,
+    chains: Chains,
+}
+
+/// Where a HOSM law takes its output chains from.
+#[derive(Clone, Debug)]
+#[allow(clippy::large_enum_variant)] // one per controller, built once, never moved in the loop
+enum Chains {
+    /// The design model (the paper's laws).
+    Design,
+    /// `hosm_red` with `RedChains::Differentiators`.
+    Differentiators(MeasuredChains),
     /// `hosm_red` with `RedChains::Accelerations`.
-    accelerations: Option<AccelerationChains>,
+    Accelerations(AccelerationChains),
+}
+
+impl Chains {
+    /// The output errors at a sample and, with the accelerations, the part of each chain's
+    /// drift they explain (the observer then estimates only the rest).
+    #[inline(always)]
+    fn errors(
+        &mut self,
+        base: &DesignLoop,
+        m: &Measurement,
+        io: &IoLinearization,
+        dt: f64,
+    ) -> (Errors, Option<[f64; 2]>) {
+        match self {
+            Chains::Design => (errors(m, io), None),
+            Chains::Differentiators(c) => {
+                let (v, h) = c.errors(&m.x, &m.ref_v, &m.ref_h, io, dt);
+                (Errors { v, h }, None)
+            }
+            Chains::Accelerations(c) => {
+                let (v, h) = c.errors(&base.design, m, io, base.elevator_lift(), dt);
+                (Errors { v, h }, Some(c.drift_correction()))
+            }
+        }
+    }
+
+    /// After the control `u` (design-model top input `bu`) was chosen.
+    #[inline(always)]
+    fn hold(&mut self, base: &DesignLoop, m: &Measurement, io: &IoLinearization, u: [f64; 2], bu: [f64; 2]) {
+        match self {
+            Chains::Design => {}
+            Chains::Differentiators(c) => c.hold(&base.design, &m.x, io, u, bu),
+            Chains::Accelerations(c) => c.hold(&base.design, &m.x, u[1]),
+        }
+    }
 }
 
 /// The two sources of `hosm_red`'s chains (docs/paper-deviations.md E1).
@@ -378,10 +422,15 @@ pub fn build(cfg: &ControllerConfig, design: &Vehicle, de0: f64) -> Result<Law> 
                 law_step: cfg.law_step,
                 observer: None,
                 use_observer: cfg.kind == ControllerKind::HosmSmdo || red == Some(RedChains::Accelerations),
-                measured: (red == Some(RedChains::Differentiators))
-                    .then(|| MeasuredChains::new(cfg.red_lipschitz, cfg.red_tau, de0)),
-                accelerations: (red == Some(RedChains::Accelerations))
-                    .then(|| AccelerationChains::new(cfg.red_omega, de0)),
+                chains: match red {
+                    None => Chains::Design,
+                    Some(RedChains::Differentiators) => {
+                        Chains::Differentiators(MeasuredChains::new(cfg.red_lipschitz, cfg.red_tau, de0))
+                    }
+                    Some(RedChains::Accelerations) => {
+                        Chains::Accelerations(AccelerationChains::new(cfg.red_omega, de0))
+                    }
+                },
             })
         }
         ControllerKind::SmcSign | ControllerKind::SmcSat => {
@@ -453,23 +502,12 @@ fn paper_chains(e: &Errors, int_e: [f64; 2], lambda: [f64; 2]) -> ([f64; 3], [f6
 impl HosmController {
     #[inline(always)]
     fn update_from<M: MulAdd>(&mut self, m: &Measurement, io: &IoLinearization, dt: f64) -> Result<ControlOutput> {
-        let e = match (self.measured.as_mut(), self.accelerations.as_mut()) {
-            (Some(chains), _) => {
-                let (v, h) = chains.errors(&m.x, &m.ref_v, &m.ref_h, io, dt);
-                Errors { v, h }
-            }
-            (None, Some(chains)) => {
-                let (v, h) = chains.errors(&self.base.design, m, io, self.base.elevator_lift(), dt);
-                Errors { v, h }
-            }
-            (None, None) => errors(m, io),
-        };
+        let (e, df) = self.chains.errors(&self.base, m, io, dt);
         let (zv, zh) = paper_chains(&e, m.int_e, self.lambda);
         let (lv, lh) = (self.lambda[0], self.lambda[1]);
         // A_i of eq (10) without f (f is added back by the input map).
         let a_ref = [-m.ref_v[3] + lv * e.v[2], -m.ref_h[4] + lh * e.h[3]];
         // The drift with the measured accelerations: the observer takes only the rest.
-        let df = self.accelerations.as_ref().map(AccelerationChains::drift_correction);
         let a = match df {
             Some(df) => [io.f[0] + df[0] + a_ref[0], io.f[1] + df[1] + a_ref[1]],
             None => [io.f[0] + a_ref[0], io.f[1] + a_ref[1]],
@@ -487,9 +525,9 @@ impl HosmController {
             }
             None => {}
         }
-        let mut d_hat = match self.measured.as_mut() {
-            Some(chains) => chains.disturbance(dt),
-            None => self.observer.map_or([0.0; 2], |o| [o[0].estimate(), o[1].estimate()]),
+        let mut d_hat = match &mut self.chains {
+            Chains::Differentiators(c) => c.disturbance(dt),
+            _ => self.observer.map_or([0.0; 2], |o| [o[0].estimate(), o[1].estimate()]),
         };
         if let Some(df) = df {
             d_hat = [d_hat[0] + df[0], d_hat[1] + df[1]];
@@ -507,12 +545,7 @@ impl HosmController {
                 obs[i].hold(s[i], a[i], bu[i], dt);
             }
         }
-        if let Some(chains) = self.measured.as_mut() {
-            chains.hold(&self.base.design, &m.x, io, u, bu);
-        }
-        if let Some(chains) = self.accelerations.as_mut() {
-            chains.hold(&self.base.design, &m.x, u[1]);
-        }
+        self.chains.hold(&self.base, m, io, u, bu);
         Ok(ControlOutput { u, chain_v: zv, chain_h: zh, d_hat, surface: s, saturated })
     }
 }

@@ -132,13 +132,10 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
         if self.stopped.is_some() {
             return false;
         }
-        let (m, out) = match self.held {
-            Some(h) => h,
-            None => match self.sample::<M>(u) {
-                Some(h) => h,
-                None => return false,
-            },
-        };
+        // The sample stays in `held` (not copied out: the step only needs its inputs).
+        if self.held.is_none() && !self.sample::<M>(u) {
+            return false;
+        }
         if self.k == self.steps {
             return false;
         }
@@ -147,12 +144,12 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
             self.stopped = Some(format!("interrupted at t = {} s", self.time()));
             return false;
         }
-        self.integrate::<M>(&m, &out)
+        self.integrate::<M>()
     }
 
     /// Take the sample at step k: control, metrics, record.
     #[inline(always)]
-    fn sample<M: MulAdd>(&mut self, u: Option<[f64; 2]>) -> Option<(Measurement, ControlOutput)> {
+    fn sample<M: MulAdd>(&mut self, u: Option<[f64; 2]>) -> bool {
         let sc = self.sc.borrow();
         let t = self.k as f64 * sc.sim.dt;
         let mut m = self.lp.measure(sc, t, &self.a);
@@ -162,13 +159,10 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
         self.sample_from::<M>(m, u)
     }
 
-    /// The sample at step k from its measurement `m`: control, metrics, record.
+    /// The sample at step k from its measurement `m`: control, metrics, record; it is held
+    /// over the coming step. False when the run stopped.
     #[inline(always)]
-    pub(super) fn sample_from<M: MulAdd>(
-        &mut self,
-        m: Measurement,
-        u: Option<[f64; 2]>,
-    ) -> Option<(Measurement, ControlOutput)> {
+    pub(super) fn sample_from<M: MulAdd>(&mut self, m: Measurement, u: Option<[f64; 2]>) -> bool {
         let sc = self.sc.borrow();
         let (cfg, t) = (&sc.sim, self.k as f64 * sc.sim.dt);
         let out = match u {
@@ -179,14 +173,14 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
             Ok(o) => o,
             Err(e) => {
                 self.stopped = Some(format!("controller failed at t = {t} s: {e}"));
-                return None;
+                return false;
             }
         };
         if let Some(i) = out.u.iter().position(|u| !u.is_finite()) {
             // The controller's fault, before the plant integrates it into a non-finite state.
             self.stopped =
                 Some(format!("controller produced a non-finite {} at t = {t} s ({})", INPUT_NAMES[i], out.u[i]));
-            return None;
+            return false;
         }
         let x: [f64; NX] = self.a[..NX].try_into().unwrap();
         self.metrics.observe(t, &x, &m, &out);
@@ -195,16 +189,17 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
             if let Err(e) = self.rec.push(t, &x, &m, &out, exo::channels(sc, t, applied, &m.x).as_ref()) {
                 // Only a run extended past its horizon can grow the record (fallibly).
                 self.stopped = Some(format!("recording failed at t = {t} s: {e}"));
-                return None;
+                return false;
             }
         }
         self.held = Some((m, out));
-        self.held
+        true
     }
 
     /// Integrate over [t, t + dt] with the held output; false when the state left the domain.
     #[inline(always)]
-    fn integrate<M: MulAdd>(&mut self, m: &Measurement, out: &ControlOutput) -> bool {
+    fn integrate<M: MulAdd>(&mut self) -> bool {
+        let Some((m, out)) = &self.held else { return false };
         let sc = self.sc.borrow();
         let (dt, t) = (sc.sim.dt, self.k as f64 * sc.sim.dt);
         let y = self.sensor.as_ref().map(|_| &m.x);
@@ -214,13 +209,13 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
         } else {
             self.lp.rk4::<M, false>(sc, t, &self.a, &inputs, dt, &mut self.k_buf, &mut self.next);
         }
-        self.accept(m, out)
+        self.accept()
     }
 
     /// Take the state integrated into `next` over [t, t + dt] with the held output; false
     /// (and the run stopped) when it left the domain.
     #[inline(always)]
-    fn accept(&mut self, m: &Measurement, out: &ControlOutput) -> bool {
+    fn accept(&mut self) -> bool {
         let sc = self.sc.borrow();
         let (dt, t) = (sc.sim.dt, self.k as f64 * sc.sim.dt);
         let xn: &[f64; NX] = self.next[..NX].try_into().unwrap();
@@ -228,10 +223,12 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
             self.stopped = Some(format!("left the model's domain at t = {:.3} s: {why}", t + dt));
             // Keep the last good sample in the record.
             if self.rec.time.last() != Some(&t) {
-                let x: [f64; NX] = self.a[..NX].try_into().unwrap();
-                let applied = self.actuator.as_ref().map_or(out.u[1], |a| a.applied());
-                // A failed push only loses this last sample; the stop reason stays the domain's.
-                let _ = self.rec.push(t, &x, m, out, exo::channels(sc, t, applied, &m.x).as_ref());
+                if let Some((m, out)) = &self.held {
+                    let x: [f64; NX] = self.a[..NX].try_into().unwrap();
+                    let applied = self.actuator.as_ref().map_or(out.u[1], |a| a.applied());
+                    // A failed push only loses this last sample; the stop reason stays the domain's.
+                    let _ = self.rec.push(t, &x, m, out, exo::channels(sc, t, applied, &m.x).as_ref());
+                }
             }
             return false;
         }
@@ -278,9 +275,11 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
     /// held sample, as `advance` takes its own RK4 step's. False when the run stopped.
     #[inline(always)]
     pub(super) fn accept_lane(&mut self, next: &[f64; NA]) -> bool {
-        let Some((m, out)) = self.held else { return false };
+        if self.held.is_none() {
+            return false;
+        }
         self.next = *next;
-        self.accept(&m, &out)
+        self.accept()
     }
 
     /// The outcome so far, the run left as it is (the record and metrics are copied).
