@@ -220,14 +220,13 @@ pub struct HosmController {
 
 /// Where a HOSM law takes its output chains from.
 #[derive(Clone, Debug)]
-#[allow(clippy::large_enum_variant)] // one per controller, built once, never moved in the loop
 enum Chains {
     /// The design model (the paper's laws).
     Design,
     /// `hosm_red` with `RedChains::Differentiators`.
-    Differentiators(MeasuredChains),
+    Differentiators(Box<MeasuredChains>),
     /// `hosm_red` with `RedChains::Accelerations`.
-    Accelerations(AccelerationChains),
+    Accelerations(Box<AccelerationChains>),
 }
 
 impl Chains {
@@ -425,10 +424,10 @@ pub fn build(cfg: &ControllerConfig, design: &Vehicle, de0: f64) -> Result<Law> 
                 chains: match red {
                     None => Chains::Design,
                     Some(RedChains::Differentiators) => {
-                        Chains::Differentiators(MeasuredChains::new(cfg.red_lipschitz, cfg.red_tau, de0))
+                        Chains::Differentiators(Box::new(MeasuredChains::new(cfg.red_lipschitz, cfg.red_tau, de0)))
                     }
                     Some(RedChains::Accelerations) => {
-                        Chains::Accelerations(AccelerationChains::new(cfg.red_omega, de0))
+                        Chains::Accelerations(Box::new(AccelerationChains::new(cfg.red_omega, de0)))
                     }
                 },
             })
