@@ -122,18 +122,10 @@ impl AccelerationChains {
 mod tests {
     use super::*;
     use crate::iolin::io_linearization_generic;
-    use crate::plant::Uncertainty;
-    use crate::trim::trim;
+    use crate::iolin::tests::test_state;
 
     fn off_trim() -> (Vehicle, [f64; ND]) {
-        let v = Vehicle::parker2007();
-        let t = trim(&v, 7710.0, 85000.0, &Uncertainty::default()).unwrap();
-        let mut x = design_state(&t.state);
-        x[1] = 0.02;
-        x[3] = 0.004;
-        x[5] += 0.05;
-        x[6] = 0.03;
-        (v, x)
+        (Vehicle::parker2007(), test_state())
     }
 
     /// With no added acceleration the chain is the design model's (the controller's `io`).

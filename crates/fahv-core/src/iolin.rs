@@ -323,11 +323,12 @@ pub fn decoupling_matrix(v: &Vehicle, x: &[f64; ND], lift: ElevatorLift) -> [[f6
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::trim::trim;
 
-    fn test_state() -> [f64; ND] {
+    /// A design state off the parker2007 trim (7710 ft/s, 85 000 ft).
+    pub(crate) fn test_state() -> [f64; ND] {
         let v = Vehicle::parker2007();
         let t = trim(&v, 7710.0, 85000.0, &Uncertainty::default()).unwrap();
         let mut x = design_state(&t.state);
