@@ -455,11 +455,12 @@ fn hong_law(gains: &[f64], p: f64, gains_field: &str) -> Result<HongLaw> {
 
 /// The gains' checks that need no law built: all in `controller_options`' field names.
 fn check_config(cfg: &ControllerConfig) -> Result<()> {
+    // The field's name is formatted only for a bad value: every run checks its controller.
     let positive = |field: &str, values: &[f64]| -> Result<()> {
-        for v in values {
-            check_positive(&format!("controller_options.{field}"), *v)?;
+        match values.iter().find(|v| !(v.is_finite() && **v > 0.0)) {
+            Some(v) => check_positive(&format!("controller_options.{field}"), *v),
+            None => Ok(()),
         }
-        Ok(())
     };
     positive("lambda_V", &cfg.lambda[..1])?;
     positive("lambda_h", &cfg.lambda[1..])?;
