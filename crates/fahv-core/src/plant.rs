@@ -116,7 +116,6 @@ impl Coupling {
 /// once per run); `M` evaluates the density's exponential.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-#[allow(clippy::needless_range_loop)] // i is the mode: it indexes every per-mode array
 pub fn forces<M: MulAdd, T: Scalar>(
     v: &Vehicle,
     c: Coupling,

@@ -79,12 +79,7 @@ impl Loop {
     #[inline(always)]
     pub(super) fn measure(&self, sc: &Scenario, t: f64, a: &[f64; NA]) -> Measurement {
         let (x, fv, fh, int_e) = Self::split(a);
-        let (ref_v, ref_h) = if self.paper {
-            let p = &sc.prefilter;
-            (p.output(&fv, sc.command[0]), p.output(&fh, sc.command[1]))
-        } else {
-            Self::references(sc, t, &fv, &fh)
-        };
+        let (ref_v, ref_h) = Self::references(sc, t, &fv, &fh);
         Measurement { x: *x, ref_v, ref_h, int_e }
     }
 

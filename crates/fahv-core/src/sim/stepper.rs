@@ -185,8 +185,7 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
         let x: [f64; NX] = self.a[..NX].try_into().unwrap();
         self.metrics.observe(t, &x, &m, &out);
         if self.k.is_multiple_of(cfg.record_every) || self.k == self.steps {
-            let applied = self.actuator.as_ref().map_or(out.u[1], |a| a.applied());
-            if let Err(e) = self.rec.push(t, &x, &m, &out, exo::channels(sc, t, applied, &m.x).as_ref()) {
+            if let Err(e) = push_sample(&mut self.rec, sc, self.actuator.as_ref(), t, &x, &m, &out) {
                 // Only a run extended past its horizon can grow the record (fallibly).
                 self.stopped = Some(format!("recording failed at t = {t} s: {e}"));
                 return false;
@@ -225,9 +224,8 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
             if self.rec.time.last() != Some(&t) {
                 if let Some((m, out)) = &self.held {
                     let x: [f64; NX] = self.a[..NX].try_into().unwrap();
-                    let applied = self.actuator.as_ref().map_or(out.u[1], |a| a.applied());
                     // A failed push only loses this last sample; the stop reason stays the domain's.
-                    let _ = self.rec.push(t, &x, m, out, exo::channels(sc, t, applied, &m.x).as_ref());
+                    let _ = push_sample(&mut self.rec, sc, self.actuator.as_ref(), t, &x, m, out);
                 }
             }
             return false;
@@ -308,6 +306,22 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
         };
         Outcome { record, metrics, success, message, t_end: t, steps: self.k, interrupted: self.interrupted }
     }
+}
+
+/// Record the sample at t of state x, with the exogenous channels the run records (the
+/// elevator as applied: behind the actuator if there is one).
+#[inline(always)]
+fn push_sample(
+    rec: &mut Record,
+    sc: &Scenario,
+    actuator: Option<&Actuator>,
+    t: f64,
+    x: &[f64; NX],
+    m: &Measurement,
+    out: &ControlOutput,
+) -> Result<()> {
+    let applied = actuator.map_or(out.u[1], |a| a.applied());
+    rec.push(t, x, m, out, exo::channels(sc, t, applied, &m.x).as_ref())
 }
 
 /// The sample at t = 0 of a run that took none (it started outside the domain, or its
