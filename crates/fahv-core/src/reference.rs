@@ -1,6 +1,8 @@
 //! Reference generator: step commands through a linear prefilter whose output derivatives
 //! up to order 4 follow exactly from the filter state (no numerical differentiation).
 
+use crate::num::Scalar;
+
 /// Prefilter shape.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum PrefilterOrder {
@@ -38,17 +40,30 @@ impl Prefilter {
     /// Time derivative of the filter state under command `r`.
     #[inline(always)]
     pub fn rate(&self, s: &FilterState, r: f64) -> FilterState {
+        self.rate_by(s, r)
+    }
+
+    /// [`Prefilter::rate`] over any number type: the batched loop takes four runs' filters
+    /// in lanes, with the same operations (and so the same bits) in each lane.
+    #[inline(always)]
+    pub fn rate_by<T: Scalar>(&self, s: &[T; 4], r: T) -> [T; 4] {
         let (w2, c) = (self.omega * self.omega, 2.0 * self.zeta * self.omega);
-        let a1 = w2 * (r - s[0]) - c * s[1];
+        let a1 = (r - s[0]) * w2 - s[1] * c;
         match self.order {
-            PrefilterOrder::Second => [s[1], a1, 0.0, 0.0],
-            PrefilterOrder::Fourth => [s[1], a1, s[3], w2 * (s[0] - s[2]) - c * s[3]],
+            PrefilterOrder::Second => [s[1], a1, T::cst(0.0), T::cst(0.0)],
+            PrefilterOrder::Fourth => [s[1], a1, s[3], (s[0] - s[2]) * w2 - s[3] * c],
         }
     }
 
     /// The reference y itself (the last stage's position), without its derivatives.
     #[inline(always)]
     pub fn value(&self, s: &FilterState) -> f64 {
+        self.value_by(s)
+    }
+
+    /// [`Prefilter::value`] over any number type.
+    #[inline(always)]
+    pub fn value_by<T: Copy>(&self, s: &[T; 4]) -> T {
         match self.order {
             PrefilterOrder::Second => s[0],
             PrefilterOrder::Fourth => s[2],

@@ -113,7 +113,8 @@ struct Plant<'a> {
     coupling: Coupling,
     unc: Factors<F64x4>,
     inertia: Inertia<F64x4>,
-    command: [[f64; 2]; LANES],
+    /// The commanded V and h.
+    command: [F64x4; 2],
 }
 
 #[inline(always)]
@@ -132,7 +133,7 @@ fn batch_loop<M: MulAdd>(scs: &[&Scenario], should_stop: &dyn Fn() -> bool) -> V
             ct: per_lane(&|s| s.uncertainty.ct),
         },
         inertia: Inertia { inv_m: per_lane(&|s| 1.0 / s.truth.m), inv_iyy: per_lane(&|s| 1.0 / s.truth.iyy) },
-        command: std::array::from_fn(|i| slot(i).command),
+        command: [per_lane(&|s| s.command[0]), per_lane(&|s| s.command[1])],
     };
     let (dt, prefilter) = (scs[0].sim.dt, scs[0].prefilter);
     let mut buf = Buffers::default();
@@ -265,18 +266,11 @@ fn rate<M: MulAdd>(
     let x: &[F64x4; NX] = a[..NX].try_into().unwrap();
     let dx = derivatives_by::<M, F64x4, F64x4>(p.truth, p.coupling, x, u, &p.unc, p.inertia);
     out[..NX].copy_from_slice(&dx);
-    for i in 0..LANES {
-        let fv = [a[NX].0[i], a[NX + 1].0[i], a[NX + 2].0[i], a[NX + 3].0[i]];
-        let fh = [a[NX + 4].0[i], a[NX + 5].0[i], a[NX + 6].0[i], a[NX + 7].0[i]];
-        let r = p.command[i];
-        let (rv, rh) = (pf.rate(&fv, r[0]), pf.rate(&fh, r[1]));
-        for j in 0..4 {
-            out[NX + j].0[i] = rv[j];
-            out[NX + 4 + j].0[i] = rh[j];
-        }
-        out[NX + 8].0[i] = x[ix::V].0[i] - pf.value(&fv);
-        out[NX + 9].0[i] = x[ix::H].0[i] - pf.value(&fh);
-    }
+    let (fv, fh): (&[F64x4; 4], &[F64x4; 4]) = (a[NX..NX + 4].try_into().unwrap(), a[NX + 4..NX + 8].try_into().unwrap());
+    out[NX..NX + 4].copy_from_slice(&pf.rate_by(fv, p.command[0]));
+    out[NX + 4..NX + 8].copy_from_slice(&pf.rate_by(fh, p.command[1]));
+    out[NX + 8] = x[ix::V] - pf.value_by(fv);
+    out[NX + 9] = x[ix::H] - pf.value_by(fh);
 }
 
 /// `Loop::rk4` lane by lane (the inputs are held over the step: no actuator model).
