@@ -137,6 +137,8 @@ fn batch_loop<M: MulAdd>(scs: &[&Scenario], should_stop: &dyn Fn() -> bool) -> V
     };
     let (dt, prefilter) = (scs[0].sim.dt, scs[0].prefilter);
     let mut buf = Buffers::default();
+    // The lanes whose states are in `buf.a` from the last step (none before the first).
+    let mut carried = [false; LANES];
     loop {
         let sampling = lanes_where(&lanes, |st| st.awaiting_sample());
         if !sampling.iter().any(|l| *l) {
@@ -157,14 +159,22 @@ fn batch_loop<M: MulAdd>(scs: &[&Scenario], should_stop: &dyn Fn() -> bool) -> V
             }
             break;
         }
-        gather(&lanes, stepping, &mut buf);
+        gather(&lanes, stepping, stepping != carried, &mut buf);
         rk4::<M>(&plant, &prefilter, dt, &mut buf);
+        let mut accepted = stepping;
         for (i, lane) in lanes.iter_mut().enumerate() {
             if let (true, Ok(st)) = (stepping[i], lane) {
-                let next: [f64; NA] = std::array::from_fn(|j| buf.next[j].0[i]);
-                st.accept_lane(&next);
+                accepted[i] = st.accept_lane(|next| {
+                    for (n, b) in next.iter_mut().zip(&buf.next) {
+                        *n = b.0[i];
+                    }
+                });
             }
         }
+        // The next step starts where this one ended, in every slot: the states stay in lanes
+        // unless the set of lanes changes.
+        buf.a = buf.next;
+        carried = accepted;
     }
     lanes.into_iter().map(|l| l.map(Stepper::finish)).collect()
 }
@@ -207,9 +217,9 @@ fn sample_lanes<M: MulAdd>(lanes: &mut [Result<Lane>], live: [bool; LANES]) {
     let Ok(st) = &lanes[first] else { return };
     let io = io_linearization_by::<M, F64x4>(st.controller().law.design(), &xd, frozen);
     for (i, lane) in lanes.iter_mut().enumerate() {
-        if let (Some(m), Ok(st)) = (ms[i], lane) {
+        if let (Some(m), Ok(st)) = (&ms[i], lane) {
             st.controller_mut().io = io.lane(i);
-            st.sample_from::<M>(m, None);
+            st.sample_from::<M>(*m, None);
         }
     }
 }
@@ -229,18 +239,22 @@ impl Default for Buffers {
     }
 }
 
-/// The live lanes' states and held inputs into the buffers; the other slots copy a live one.
-fn gather(lanes: &[Result<Lane>], live: [bool; LANES], buf: &mut Buffers) {
+/// The live lanes' held inputs, and their states unless `states` is false (they are in the
+/// buffers from the last step), into the buffers; the other slots copy a live one.
+#[inline(always)]
+fn gather(lanes: &[Result<Lane>], live: [bool; LANES], states: bool, buf: &mut Buffers) {
     let first = live.iter().position(|l| *l).unwrap_or(0);
     for (i, lane) in lanes.iter().enumerate() {
         if let (true, Ok(st)) = (live[i], lane) {
-            let (a, _, _) = st.lane_state();
             let u = st.held_output().map_or([0.0; NU], |o| o.u);
-            for j in 0..NA {
-                buf.a[j].0[i] = a[j];
-            }
             for j in 0..NU {
                 buf.u[j].0[i] = u[j];
+            }
+            if states {
+                let (a, _, _) = st.lane_state();
+                for j in 0..NA {
+                    buf.a[j].0[i] = a[j];
+                }
             }
         }
     }

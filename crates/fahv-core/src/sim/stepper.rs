@@ -269,14 +269,14 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
         self.stopped = Some(format!("interrupted at t = {} s", self.time()));
     }
 
-    /// For the batched loop: take `next`, the state it integrated over the step with the
-    /// held sample, as `advance` takes its own RK4 step's. False when the run stopped.
+    /// For the batched loop: take the state that `fill` writes, integrated over the step with
+    /// the held sample, as `advance` takes its own RK4 step's. False when the run stopped.
     #[inline(always)]
-    pub(super) fn accept_lane(&mut self, next: &[f64; NA]) -> bool {
+    pub(super) fn accept_lane(&mut self, fill: impl FnOnce(&mut [f64; NA])) -> bool {
         if self.held.is_none() {
             return false;
         }
-        self.next = *next;
+        fill(&mut self.next);
         self.accept()
     }
 
