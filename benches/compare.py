@@ -120,6 +120,29 @@ def monte_carlo_scaling(n_runs: int, repeats: int) -> dict:
     return out
 
 
+def lanes_throughput(n_runs: int, duration: float, repeats: int) -> dict:
+    """Monte-Carlo runs per second on one worker, batched (lanes=4) against the single-run
+    loop (lanes=1): `fahv.monte_carlo` of the paper's Case 2 (flexible truth, rigid design),
+    interleaved, process CPU time (min over repeats). The two widths must give the same
+    results, run for run."""
+    sc = fahv.scenarios.case2("parker2007-flex").copy(duration=duration)
+    out = {"runs": n_runs, "duration_s": duration, "scenario": "fahv.scenarios.case2('parker2007-flex')",
+           "cpu_s_all": {"1": [], "4": []}}
+    summaries = {}
+    for _ in range(repeats):
+        for lanes in (1, 4):
+            t0 = time.process_time()
+            camp = fahv.monte_carlo(sc, runs=n_runs, seed=0, workers=1, lanes=lanes, progress=False)
+            out["cpu_s_all"][str(lanes)].append(time.process_time() - t0)
+            summaries[lanes] = camp.summary
+            assert camp.n_success == n_runs, camp
+    # NaN metrics (a window the run does not reach) compare equal to NaN here.
+    out["identical_results"] = json.dumps(summaries[1]) == json.dumps(summaries[4])
+    out["cpu_s_1"], out["cpu_s_4"] = (min(out["cpu_s_all"][k]) for k in ("1", "4"))
+    out["ratio_4_vs_1"] = out["cpu_s_1"] / out["cpu_s_4"]
+    return out
+
+
 MEMORY_CHILD = r"""
 import json, resource, sys
 import numpy as np
@@ -281,6 +304,9 @@ def main() -> None:
     result["monte_carlo_scaling"] = mc = monte_carlo_scaling(4 if quick else 8, 1 if quick else 3)
     print(f"  Monte Carlo {mc['runs']} runs: 1 worker {mc['wall_s_1_workers']:.2f} s, "
           f"2 workers {mc['wall_s_2_workers']:.2f} s -> {mc['speedup_2_vs_1']:.2f}x")
+    result["lanes_throughput"] = lt = lanes_throughput(4 if quick else 8, 30.0 if quick else 300.0, 1 if quick else 3)
+    print(f"  Case 2, {lt['runs']} runs on one worker: lanes=1 {lt['cpu_s_1']:.2f} s, lanes=4 {lt['cpu_s_4']:.2f} s "
+          f"-> {lt['ratio_4_vs_1']:.2f}x (identical results: {lt['identical_results']})")
     result["campaign_memory"] = mem = campaign_memory(20 if quick else 200)
     print(f"  campaign of {mem['runs']} runs (record_every=100): peak RSS {mem['peak_rss_mib']:.0f} MiB")
     result["machine"]["load_average_at_end"] = os.getloadavg() if hasattr(os, "getloadavg") else None
@@ -398,10 +424,30 @@ def _targets_section(r: dict) -> list[str]:
         f"| fahv >= 200x faster than the pure-Python/SciPy peers | {', '.join(f'{x:.0f}x' for x in slow) or 'n/a'} | "
         f"{_met(bool(slow) and min(slow) >= 200)} |",
         f"| Monte-Carlo scaling >= 1.8x on 2 cores | {mc['speedup_2_vs_1']:.2f}x | {_met(mc['speedup_2_vs_1'] >= 1.8)} |",
+        *_lanes_target(r),
         f"| 200-run campaign (record_every = 100) < 500 MB | {mem['peak_rss_mib']:.0f} MiB peak RSS ({mem['runs']} runs) | "
         f"{_met(mem['peak_rss_mib'] < 500 and mem['runs'] >= 200)} |",
         "",
     ]
+
+
+def _lanes_target(r: dict) -> list[str]:
+    lt = r.get("lanes_throughput")
+    if lt is None:
+        return []
+    return [f"| Monte-Carlo throughput on one worker, lanes = 4 >= 3x lanes = 1 (issue 22) | "
+            f"{lt['ratio_4_vs_1']:.2f}x | {_met(lt['ratio_4_vs_1'] >= 3)} |"]
+
+
+def _lanes_paragraph(r: dict) -> list[str]:
+    lt = r.get("lanes_throughput")
+    if lt is None:
+        return []
+    return [f"Batched lanes: {lt['runs']} runs of `{lt['scenario']}` ({lt['duration_s']:g} s each) through "
+            f"`fahv.monte_carlo(..., workers=1, lanes=L)`, interleaved, process CPU time (min of "
+            f"{len(lt['cpu_s_all']['1'])}): lanes = 1 {lt['cpu_s_1']:.2f} s, lanes = 4 {lt['cpu_s_4']:.2f} s, "
+            f"{lt['ratio_4_vs_1']:.2f}x the runs per second; the two widths gave "
+            f"{'identical' if lt['identical_results'] else 'DIFFERENT'} per-run summaries.\n"]
 
 
 def _monte_carlo_section(r: dict) -> list[str]:
@@ -412,6 +458,7 @@ def _monte_carlo_section(r: dict) -> list[str]:
         f"`fahv._core.simulate_many(runs, workers)` (wall time, min of {len(mc['wall_s_1_workers_all'])}): "
         f"1 worker {mc['wall_s_1_workers']:.2f} s, 2 workers {mc['wall_s_2_workers']:.2f} s, speed-up "
         f"{mc['speedup_2_vs_1']:.2f}x. Scaling is limited by whatever else runs on the two cores (load average above).\n",
+        *_lanes_paragraph(r),
         f"Campaign memory: {mem['runs']} runs in one `simulate_many` call (2 workers, all results kept), measured with "
         f"a fresh subprocess: peak RSS {mem['peak_rss_mib']:.0f} MiB (kernel VmHWM; `resource.getrusage` "
         f"ru_maxrss {mem['ru_maxrss_mib']:.0f} MiB, which on Linux also carries the launching process's "

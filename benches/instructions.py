@@ -43,6 +43,18 @@ def count(exe: Path, op: str, n: int, out: Path, cpu: str = "baseline", extra: t
     return int(m.group(1))
 
 
+def lane_step(exe: Path, lanes: int, outdir: Path) -> float:
+    """Instructions per run-step of the batched loop (`examples/lanes.rs`): 4 Case 2 runs at
+    `lanes` runs per batch, 30 s less 2 s (the set-up and the first transient cancel), over
+    the 4 x 28,000 run-steps between."""
+    def run(secs: int) -> int:
+        out = outdir / f"lanes.{lanes}.{secs}.out"
+        p = subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", str(exe), "4", str(secs),
+                            "1", str(lanes)], capture_output=True, text=True, check=True, cwd=ROOT)
+        return int(re.search(r"Collected\s*:\s*(\d+)", p.stderr).group(1))
+    return (run(30) - run(2)) / (4 * 28_000)
+
+
 def heap_calls(path: Path) -> int:
     """Calls to malloc, calloc and realloc recorded in a callgrind file."""
     names, total, cur = {}, 0, None
@@ -95,6 +107,20 @@ def main() -> None:
         counted = ("Counted with FAHV_CPU=baseline (the loop every x86-64 processor runs): this valgrind does not decode "
                    "every instruction of the x86-64-v3 loop, which is therefore not counted. ")
         print("valgrind could not run the x86-64-v3 loop; only the baseline loop is counted")
+    # The batched loop (issue 22) on the loop fahv picks here (x86-64-v3 where valgrind decodes
+    # it, which the lanes need for AVX2; else the baseline loop, which says little of them).
+    subprocess.run(["cargo", "build", "--release", "-q", "-p", "fahv-core", "--example", "lanes"], cwd=ROOT,
+                   check=True)
+    lanes_exe = ROOT / "target" / "release" / "examples" / "lanes"
+    try:
+        per_lane = {w: lane_step(lanes_exe, w, outdir) for w in (1, 4)}
+        for w, v in per_lane.items():
+            per_op[f"Case 2 run-step, batched loop, lanes = {w} (4 runs, 30 s less 2 s)"] = v
+        print(f"batched loop per run-step: lanes=1 {per_lane[1]:,.0f}, lanes=4 {per_lane[4]:,.0f} "
+              f"({per_lane[1] / per_lane[4]:.2f}x)")
+    except (subprocess.CalledProcessError, AttributeError):
+        print("valgrind could not run the batched loop; not counted")
+    counted += "The batched loop's rows are counted on the loop fahv picks under valgrind. "
     note = counted + "The closed-loop step includes the controller update, four plant evaluations and the metrics."
     rustc = subprocess.run(["rustc", "--version"], capture_output=True, text=True).stdout.strip()
     res = {"tool": "valgrind --tool=callgrind (Ir)", "binary": "crates/fahv-core/examples/ops.rs, release profile",

@@ -280,7 +280,8 @@ fn rate<M: MulAdd>(
     let x: &[F64x4; NX] = a[..NX].try_into().unwrap();
     let dx = derivatives_by::<M, F64x4, F64x4>(p.truth, p.coupling, x, u, &p.unc, p.inertia);
     out[..NX].copy_from_slice(&dx);
-    let (fv, fh): (&[F64x4; 4], &[F64x4; 4]) = (a[NX..NX + 4].try_into().unwrap(), a[NX + 4..NX + 8].try_into().unwrap());
+    let (fv, fh): (&[F64x4; 4], &[F64x4; 4]) =
+        (a[NX..NX + 4].try_into().unwrap(), a[NX + 4..NX + 8].try_into().unwrap());
     out[NX..NX + 4].copy_from_slice(&pf.rate_by(fv, p.command[0]));
     out[NX + 4..NX + 8].copy_from_slice(&pf.rate_by(fh, p.command[1]));
     out[NX + 8] = x[ix::V] - pf.value_by(fv);
