@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from _support import load_script
 from fahv._toml import tomllib
+from fahv.physics import structure as st
 
 ROOT = Path(__file__).resolve().parents[1]
 FLEX = ROOT / "python" / "fahv" / "vehicles" / "parker2007-flex.toml"
@@ -67,9 +68,24 @@ def test_rigid_part_is_parker2007_unchanged_and_new_terms_have_provenance():
     assert ef[("modes", "N_dc")]["value"] == [0.0, 0.0, 0.0] and ef[("modes", "N_dc")]["tag"] == "F"
     assert ef[("canard", "k_ec")]["value"] == 0.0                 # no canard: nothing is ganged
     assert "fahv.physics" in ef[("modes", "omega")]["source"]
-    assert ef[("modes", "omega")]["value"] == pytest.approx(list(FP.physics_model().v.modes.omega), rel=1e-12)
+    model = FP.physics_model()
+    omega = model.v.modes.omega
+    assert np.allclose(ef[("modes", "omega")]["value"], omega, rtol=_eigen_rounding(model.v), atol=0)
     for g in ("CL_eta", "CM_eta", "N1", "N2", "N3"):
         assert flex["fit"][g]["r2"] > 0.8, g
+
+
+def _eigen_rounding(v) -> np.ndarray:
+    """What a symmetric eigensolver can promise for the low modes of the free-free beam:
+    |d lambda| <= eps ||A|| = eps lambda_max, so d omega / omega <= eps lambda_max /
+    (2 lambda). The stiffest mode of the 100-element beam is 1e9 times the first elastic
+    one, so the BLAS kernels of another processor (OpenBLAS picks them at run time) move
+    omega by about 1e-9 relative (seen: 1.8e-9 on AMD Zen 3 against the file written on
+    Intel); 1e-12 was only this machine's rounding."""
+    d = v.data["structure"]
+    n = int(d["n_elem"]["value"])
+    stiffest = st.vehicle_modes(v.mass_model, d["EI"]["value"], n_elem=n, n_modes=2 * (n + 1) - 2).omega[-1]
+    return 0.5 * np.finfo(float).eps * stiffest ** 2 / v.modes.omega ** 2
 
 
 def test_listed_and_in_the_provenance_doc():
