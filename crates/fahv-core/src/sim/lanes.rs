@@ -7,8 +7,10 @@
 //! actuator or sensor model: anything else runs alone, `lane_eligible`). Each lane is a
 //! [`Stepper`] (its sample, metrics, record, domain check and outcome are the single-run
 //! loop's code); the batch evaluates, for all lanes at once, the parts that have no
-//! data-dependent branch: the four RK4 stages of the truth plant and the design model's
-//! input-output linearization. The control law after the linearization runs lane by lane.
+//! data-dependent branch: the four RK4 stages of the truth plant and the prefilters, and the
+//! design model's input-output linearization. The states stay in lanes from step to step
+//! while the same runs step together. The control law after the linearization runs lane by
+//! lane (docs/performance.md: what that costs).
 //!
 //! Every vector operation is the scalar one in each lane with the same rounding (see
 //! `num::lanes`), so a lane's result has the bits of the run alone on the same CPU loop,
