@@ -413,7 +413,7 @@ def _targets_section(r: dict) -> list[str]:
     mc, mem = r["monte_carlo_scaling"], r["campaign_memory"]
     rtf = f["real_time_factor"]
     return [
-        "### Targets (issue 9)\n",
+        "### Targets (issues 9 and 22)\n",
         "| target | measured | |",
         "|---|---|---|",
         f"| fahv >= 2x faster than the Numba peer | {'n/a' if nb is None else f'{nb:.2f}x'} | "
