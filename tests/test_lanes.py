@@ -36,7 +36,8 @@ def test_monte_carlo_gives_the_same_runs_at_any_width():
 def test_simulate_many_batches_bitwise_and_in_order():
     sc = short(1.0)
     scs = [sc.copy(uncertainty={**sc.uncertainty, "C_L": 0.9 + 0.04 * i}) for i in range(5)]
-    scs.insert(2, sc.copy(controller="smc_sat"))  # runs alone
+    scs.insert(2, sc.copy(controller="smc_sat"))  # another law: shares a batch, with its own law
+    scs.insert(4, sc.copy(controller_options={"elevator_lift": "removed"}))  # another linearization: alone
     args = [s.native_args() for s in scs]
     alone = _core.simulate_many(args, 1, 1)
     for lanes in (None, 4, 2):
@@ -54,6 +55,22 @@ def test_sweep_in_lanes_is_the_single_run_sweep():
     a = fahv.sweep(sc, fields, workers=1, progress=False, lanes=1)
     b = fahv.sweep(sc, fields, workers=2, progress=False)
     assert a.equals(b)
+
+
+def test_gain_sweep_and_comparison_in_lanes_are_the_single_run_ones():
+    """Runs of different gains or laws share batches (each lane runs its own law)."""
+    pytest.importorskip("pandas")
+    sc = short(1.0)
+    fields = {"controller_options.lambda_h": [0.3, 0.5, 0.8], "controller_options.smdo_L": [2.0, 3.0]}
+    a = fahv.sweep(sc, fields, workers=1, progress=False, lanes=1)
+    b = fahv.sweep(sc, fields, workers=2, progress=False)
+    assert a.equals(b)
+    laws = ("hosm_smdo", "smc_sign", "hosm_red")
+    one = fahv.compare(sc, laws, workers=2, lanes=1)
+    four = fahv.compare(sc, laws, workers=2)
+    for key, r in one.results.items():
+        assert np.array_equal(r.states, four.results[key].states), key
+        assert np.array_equal(r.inputs, four.results[key].inputs), key
 
 
 @pytest.mark.parametrize("bad", [0, 5, -1, 1.5, "4", True])

@@ -145,7 +145,9 @@ def compare(scenario: Scenario, controllers: Sequence[str] = COMPARED,
         Native threads running the runs side by side (default: all cores). The
         results are bitwise the same whatever the number.
     lanes : int, optional
-        As in `monte_carlo` (runs of different laws or steps never share a batch).
+        As in `monte_carlo`: the laws' runs at one step size share batches (each lane runs
+        its own law); runs at different step sizes never do. Applies with ``workers > 1``
+        (one worker runs `simulate` run by run).
 
     Returns
     -------

@@ -176,7 +176,8 @@ def sweep(scenario: Scenario, fields: Mapping[str, Sequence], workers: Optional[
         Runs per unit of work.
     lanes : int, optional
         As in `monte_carlo`: runs advanced together where they differ only in what a
-        campaign draws (uncertainty, mass, inertia, trim point); 1 runs one at a time.
+        campaign draws (uncertainty, mass, inertia, trim point) or in their controller's
+        law and gains; 1 runs one at a time.
 
     Returns
     -------

@@ -2,6 +2,7 @@
 //! bits of the run alone, whichever runs share its batch, in whatever order, with failing
 //! lanes, for every built-in law; runs that cannot share a batch run alone.
 
+use fahv_core::control::LiftTreatment;
 use fahv_core::schema::ScenarioSpec;
 use fahv_core::sim::{batchable, simulate, simulate_batch, simulate_many_lanes, Outcome, Scenario};
 use fahv_core::Vehicle;
@@ -78,6 +79,29 @@ fn every_builtin_law_batches_bitwise() {
     }
 }
 
+/// Runs of different laws and gains share a batch (a comparison, a gain sweep: each lane
+/// runs its own law), and each keeps its bits alone.
+#[test]
+fn different_laws_and_gains_share_a_batch_bitwise() {
+    let mut runs: Vec<Scenario> =
+        ["hosm_smdo", "smc_sign", "hosm_red", "hosm"].iter().map(|c| run(1, c, 0.6)).collect();
+    runs[0].controller.gains_h[3] *= 1.3;
+    runs[3].controller.lambda = [0.7, 0.4];
+    let mut tau = runs[1].clone(); // the lift frozen with another time constant
+    tau.controller.lift = LiftTreatment::FilteredCommand { tau: 0.5 };
+    for batch in [[&runs[0], &runs[1], &runs[2], &runs[3]], [&runs[2], &tau, &runs[0], &runs[3]]] {
+        assert!(batch.iter().all(|s| batchable(batch[0], s)));
+        for (s, o) in batch.iter().zip(simulate_batch(&batch, &|| false)) {
+            let o = o.unwrap();
+            assert!(o.success, "{}", o.message);
+            assert_eq!(bits(&o), alone(s), "{:?}", s.controller.kind);
+        }
+    }
+    let mut removed = runs[1].clone();
+    removed.controller.lift = LiftTreatment::Removed;
+    assert!(!batchable(&runs[0], &removed), "one linearization serves the batch: the lift is treated alike");
+}
+
 /// A lane that leaves the domain, one that starts outside it and one whose scenario is
 /// refused leave the others' bits alone, and fail as they fail alone.
 #[test]
@@ -107,12 +131,30 @@ fn failing_lanes_are_masked() {
 #[test]
 fn many_runs_in_lanes_keep_their_order_and_bits() {
     let mut runs: Vec<Scenario> = (0..7).map(|i| run(i, "hosm_smdo", 0.4)).collect();
-    runs[3].controller.kind = fahv_core::control::ControllerKind::Hosm; // not batchable with the others
+    runs[3].controller.lift = LiftTreatment::Removed; // not batchable with the others
+    assert!(!batchable(&runs[2], &runs[3]) && !batchable(&runs[3], &runs[4]));
     let want: Vec<_> = runs.iter().map(alone).collect();
     for (workers, lanes) in [(1, None), (2, Some(4)), (2, Some(3)), (1, Some(1)), (2, Some(2))] {
         let got = simulate_many_lanes(&runs, workers, lanes, &|| false);
         let got: Vec<_> = got.into_iter().map(|o| bits(&o.unwrap())).collect();
         assert_eq!(got, want, "workers {workers} lanes {lanes:?}");
+    }
+    // Two families interleaved (two step sizes, as `fahv.compare` orders its runs): each
+    // family shares batches across the other's runs, and the results stay in input order.
+    let mixed: Vec<Scenario> = (0..6)
+        .map(|i| {
+            let mut s = run(i, if i % 3 == 0 { "smc_sign" } else { "hosm_smdo" }, 0.4);
+            if i % 2 == 1 {
+                s.sim.dt *= 0.5;
+            }
+            s
+        })
+        .collect();
+    let want: Vec<_> = mixed.iter().map(alone).collect();
+    for lanes in [None, Some(2), Some(3)] {
+        let got: Vec<_> =
+            simulate_many_lanes(&mixed, 2, lanes, &|| false).into_iter().map(|o| bits(&o.unwrap())).collect();
+        assert_eq!(got, want, "lanes {lanes:?}");
     }
     for bad in [0, 5, -1] {
         let got = simulate_many_lanes(&runs, 1, Some(bad), &|| false);

@@ -1,9 +1,9 @@
 //! The batched step loop: up to four runs of one scenario family advanced together, their
 //! numbers side by side in [`F64x4`] lanes, for Monte-Carlo campaigns and sweeps.
 //!
-//! Runs share a batch when they differ only in what a campaign draws per run: the
-//! uncertainty multipliers, the truth's mass and inertia, and the initial trim and command
-//! (`batchable`). The paper's loop runs in the batch (step commands; no disturbance,
+//! Runs share a batch when they differ only in what a campaign, a gain sweep or a comparison
+//! changes per run: the uncertainty multipliers, the truth's mass and inertia, the initial
+//! trim and command, and the controller, law and gains (`batchable`). The paper's loop runs in the batch (step commands; no disturbance,
 //! actuator or sensor model: anything else runs alone, `lane_eligible`). Each lane is a
 //! [`Stepper`] (its sample, metrics, record, domain check and outcome are the single-run
 //! loop's code); the batch evaluates, for all lanes at once, the parts that have no
@@ -54,20 +54,26 @@ pub fn lane_eligible(s: &Scenario) -> bool {
 }
 
 /// Whether two (eligible) runs can share a batch: equal but for the uncertainty, the truth's
-/// mass and inertia, the initial state and inputs and the command.
+/// mass and inertia, the initial state and inputs, the command and the controller. Each lane
+/// runs its own law, so the laws and their gains may differ (a gain sweep, a comparison of
+/// controllers); the batch evaluates the design model's linearization for all lanes at once,
+/// so the design model and the way it treats the elevator's lift (removed, or frozen at each
+/// lane's own value) must be the same.
 pub fn batchable(a: &Scenario, b: &Scenario) -> bool {
-    let same_truth = {
-        let (mut ta, mut tb) = (a.truth.clone(), b.truth.clone());
-        (ta.m, ta.iyy, tb.m, tb.iyy) = (0.0, 0.0, 0.0, 0.0);
-        ta == tb
+    // The cheap tests first: a sweep asks this of many pairs that differ.
+    let same_lift = std::mem::discriminant(&a.controller.lift) == std::mem::discriminant(&b.controller.lift);
+    let same_truth = || {
+        let mut tb = b.truth.clone();
+        (tb.m, tb.iyy) = (a.truth.m, a.truth.iyy);
+        a.truth == tb
     };
-    same_truth
-        && a.design == b.design
-        && a.prefilter == b.prefilter
-        && a.controller == b.controller
+    same_lift
         && a.sim == b.sim
+        && a.prefilter == b.prefilter
         && a.exogenous == b.exogenous
         && lane_eligible(a)
+        && a.design == b.design
+        && same_truth()
 }
 
 /// The batch width `lanes` asks for (None: the default, four lanes), checked.

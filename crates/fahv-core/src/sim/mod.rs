@@ -57,8 +57,8 @@ pub fn simulate_many(
 }
 
 /// [`simulate_many`] with `lanes` runs at most per batch of the batched loop (`sim::lanes`;
-/// None: four, 1: every run alone in the single-run loop). Consecutive runs that are
-/// `batchable` share a batch; the others run alone. A run's result does not depend on the
+/// None: four, 1: every run alone in the single-run loop). Runs that are `batchable` share a
+/// batch (`batches`); the others run alone. A run's result does not depend on the
 /// batch it ran in, the worker count or the order: it has the bits of `simulate`.
 pub fn simulate_many_lanes(
     scenarios: &[Scenario],
@@ -72,39 +72,44 @@ pub fn simulate_many_lanes(
         Err(e) => return scenarios.iter().map(|_| Err(e.clone())).collect(),
     };
     let groups = batches(scenarios, width);
-    let run = || -> Vec<Vec<Result<Outcome>>> {
-        groups
-            .par_iter()
-            .map(|g| {
-                let scs: Vec<&Scenario> = g.clone().map(|i| &scenarios[i]).collect();
-                simulate_batch(&scs, should_stop)
-            })
-            .collect()
-    };
-    // More threads than runs (or than any machine has cores) only costs memory and time.
+    let run_group = |g: &Vec<usize>| simulate_batch(&g.iter().map(|&i| &scenarios[i]).collect::<Vec<_>>(), should_stop);
+    // More threads than batches (or than any machine has cores) only costs memory and time.
     let threads = workers.clamp(1, groups.len().clamp(1, 512));
-    let results = match rayon::ThreadPoolBuilder::new().num_threads(threads).build() {
-        Ok(pool) => pool.install(run),
-        Err(_) => groups
-            .iter()
-            .map(|g| simulate_batch(&g.clone().map(|i| &scenarios[i]).collect::<Vec<_>>(), should_stop))
-            .collect(),
+    let results: Vec<Vec<Result<Outcome>>> = match rayon::ThreadPoolBuilder::new().num_threads(threads).build() {
+        Ok(pool) => pool.install(|| groups.par_iter().map(run_group).collect()),
+        Err(_) => groups.iter().map(run_group).collect(),
     };
-    results.into_iter().flatten().collect()
+    // Every run is in one batch: back to input order.
+    let mut out: Vec<(usize, Result<Outcome>)> =
+        groups.iter().zip(results).flat_map(|(g, rs)| g.iter().copied().zip(rs)).collect();
+    out.sort_unstable_by_key(|(i, _)| *i);
+    out.into_iter().map(|(_, r)| r).collect()
 }
 
-/// Consecutive runs in batches of at most `width` batchable runs (a run that is not
-/// batchable with the batch's first starts a new one).
-fn batches(scenarios: &[Scenario], width: usize) -> Vec<std::ops::Range<usize>> {
+/// Batches of at most `width` batchable runs. Each batch starts at the first run not yet in
+/// one and takes the batchable runs among the next `BATCH_WINDOW`, so that the runs of a
+/// family interleaved with others (a comparison of laws at two step sizes) still share
+/// batches. The results go back in input order.
+fn batches(scenarios: &[Scenario], width: usize) -> Vec<Vec<usize>> {
+    const BATCH_WINDOW: usize = 32;
+    let mut placed = vec![false; scenarios.len()];
     let mut groups = Vec::new();
-    let mut start = 0;
-    while start < scenarios.len() {
-        let mut end = start + 1;
-        while end < scenarios.len() && end - start < width && batchable(&scenarios[start], &scenarios[end]) {
-            end += 1;
+    for start in 0..scenarios.len() {
+        if placed[start] {
+            continue;
         }
-        groups.push(start..end);
-        start = end;
+        let mut group = vec![start];
+        let window = (start + 1)..scenarios.len().min(start + 1 + BATCH_WINDOW);
+        for j in window {
+            if group.len() == width {
+                break;
+            }
+            if !placed[j] && batchable(&scenarios[start], &scenarios[j]) {
+                placed[j] = true;
+                group.push(j);
+            }
+        }
+        groups.push(group);
     }
     groups
 }
@@ -128,4 +133,26 @@ fn check_batch(scenarios: &[Scenario]) -> Result<()> {
         return Err(crate::error::invalid("record_every", msg));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Vehicle;
+
+    /// Interleaved families share batches within the window; what cannot share runs alone.
+    #[test]
+    fn batches_take_a_familys_runs_across_others() {
+        let base = Scenario::from_trim(Vehicle::parker2007(), 7710.0, 85000.0, 100.0, 2000.0).unwrap();
+        let runs: Vec<Scenario> = (0..7)
+            .map(|i| {
+                let mut s = base.clone();
+                s.sim.dt *= if i % 2 == 1 { 0.5 } else { 1.0 };
+                s
+            })
+            .collect();
+        assert_eq!(batches(&runs, 4), vec![vec![0, 2, 4, 6], vec![1, 3, 5]]);
+        assert_eq!(batches(&runs, 2), vec![vec![0, 2], vec![1, 3], vec![4, 6], vec![5]]);
+        assert_eq!(batches(&runs, 1), (0..7).map(|i| vec![i]).collect::<Vec<_>>());
+    }
 }
