@@ -3,8 +3,9 @@
 //!
 //! Runs share a batch when they differ only in what a campaign, a gain sweep or a comparison
 //! changes per run: the uncertainty multipliers, the truth's mass and inertia, the initial
-//! trim and command, and the controller, law and gains (`batchable`). The paper's loop runs in the batch (step commands; no disturbance,
-//! actuator or sensor model: anything else runs alone, `lane_eligible`). Each lane is a
+//! trim and command, and the controller, law and gains (`batchable`). The paper's loop runs
+//! in the batch (step commands; no disturbance, actuator or sensor model: anything else runs
+//! alone, `lane_eligible`). Each lane is a
 //! [`Stepper`] (its sample, metrics, record, domain check and outcome are the single-run
 //! loop's code); the batch evaluates, for all lanes at once, the parts that have no
 //! data-dependent branch: the four RK4 stages of the truth plant and the prefilters, and the
