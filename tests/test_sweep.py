@@ -85,12 +85,14 @@ def test_progress_callback_counts_every_run(base):
 
 def test_compare_with_workers_is_bitwise_the_serial_one():
     sc = fahv.scenarios.case3().copy(duration=DURATION)
-    a = fahv.compare(sc, controllers=("hosm_smdo", "smc_sign"), workers=1)
-    b = fahv.compare(sc, controllers=("hosm_smdo", "smc_sign"), workers=2)
+    a = fahv.compare(sc, controllers=("hosm_smdo", "smc_sign"), workers=1, lanes=1)  # `simulate`, run by run
+    b = fahv.compare(sc, controllers=("hosm_smdo", "smc_sign"), workers=2)  # native threads, in lanes
+    c = fahv.compare(sc, controllers=("hosm_smdo", "smc_sign"), workers=1)  # one native thread, in lanes
     assert a.results.keys() == b.results.keys()
-    for k in a.results:
-        np.testing.assert_array_equal(a.results[k].states, b.results[k].states)
-        np.testing.assert_array_equal(list(a.results[k].metrics.values()), list(b.results[k].metrics.values()))
+    for other in (b, c):
+        for k in a.results:
+            np.testing.assert_array_equal(a.results[k].states, other.results[k].states)
+            np.testing.assert_array_equal(list(a.results[k].metrics.values()), list(other.results[k].metrics.values()))
     with pytest.raises(fahv.InvalidInputError):
         fahv.compare(sc, workers=0)
 

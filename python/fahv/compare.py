@@ -146,8 +146,8 @@ def compare(scenario: Scenario, controllers: Sequence[str] = COMPARED,
         results are bitwise the same whatever the number.
     lanes : int, optional
         As in `monte_carlo`: the laws' runs at one step size share batches (each lane runs
-        its own law); runs at different step sizes never do. Applies with ``workers > 1``
-        (one worker runs `simulate` run by run).
+        its own law); runs at different step sizes never do. ``workers=1, lanes=1`` runs
+        `simulate` run by run.
 
     Returns
     -------
@@ -168,7 +168,7 @@ def compare(scenario: Scenario, controllers: Sequence[str] = COMPARED,
     if workers < 1:
         raise InvalidInputError(f"workers: must be >= 1, got {workers}", field="workers")
     lanes = check_lanes(lanes)
-    if workers == 1:
+    if workers == 1 and lanes == 1:
         return Comparison(scenario, names, dts, {key: simulate(sc) for key, sc in plans.items()})
     args = [sc.native_args() for sc in plans.values()]
     t0 = time.perf_counter()
