@@ -142,26 +142,47 @@ impl Scalar for F64x4 {
     fn value(&self) -> f64 {
         self.0[0]
     }
+    /// The series in every lane; the lanes outside its range (rare) are redone by the
+    /// scalar kernel behind one test of all four, so that the common path is straight-line
+    /// vector code (a branch per lane kept the lanes in memory: docs/performance.md).
     #[inline(always)]
     fn exp_with<M: MulAdd>(self) -> Self {
-        let mut r = super::kernels::exp_series_lanes::<M>(self);
-        for i in 0..LANES {
-            if !super::kernels::exp_series_range(self.0[i]) {
-                r.0[i] = super::kernels::exp_with::<M>(self.0[i]);
-            }
+        let r = super::kernels::exp_series_lanes::<M>(self);
+        if self.0.iter().fold(true, |all, &x| all & super::kernels::exp_series_range(x)) {
+            return r;
         }
-        r
+        exp_outside::<M>(self, r)
     }
     #[inline(always)]
     fn sin_cos_with<M: MulAdd>(self) -> (Self, Self) {
-        let (mut s, mut c) = super::kernels::sin_cos_series_lanes::<M>(self);
-        for i in 0..LANES {
-            if !super::kernels::sin_cos_series_range(self.0[i]) {
-                (s.0[i], c.0[i]) = super::kernels::sin_cos_with::<M>(self.0[i]);
-            }
+        let (s, c) = super::kernels::sin_cos_series_lanes::<M>(self);
+        if self.0.iter().fold(true, |all, &x| all & super::kernels::sin_cos_series_range(x)) {
+            return (s, c);
         }
-        (s, c)
+        sin_cos_outside::<M>(self, s, c)
     }
+}
+
+/// [`Scalar::exp_with`]'s lanes outside the series' range, by the scalar kernel.
+#[inline(always)]
+fn exp_outside<M: MulAdd>(x: F64x4, mut r: F64x4) -> F64x4 {
+    for i in 0..LANES {
+        if !super::kernels::exp_series_range(x.0[i]) {
+            r.0[i] = super::kernels::exp_with::<M>(x.0[i]);
+        }
+    }
+    r
+}
+
+/// [`Scalar::sin_cos_with`]'s lanes outside the series' range, by the scalar kernel.
+#[inline(always)]
+fn sin_cos_outside<M: MulAdd>(x: F64x4, mut s: F64x4, mut c: F64x4) -> (F64x4, F64x4) {
+    for i in 0..LANES {
+        if !super::kernels::sin_cos_series_range(x.0[i]) {
+            (s.0[i], c.0[i]) = super::kernels::sin_cos_with::<M>(x.0[i]);
+        }
+    }
+    (s, c)
 }
 
 /// What the generic input-output linearization needs beyond [`Scalar`]: division by a
