@@ -81,7 +81,7 @@ def _eigen_rounding(v) -> np.ndarray:
     (2 lambda). The stiffest mode of the 100-element beam is 1e9 times the first elastic
     one, so the BLAS kernels of another processor (OpenBLAS picks them at run time) move
     omega by about 1e-9 relative (seen: 1.8e-9 on AMD Zen 3 against the file written on
-    Intel); 1e-12 was only this machine's rounding."""
+    Intel); 1e-12 held only on the machine that wrote the file."""
     d = v.data["structure"]
     n = int(d["n_elem"]["value"])
     stiffest = st.vehicle_modes(v.mass_model, d["EI"]["value"], n_elem=n, n_modes=2 * (n + 1) - 2).omega[-1]
