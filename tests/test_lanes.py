@@ -48,23 +48,22 @@ def test_simulate_many_batches_bitwise_and_in_order():
             assert out["message"] == want["message"]
 
 
-def test_sweep_in_lanes_is_the_single_run_sweep():
+@pytest.mark.parametrize("fields", [
+    {"uncertainty.C_D": [0.9, 1.0, 1.1], "mass_scale": [0.95, 1.05]},
+    # Runs of different gains share batches too (each lane runs its own law).
+    {"controller_options.lambda_h": [0.3, 0.5, 0.8], "controller_options.smdo_L": [2.0, 3.0]},
+])
+def test_sweep_in_lanes_is_the_single_run_sweep(fields):
     pytest.importorskip("pandas")
     sc = short(1.0)
-    fields = {"uncertainty.C_D": [0.9, 1.0, 1.1], "mass_scale": [0.95, 1.05]}
     a = fahv.sweep(sc, fields, workers=1, progress=False, lanes=1)
     b = fahv.sweep(sc, fields, workers=2, progress=False)
     assert a.equals(b)
 
 
-def test_gain_sweep_and_comparison_in_lanes_are_the_single_run_ones():
-    """Runs of different gains or laws share batches (each lane runs its own law)."""
-    pytest.importorskip("pandas")
+def test_comparison_in_lanes_is_the_single_run_one():
+    """Runs of different laws share batches (each lane runs its own law)."""
     sc = short(1.0)
-    fields = {"controller_options.lambda_h": [0.3, 0.5, 0.8], "controller_options.smdo_L": [2.0, 3.0]}
-    a = fahv.sweep(sc, fields, workers=1, progress=False, lanes=1)
-    b = fahv.sweep(sc, fields, workers=2, progress=False)
-    assert a.equals(b)
     laws = ("hosm_smdo", "smc_sign", "hosm_red")
     one = fahv.compare(sc, laws, workers=2, lanes=1)
     four = fahv.compare(sc, laws, workers=2)
