@@ -77,6 +77,13 @@ impl F64x4 {
         self.map(f64::abs)
     }
 
+    /// Whether every lane satisfies `f`: all four tested, without a branch per lane (which
+    /// would keep the lanes in memory around the caller: docs/performance.md).
+    #[inline(always)]
+    pub fn all(self, f: impl Fn(f64) -> bool) -> bool {
+        self.0.iter().fold(true, |all, &x| all & f(x))
+    }
+
     /// Which lanes satisfy `f`.
     #[inline(always)]
     pub fn test(self, f: impl Fn(f64) -> bool) -> [bool; LANES] {
@@ -143,12 +150,12 @@ impl Scalar for F64x4 {
         self.0[0]
     }
     /// The series in every lane; the lanes outside its range (rare) are redone by the
-    /// scalar kernel behind one test of all four, so that the common path is straight-line
-    /// vector code (a branch per lane kept the lanes in memory: docs/performance.md).
+    /// scalar kernel behind one test of all four (`all`), so that the common path is
+    /// straight-line vector code.
     #[inline(always)]
     fn exp_with<M: MulAdd>(self) -> Self {
         let r = super::kernels::exp_series_lanes::<M>(self);
-        if self.0.iter().fold(true, |all, &x| all & super::kernels::exp_series_range(x)) {
+        if self.all(super::kernels::exp_series_range) {
             return r;
         }
         exp_outside::<M>(self, r)
@@ -156,7 +163,7 @@ impl Scalar for F64x4 {
     #[inline(always)]
     fn sin_cos_with<M: MulAdd>(self) -> (Self, Self) {
         let (s, c) = super::kernels::sin_cos_series_lanes::<M>(self);
-        if self.0.iter().fold(true, |all, &x| all & super::kernels::sin_cos_series_range(x)) {
+        if self.all(super::kernels::sin_cos_series_range) {
             return (s, c);
         }
         sin_cos_outside::<M>(self, s, c)
