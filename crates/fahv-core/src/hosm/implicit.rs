@@ -13,12 +13,12 @@ use crate::num::{MulAdd, Unfused};
 /// level's [d]^outer, (1 - t)^beta and [u]^(1/outer).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(super) struct ImplicitSeries {
-    z_series: [Binomial; 4],
-    d_series: [Binomial; 4],
-    d_gain: [f64; 4],
-    top_outer: Binomial,
-    top_beta: Binomial,
-    top_inv_outer: Binomial,
+    pub(super) z_series: [Binomial; 4],
+    pub(super) d_series: [Binomial; 4],
+    pub(super) d_gain: [f64; 4],
+    pub(super) top_outer: Binomial,
+    pub(super) top_beta: Binomial,
+    pub(super) top_inv_outer: Binomial,
 }
 
 impl ImplicitSeries {
@@ -40,7 +40,7 @@ impl HongLaw {
     /// with its rescaled levels: for chain states whose powers overflow.
     #[cold]
     #[inline(never)]
-    fn exact_top_inputs(&self, z: &[f64]) -> (f64, f64, f64) {
+    pub(super) fn exact_top_inputs(&self, z: &[f64]) -> (f64, f64, f64) {
         let top = self.r - 1;
         let mut prev = (0.0f64, f64::NEG_INFINITY);
         for (k, &zk) in z[..top].iter().enumerate() {
@@ -71,12 +71,12 @@ impl HongLaw {
 /// 5 % from the base; the results do not drift, since every series starts from an exact power.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct HongState {
-    z: [PowerNear; 4],
-    d: [PowerNear; 4],
-    outer: PowerNear,
-    top: PowerNear,
+    pub(super) z: [PowerNear; 4],
+    pub(super) d: [PowerNear; 4],
+    pub(super) outer: PowerNear,
+    pub(super) top: PowerNear,
     /// The top level's roots u at the last two samples (0 where there is none).
-    roots: [f64; 2],
+    pub(super) roots: [f64; 2],
 }
 
 /// [`HongLaw::control_implicit`] of several laws at once, each law with its own state, with

@@ -2,19 +2,20 @@
 //! point where the power was taken exactly, [x]^c follows from it by a short binomial series
 //! instead of an exp and an ln. The implicit law (`implicit.rs`) takes its powers this way.
 
+use crate::num::lanes::Real;
 use crate::num::MulAdd;
 
 /// Coefficients of the binomial series (terms t^1..t^12; the constant is not stored), used
 /// while the argument is at most SERIES_T in size: for the exponents of Hong's law
 /// (0.6 to 1.8) the first omitted term is below 1e-19 there.
-const SERIES: usize = 13;
+pub(super) const SERIES: usize = 13;
 pub(super) const SERIES_T: f64 = 0.05;
 
 /// (1 - t)^p - 1 by its binomial series, for |t| <= SERIES_T; `valid` is false when the
 /// truncation error could exceed 1e-19 there (large p), and exp/log must serve.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(super) struct Binomial {
-    coef: [f64; SERIES],
+    pub(super) coef: [f64; SERIES],
     pub(super) valid: bool,
 }
 
@@ -31,16 +32,23 @@ impl Binomial {
         Binomial { coef, valid: p.is_finite() && p < (SERIES - 2) as f64 && next < 1e-19 }
     }
 
-    /// (1 - t)^p - 1 = t sum_(k>=1) coef_k t^(k-1), by Estrin's scheme (four dependent
-    /// levels instead of twelve: the series sits on the law's critical path).
+    /// (1 - t)^p - 1 = t sum_(k>=1) coef_k t^(k-1) (see [`series_minus_one`]).
     #[inline(always)]
     pub(super) fn minus_one<M: MulAdd>(&self, t: f64) -> f64 {
-        let (c, fma) = (&self.coef, M::mul_add);
-        let (t2, p) = (t * t, |k: usize| fma(t, if k + 1 < SERIES { c[k + 1] } else { 0.0 }, c[k]));
-        let t4 = t2 * t2;
-        let q = |k: usize| fma(t2, p(k + 2), p(k)); // coefficients k..k+3
-        t * fma(t4 * t4, q(9), fma(t4, q(5), q(1)))
+        series_minus_one::<M, f64>(&self.coef, t)
     }
+}
+
+/// t sum_(k>=1) c_k t^(k-1), by Estrin's scheme (four dependent levels instead of twelve:
+/// the series sits on the law's critical path); for one law, or for four lanes with their own
+/// coefficients (`hosm::lanes`), with the same operations.
+#[inline(always)]
+pub(super) fn series_minus_one<M: MulAdd, T: Real>(c: &[T; SERIES], t: T) -> T {
+    let fma = T::mul_add::<M>;
+    let (t2, p) = (t * t, |k: usize| fma(t, if k + 1 < SERIES { c[k + 1] } else { T::cst(0.0) }, c[k]));
+    let t4 = t2 * t2;
+    let q = |k: usize| fma(t2, p(k + 2), p(k)); // coefficients k..k+3
+    t * fma(t4 * t4, q(9), fma(t4, q(5), q(1)))
 }
 
 /// A power [x]^c known exactly at a base point; near it, [x]^c = [base]^c (1 - tau)^c with

@@ -22,7 +22,7 @@ use super::{MulAdd, Scalar};
 pub const LANES: usize = 4;
 
 /// Four f64 lanes.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 #[repr(C, align(32))]
 pub struct F64x4(pub [f64; LANES]);
 
@@ -93,6 +93,16 @@ impl F64x4 {
         }
         m
     }
+
+    /// Which lanes of `self` and `o` satisfy `f`.
+    #[inline(always)]
+    pub fn test2(self, o: Self, f: impl Fn(f64, f64) -> bool) -> [bool; LANES] {
+        let mut m = [false; LANES];
+        for i in 0..LANES {
+            m[i] = f(self.0[i], o.0[i]);
+        }
+        m
+    }
 }
 
 macro_rules! lane_op {
@@ -116,6 +126,13 @@ impl Add<f64> for F64x4 {
     #[inline(always)]
     fn add(self, o: f64) -> Self {
         self.map(|a| a + o)
+    }
+}
+impl Sub<f64> for F64x4 {
+    type Output = Self;
+    #[inline(always)]
+    fn sub(self, o: f64) -> Self {
+        self.map(|a| a - o)
     }
 }
 impl Mul<f64> for F64x4 {

@@ -1,0 +1,576 @@
+//! Hong's law for four runs at once (the batched loop, `sim::lanes`): one chain of each of
+//! four runs, each lane with its own gains, exponents and memory ([`HongState`]), evaluated
+//! in [`F64x4`] lanes. Each lane's control has the bits [`implicit_controls`] (or
+//! [`explicit_controls`]) gives that run alone.
+//!
+//! The law's branches are taken so that the common case is straight-line vector code:
+//! - a cached power takes its series in every lane; the lanes whose argument left the
+//!   series' range (its exact power, which becomes the new base) are redone one by one by
+//!   the scalar code, behind one test of all four lanes;
+//! - the top level's Halley iteration runs to the slowest lane; a lane whose iterate is
+//!   final is frozen by masks (its cache and iterate no longer change), so every lane takes
+//!   exactly the steps it takes alone;
+//! - the direct form of the top equation (large steps) and the rescaled chain (overflowing
+//!   powers) are scalar, lane by lane, behind one test.
+//!
+//! Laws whose exponents call for different kinds of top-level power in different lanes
+//! (see [`Kinds`]) are not batched here: [`HongLanes::new`] returns None and the caller
+//! evaluates the laws one by one.
+//!
+//! [`implicit_controls`]: super::implicit_controls
+//! [`explicit_controls`]: super::explicit_controls
+
+#![allow(clippy::needless_range_loop)] // i is the lane, k the level: they index arrays
+
+use super::implicit::HongState;
+use super::law::HongLaw;
+use super::powers::{pow_slope, series_minus_one, spow_exact, Binomial, PowerNear, SERIES, SERIES_T};
+use crate::num::lanes::{F64x4, LANES};
+use crate::num::MulAdd;
+
+type Mask = [bool; LANES];
+
+#[inline(always)]
+fn and(a: Mask, b: Mask) -> Mask {
+    std::array::from_fn(|i| a[i] & b[i])
+}
+
+#[inline(always)]
+fn not(a: Mask) -> Mask {
+    std::array::from_fn(|i| !a[i])
+}
+
+#[inline(always)]
+fn all(a: Mask) -> bool {
+    a.iter().fold(true, |x, &y| x & y)
+}
+
+/// How the top level takes a power whose exponent may be 1 or 2 (or 1 or 1/2): the scalar
+/// law branches on the exponent, so the lanes must agree on the branch.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Kind {
+    One,
+    Special,
+    General,
+}
+
+/// The branches of the top level that depend only on the law: the outer power [d]^e
+/// (e = 1, 1/2 or general) and the inverse power [u]^(1/e) (1/e = 1, 2 or general).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Kinds {
+    outer: Kind,
+    inverse: Kind,
+}
+
+impl Kinds {
+    fn of(law: &HongLaw) -> Self {
+        let e = law.outer[law.r - 1];
+        let inv_e = 1.0 / e;
+        let kind = |x: f64, special: f64| {
+            if x == 1.0 {
+                Kind::One
+            } else if x == special {
+                Kind::Special
+            } else {
+                Kind::General
+            }
+        };
+        Kinds { outer: kind(e, 0.5), inverse: kind(inv_e, 2.0) }
+    }
+}
+
+/// A binomial series with each lane's coefficients (and each lane's scalar series, for the
+/// lanes the scalar code redoes).
+#[derive(Clone, Copy, Debug)]
+struct Series<'a> {
+    coef: [F64x4; SERIES],
+    valid: Mask,
+    scalar: [&'a Binomial; LANES],
+}
+
+impl<'a> Series<'a> {
+    fn new(b: [&'a Binomial; LANES]) -> Self {
+        Series {
+            coef: std::array::from_fn(|k| F64x4(std::array::from_fn(|i| b[i].coef[k]))),
+            valid: std::array::from_fn(|i| b[i].valid),
+            scalar: b,
+        }
+    }
+
+    #[inline(always)]
+    fn minus_one<M: MulAdd>(&self, t: F64x4) -> F64x4 {
+        series_minus_one::<M, F64x4>(&self.coef, t)
+    }
+}
+
+/// Four lanes' [`PowerNear`].
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PowersNear {
+    inv_base: F64x4,
+    pow: F64x4,
+}
+
+impl PowersNear {
+    fn lane(&self, i: usize) -> PowerNear {
+        PowerNear { inv_base: self.inv_base.0[i], pow: self.pow.0[i] }
+    }
+
+    fn set_lane(&mut self, i: usize, p: PowerNear) {
+        (self.inv_base.0[i], self.pow.0[i]) = (p.inv_base, p.pow);
+    }
+
+    #[inline(always)]
+    fn tau<M: MulAdd>(&self, x: F64x4) -> F64x4 {
+        F64x4::mul_add::<M>(-x, self.inv_base, F64x4::splat(1.0))
+    }
+
+    #[inline(always)]
+    fn at<M: MulAdd>(&self, tau: F64x4, s: &Series) -> F64x4 {
+        F64x4::mul_add::<M>(self.pow, s.minus_one::<M>(tau), self.pow)
+    }
+
+    /// `PowerNear::get` in every lane: the series where |tau| <= SERIES_T in all four, else
+    /// the scalar `get` (exact power and new base) in the lanes `live` outside the range.
+    #[inline(always)]
+    fn get<M: MulAdd>(&mut self, x: F64x4, s: &Series, live: Mask, exact: &dyn Fn(usize, f64) -> f64) -> F64x4 {
+        let tau = self.tau::<M>(x);
+        let r = self.at::<M>(tau, s);
+        if tau.all(in_range) {
+            return r;
+        }
+        self.get_outside::<M>(x, tau, r, s, live, exact)
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn get_outside<M: MulAdd>(
+        &mut self,
+        x: F64x4,
+        tau: F64x4,
+        mut r: F64x4,
+        s: &Series,
+        live: Mask,
+        exact: &dyn Fn(usize, f64) -> f64,
+    ) -> F64x4 {
+        for i in 0..LANES {
+            if live[i] && !in_range(tau.0[i]) {
+                let mut p = self.lane(i);
+                r.0[i] = p.get::<M>(x.0[i], s.scalar[i], |v| exact(i, v));
+                self.set_lane(i, p);
+            }
+        }
+        r
+    }
+}
+
+#[inline(always)]
+fn in_range(tau: f64) -> bool {
+    tau.abs() <= SERIES_T
+}
+
+/// Four lanes' [`HongState`], kept by the batch between samples.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct HongStates {
+    z: [PowersNear; 4],
+    d: [PowersNear; 4],
+    outer: PowersNear,
+    top: PowersNear,
+    roots: [F64x4; 2],
+}
+
+impl HongStates {
+    /// Lane `i` as the single-run state.
+    pub fn lane(&self, i: usize) -> HongState {
+        HongState {
+            z: std::array::from_fn(|k| self.z[k].lane(i)),
+            d: std::array::from_fn(|k| self.d[k].lane(i)),
+            outer: self.outer.lane(i),
+            top: self.top.lane(i),
+            roots: [self.roots[0].0[i], self.roots[1].0[i]],
+        }
+    }
+
+    /// Lane `i` takes the single-run state `s`.
+    pub fn set_lane(&mut self, i: usize, s: &HongState) {
+        for k in 0..4 {
+            self.z[k].set_lane(i, s.z[k]);
+            self.d[k].set_lane(i, s.d[k]);
+        }
+        self.outer.set_lane(i, s.outer);
+        self.top.set_lane(i, s.top);
+        (self.roots[0].0[i], self.roots[1].0[i]) = (s.roots[0], s.roots[1]);
+    }
+}
+
+/// Four lanes' laws for one chain (the same length and [`Kinds`] in every lane).
+pub struct HongLanes<'a> {
+    laws: [&'a HongLaw; LANES],
+    r: usize,
+    kinds: Kinds,
+    gains: [F64x4; 4],
+    beta: [F64x4; 4],
+    outer: [F64x4; 4],
+    d_gain: [F64x4; 4],
+    z_series: [Series<'a>; 4],
+    d_series: [Series<'a>; 4],
+    top_outer: Series<'a>,
+    top_beta: Series<'a>,
+    top_inv_outer: Series<'a>,
+}
+
+impl<'a> HongLanes<'a> {
+    /// The four lanes' laws, or None where they cannot share the vector code (different
+    /// chain lengths or top-level branches).
+    pub fn new(laws: [&'a HongLaw; LANES]) -> Option<Self> {
+        let (r, kinds) = (laws[0].r, Kinds::of(laws[0]));
+        if laws.iter().any(|l| l.r != r || Kinds::of(l) != kinds) {
+            return None;
+        }
+        let per = |f: &dyn Fn(&HongLaw) -> f64| F64x4(std::array::from_fn(|i| f(laws[i])));
+        let series = |f: &dyn Fn(&'a HongLaw) -> &'a Binomial| Series::new(std::array::from_fn(|i| f(laws[i])));
+        Some(HongLanes {
+            laws,
+            r,
+            kinds,
+            gains: std::array::from_fn(|k| per(&|l| l.gains[k])),
+            beta: std::array::from_fn(|k| per(&|l| l.beta[k])),
+            outer: std::array::from_fn(|k| per(&|l| l.outer[k])),
+            d_gain: std::array::from_fn(|k| per(&|l| l.implicit.d_gain[k])),
+            z_series: std::array::from_fn(|k| series(&|l| &l.implicit.z_series[k])),
+            d_series: std::array::from_fn(|k| series(&|l| &l.implicit.d_series[k])),
+            top_outer: series(&|l| &l.implicit.top_outer),
+            top_beta: series(&|l| &l.implicit.top_beta),
+            top_inv_outer: series(&|l| &l.implicit.top_inv_outer),
+        })
+    }
+
+    /// The chain length.
+    pub fn r(&self) -> usize {
+        self.r
+    }
+
+    /// [`super::implicit_controls`] of the four lanes (`z[k]`: the chain's level k in every
+    /// lane; `live`: the lanes whose memory may change where the scalar law changes it).
+    #[inline(always)]
+    pub fn implicit<M: MulAdd>(&self, st: &mut HongStates, z: &[F64x4; 4], dt: f64, live: Mask) -> F64x4 {
+        let (explicit, zb, c) = self.explicit_tops::<M>(st, z, live);
+        let mut top = TopLanes::new(self, st, z[self.r - 1], explicit, zb, c, dt);
+        for _ in 0..60 {
+            if all(top.done) {
+                break;
+            }
+            top.step::<M>(live);
+        }
+        st.top = top.cache;
+        let keep = top.trivial;
+        st.roots = [top.u.select(keep, F64x4::splat(0.0)), st.roots[0].select(keep, F64x4::splat(0.0))];
+        (-self.gains[self.r - 1] * top.u).select(keep, top.explicit)
+    }
+
+    /// [`super::explicit_controls`] of the four lanes.
+    #[inline(always)]
+    pub fn explicit<M: MulAdd>(&self, st: &mut HongStates, z: &[F64x4; 4], live: Mask) -> F64x4 {
+        self.explicit_tops::<M>(st, z, live).0
+    }
+
+    /// `explicit_tops` of `implicit.rs` in every lane.
+    #[inline(always)]
+    fn explicit_tops<M: MulAdd>(&self, st: &mut HongStates, z: &[F64x4; 4], live: Mask) -> (F64x4, F64x4, F64x4) {
+        let laws = self.laws;
+        let mut zb = [F64x4::splat(0.0); 4];
+        for k in 0..self.r {
+            zb[k] = st.z[k].get::<M>(z[k], &self.z_series[k], live, &|i, x| spow_exact(x, laws[i].beta[k]));
+        }
+        let mut wb = F64x4::splat(0.0);
+        for k in 0..self.r - 1 {
+            let d = zb[k] - wb;
+            let pow = st.d[k + 1].get::<M>(d, &self.d_series[k + 1], live, &|i, x| {
+                spow_exact(x, laws[i].outer[k] * laws[i].beta[k + 1])
+            });
+            wb = -self.d_gain[k + 1] * pow;
+        }
+        let top = self.r - 1;
+        let (zbt, c) = (zb[top], wb);
+        let d = zbt - c;
+        let outer = match self.kinds.outer {
+            Kind::One => d,
+            Kind::Special => d.map(|x| x.abs().sqrt().copysign(x)),
+            Kind::General => st.outer.get::<M>(d, &self.top_outer, live, &|i, x| spow_exact(x, laws[i].outer[top])),
+        };
+        let explicit = -self.gains[top] * outer;
+        let finite = and(and(explicit.test(f64::is_finite), c.test(f64::is_finite)), zbt.test(f64::is_finite));
+        if all(finite) {
+            return (explicit, zbt, c);
+        }
+        self.exact_tops(z, explicit, zbt, c, finite)
+    }
+
+    /// The lanes whose top inputs overflowed, by the scalar law's exact chain.
+    #[cold]
+    #[inline(never)]
+    fn exact_tops(
+        &self,
+        z: &[F64x4; 4],
+        mut explicit: F64x4,
+        mut zbt: F64x4,
+        mut c: F64x4,
+        finite: Mask,
+    ) -> (F64x4, F64x4, F64x4) {
+        for i in 0..LANES {
+            let zi: [f64; 4] = std::array::from_fn(|k| z[k].0[i]);
+            if !finite[i] && zi[..self.r].iter().all(|v| !v.is_nan()) {
+                (explicit.0[i], zbt.0[i], c.0[i]) = self.laws[i].exact_top_inputs(&zi[..self.r]);
+            }
+        }
+        (explicit, zbt, c)
+    }
+}
+
+/// `TopSolve` of `implicit.rs` in every lane.
+struct TopLanes<'l, 'a> {
+    lanes: &'l HongLanes<'a>,
+    explicit: F64x4,
+    trivial: Mask,
+    zr: F64x4,
+    zb: F64x4,
+    c: F64x4,
+    d_e: F64x4,
+    k_t: F64x4,
+    dt: f64,
+    series_ok: Mask,
+    near_explicit: PowersNear,
+    cache: PowersNear,
+    u: F64x4,
+    lo: F64x4,
+    hi: F64x4,
+    done: Mask,
+}
+
+impl<'l, 'a> TopLanes<'l, 'a> {
+    #[inline(always)]
+    fn new(
+        lanes: &'l HongLanes<'a>,
+        st: &HongStates,
+        zr: F64x4,
+        explicit: F64x4,
+        zb: F64x4,
+        c: F64x4,
+        dt: f64,
+    ) -> Self {
+        let (cache, roots) = (st.top, st.roots);
+        let top = lanes.r - 1;
+        let (b, e, g) = (lanes.beta[top], lanes.outer[top], lanes.gains[top]);
+        let zero = F64x4::splat(0.0);
+        let u_e = -explicit / g;
+        let d_e = zb - c;
+        let k_t = F64x4::splat(dt) * g / zr;
+        let series_ok = and(and(lanes.top_beta.valid, zr.test(|v| v != 0.0)), d_e.test(f64::is_finite));
+        let positive = u_e.test(|v| v > 0.0);
+        let (lo, hi) = (u_e.select(positive, zero), zero.select(positive, u_e));
+        let lin = e * (u_e / d_e) * zb * b * k_t + 1.0;
+        let mut u = u_e.select(lin.test(|v| v.is_finite() && v >= 1.0), u_e / lin);
+        let predicted = roots[0] * 2.0 - roots[1];
+        let extrapolate =
+            and(roots[1].test(|v| v != 0.0), and(predicted.test2(lo, |p, l| p > l), predicted.test2(hi, |p, h| p < h)));
+        u = u.select(extrapolate, predicted);
+        let inputs_ok = and(and(u_e.test(f64::is_finite), c.test(f64::is_finite)), zb.test(f64::is_finite));
+        let trivial: Mask = std::array::from_fn(|i| u_e.0[i] == 0.0 || !(inputs_ok[i] && dt > 0.0));
+        let near = and(and(not(trivial), d_e.test(f64::is_finite)), lanes.top_inv_outer.valid);
+        let near_explicit =
+            PowersNear { inv_base: zero.select(near, u_e.map(|v| 1.0 / v)), pow: zero.select(near, d_e) };
+        TopLanes {
+            lanes,
+            explicit,
+            trivial,
+            zr,
+            zb,
+            c,
+            d_e,
+            k_t,
+            dt,
+            series_ok,
+            near_explicit,
+            cache,
+            u,
+            lo,
+            hi,
+            done: trivial,
+        }
+    }
+
+    /// `TopSolve::phi` in every lane (the cache of [u]^(1/e) changes only in `active` lanes).
+    #[inline(always)]
+    fn phi<M: MulAdd>(&mut self, u: F64x4, active: Mask) -> (F64x4, F64x4, F64x4, F64x4) {
+        let l = self.lanes;
+        let top = l.r - 1;
+        let (b, e) = (l.beta[top], l.outer[top]);
+        let (zb, k_t) = (self.zb, self.k_t);
+        let one = F64x4::splat(1.0);
+        let inv_e = one / e;
+        let t = k_t * u;
+        let inv_u = (one / u).select(u.test(|v| v == 0.0), F64x4::splat(0.0));
+        let inv_omt = one / (one - t);
+        let (ue, due) = match l.kinds.inverse {
+            Kind::One => (u, one),
+            Kind::Special => (u * u.abs(), u.abs() * 2.0),
+            Kind::General => {
+                let tau = self.near_explicit.tau::<M>(u);
+                let near = self.near_explicit.at::<M>(tau, &l.top_inv_outer);
+                let v = if tau.all(in_range) { near } else { self.inverse_outside::<M>(u, tau, near, active) };
+                (v, inv_e * v * inv_u)
+            }
+        };
+        let d2u = due * (inv_e - 1.0) * inv_u;
+        let s1 = l.top_beta.minus_one::<M>(t);
+        let slope = zb * b * k_t * (s1 + 1.0) * inv_omt;
+        let mut f = F64x4::mul_add::<M>(-zb, s1, ue - self.d_e);
+        let mut floor = (ue.abs() + self.d_e.abs() + (zb * s1).abs()) * (4.0 * f64::EPSILON);
+        let mut xb_slope = slope;
+        let series = and(self.series_ok, t.test(in_range));
+        if !all(series) {
+            self.direct(u, ue, series, &mut f, &mut floor, &mut xb_slope);
+        }
+        let d2x = -xb_slope * (b - 1.0) * k_t * inv_omt;
+        (f, due + xb_slope, d2u + d2x, floor)
+    }
+
+    /// [u]^(1/e) in the lanes where u is far from the explicit value: the cache, exact in
+    /// the active lanes that left its range.
+    #[cold]
+    #[inline(never)]
+    fn inverse_outside<M: MulAdd>(&mut self, u: F64x4, tau: F64x4, mut v: F64x4, active: Mask) -> F64x4 {
+        let l = self.lanes;
+        for i in 0..LANES {
+            if in_range(tau.0[i]) {
+                continue;
+            }
+            let law = l.laws[i];
+            let inv_e = 1.0 / law.outer[law.r - 1];
+            let mut p = self.cache.lane(i);
+            v.0[i] = p.get::<M>(u.0[i], l.top_inv_outer.scalar[i], |x| spow_exact(x, inv_e));
+            if active[i] {
+                self.cache.set_lane(i, p);
+            }
+        }
+        v
+    }
+
+    /// The direct form of the top equation in the lanes where the series does not serve.
+    #[cold]
+    #[inline(never)]
+    fn direct(&self, u: F64x4, ue: F64x4, series: Mask, f: &mut F64x4, floor: &mut F64x4, slope: &mut F64x4) {
+        let l = self.lanes;
+        for i in 0..LANES {
+            if series[i] {
+                continue;
+            }
+            let law = l.laws[i];
+            let top = law.r - 1;
+            let (b, g) = (law.beta[top], law.gains[top]);
+            let (xb, dxb) = pow_slope(self.zr.0[i] - self.dt * g * u.0[i], b);
+            let (ue, c) = (ue.0[i], self.c.0[i]);
+            f.0[i] = ue + c - xb;
+            floor.0[i] = 4.0 * f64::EPSILON * (ue.abs() + c.abs() + xb.abs());
+            slope.0[i] = self.dt * g * dxb;
+        }
+    }
+
+    /// One safeguarded Halley step in the lanes not yet final.
+    #[inline(always)]
+    fn step<M: MulAdd>(&mut self, live: Mask) {
+        let active = not(self.done);
+        let u = self.u;
+        let (f, df, d2f, floor) = self.phi::<M>(u, and(active, live));
+        let final_now = f.test2(floor, |f, fl| f.abs() <= fl);
+        let moving = and(active, not(final_now));
+        let positive = f.test(|v| v > 0.0);
+        self.hi = self.hi.select(and(moving, positive), u);
+        self.lo = self.lo.select(and(moving, not(positive)), u);
+        let halley = f * 2.0 * df / F64x4::mul_add::<M>(df * 2.0, df, -(f * d2f));
+        let use_halley: Mask = std::array::from_fn(|i| {
+            let h = halley.0[i];
+            h.is_finite() && h * f.0[i] * df.0[i] > 0.0
+        });
+        let step = (f / df).select(use_halley, halley);
+        let small = step.test2(u, |s, u| s.abs() <= 1e-6 * u.abs());
+        let next = u - step;
+        let inside = and(next.test2(self.lo, |n, l| n > l), next.test2(self.hi, |n, h| n < h));
+        let bisect = (self.lo + self.hi) * 0.5;
+        let safeguarded = bisect.select(inside, next);
+        let moved = safeguarded.select(small, next);
+        self.u = u.select(moving, moved);
+        let collapsed = self.lo.test2(self.hi, |l, h| l == h);
+        self.done = std::array::from_fn(|i| self.done[i] || final_now[i] || (moving[i] && (small[i] || collapsed[i])));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::hosm::{explicit_controls, implicit_controls};
+    use crate::num::{Fused, Unfused};
+
+    /// Four lanes with their own laws along trajectories that cross zero, jump, overflow
+    /// and stall give, sample by sample, the bits of each law evaluated alone, with the
+    /// same memory afterwards.
+    #[test]
+    fn lanes_have_the_bits_of_each_law_alone() {
+        check::<Unfused>(true);
+        check::<Fused>(true);
+        check::<Fused>(false);
+    }
+
+    fn check<M: MulAdd>(implicit: bool) {
+        let gains = [[0.2, 0.3, 0.5, 7.0], [0.25, 0.3, 0.6, 6.0], [0.2, 0.35, 0.5, 9.0], [0.1, 0.3, 0.5, 7.5]];
+        for (r, p) in [(4, -0.1), (3, -0.1), (3, -0.05), (4, -0.12)] {
+            let laws: [HongLaw; LANES] = std::array::from_fn(|i| HongLaw::new(&gains[i][..r], p).unwrap());
+            let Some(lanes) = HongLanes::new(std::array::from_fn(|i| &laws[i])) else { panic!("r={r} p={p}") };
+            let mut alone = [HongState::default(); LANES];
+            let mut packed = HongStates::default();
+            let mut unif = crate::test_rng::uniform_pm1(0x5851_f42d_4c95_7f2d + r as u64);
+            for n in 0..6000 {
+                let t = n as f64 * 1e-3;
+                let z: [[f64; 4]; LANES] = std::array::from_fn(|i| {
+                    std::array::from_fn(|k| {
+                        let base = 0.3 * (-(0.2 + 0.1 * k as f64) * t).exp() * (1.3 * t + (k + i) as f64).cos();
+                        match (n + 97 * i) % 1500 {
+                            0 => 1e300 * unif(),
+                            1 => 0.0,
+                            2..=40 => 1e-9 * unif(),
+                            _ if n % 700 == 350 => 3.0 * base,
+                            _ => base + 1e-10 * unif(),
+                        }
+                    })
+                });
+                let zl: [F64x4; 4] = std::array::from_fn(|k| F64x4(std::array::from_fn(|i| z[i][k])));
+                let dt = if n % 1000 == 500 { 0.5 } else { 1e-3 };
+                let live = [true; LANES];
+                let w = if implicit {
+                    lanes.implicit::<M>(&mut packed, &zl, dt, live)
+                } else {
+                    lanes.explicit::<M>(&mut packed, &zl, live)
+                };
+                for i in 0..LANES {
+                    let want = if implicit {
+                        implicit_controls::<M, 1>([&laws[i]], [&mut alone[i]], [&z[i][..r]], dt)[0]
+                    } else {
+                        explicit_controls::<M, 1>([&laws[i]], [&mut alone[i]], [&z[i][..r]])[0]
+                    };
+                    assert_eq!(w.0[i].to_bits(), want.to_bits(), "r={r} n={n} lane {i}: {} vs {want}", w.0[i]);
+                    assert_eq!(packed.lane(i), alone[i], "r={r} n={n} lane {i}: memory");
+                }
+            }
+        }
+    }
+
+    /// Laws whose top levels branch differently do not share the vector code.
+    #[test]
+    fn different_top_branches_are_refused() {
+        let a = HongLaw::new(&[0.2, 0.3, 0.5, 7.0], -0.1).unwrap(); // outer 1/2 at the top
+        let b = HongLaw::new(&[0.2, 0.3, 0.5, 7.0], -0.05).unwrap();
+        let c = HongLaw::new(&[0.5, 0.5, 5.0], -0.1).unwrap();
+        assert!(HongLanes::new([&a, &a, &a, &a]).is_some());
+        assert!(HongLanes::new([&a, &b, &a, &a]).is_none());
+        assert!(HongLanes::new([&a, &a, &c, &a]).is_none());
+    }
+}
