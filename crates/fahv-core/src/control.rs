@@ -323,6 +323,14 @@ impl Law {
         }
     }
 
+    /// The HOSM law, if this is one.
+    pub fn hosm_mut(&mut self) -> Option<&mut HosmController> {
+        match self {
+            Law::Hosm(c) => Some(c),
+            Law::Smc(_) => None,
+        }
+    }
+
     fn base(&self) -> &DesignLoop {
         match self {
             Law::Hosm(c) => &c.base,
@@ -499,9 +507,34 @@ fn paper_chains(e: &Errors, int_e: [f64; 2], lambda: [f64; 2]) -> ([f64; 3], [f6
     )
 }
 
+/// A HOSM sample up to Hong's law: the chains the law takes and what the input map and the
+/// observer need after it.
+#[derive(Clone, Copy, Debug)]
+pub struct HosmSample {
+    pub zv: [f64; 3],
+    pub zh: [f64; 4],
+    a_ref: [f64; 2],
+    a: [f64; 2],
+    s: [f64; 2],
+    d_hat: [f64; 2],
+}
+
 impl HosmController {
     #[inline(always)]
     fn update_from<M: MulAdd>(&mut self, m: &Measurement, io: &IoLinearization, dt: f64) -> Result<ControlOutput> {
+        let p = self.before_law(m, io, dt);
+        let (zv, zh) = (p.zv, p.zh);
+        let [sv, sh] = &mut self.law_state;
+        let w = match self.law_step {
+            Discretization::Explicit => explicit_controls::<M, 2>([&self.law_v, &self.law_h], [sv, sh], [&zv, &zh]),
+            Discretization::Implicit => implicit_controls::<M, 2>([&self.law_v, &self.law_h], [sv, sh], [&zv, &zh], dt),
+        };
+        self.after_law(m, io, dt, p, w)
+    }
+
+    /// The sample up to the law: errors, chains, drift, and the observer's sample.
+    #[inline(always)]
+    pub fn before_law(&mut self, m: &Measurement, io: &IoLinearization, dt: f64) -> HosmSample {
         let (e, df) = self.chains.errors(&self.base, m, io, dt);
         let (zv, zh) = paper_chains(&e, m.int_e, self.lambda);
         let (lv, lh) = (self.lambda[0], self.lambda[1]);
@@ -532,11 +565,20 @@ impl HosmController {
         if let Some(df) = df {
             d_hat = [d_hat[0] + df[0], d_hat[1] + df[1]];
         }
-        let [sv, sh] = &mut self.law_state;
-        let w = match self.law_step {
-            Discretization::Explicit => explicit_controls::<M, 2>([&self.law_v, &self.law_h], [sv, sh], [&zv, &zh]),
-            Discretization::Implicit => implicit_controls::<M, 2>([&self.law_v, &self.law_h], [sv, sh], [&zv, &zh], dt),
-        };
+        HosmSample { zv, zh, a_ref, a, s, d_hat }
+    }
+
+    /// The sample after the law's controls `w` (V, h): the inputs and the observer's hold.
+    #[inline(always)]
+    pub fn after_law(
+        &mut self,
+        m: &Measurement,
+        io: &IoLinearization,
+        dt: f64,
+        p: HosmSample,
+        w: [f64; 2],
+    ) -> Result<ControlOutput> {
+        let HosmSample { zv, zh, a_ref, a, s, d_hat } = p;
         // u~ = -A - d_hat + w  <=>  B u = nu - f with nu = -A_ref - d_hat + w.
         let nu = [w[0] - d_hat[0] - a_ref[0], w[1] - d_hat[1] - a_ref[1]];
         let (u, bu, saturated) = self.base.inputs(io, nu, dt)?;
@@ -547,6 +589,16 @@ impl HosmController {
         }
         self.chains.hold(&self.base, m, io, u, bu);
         Ok(ControlOutput { u, chain_v: zv, chain_h: zh, d_hat, surface: s, saturated })
+    }
+
+    /// Hong's laws of the V and h chains.
+    pub fn laws(&self) -> [&HongLaw; 2] {
+        [&self.law_v, &self.law_h]
+    }
+
+    /// How the laws' top levels are evaluated.
+    pub fn law_step(&self) -> Discretization {
+        self.law_step
     }
 }
 

@@ -102,6 +102,40 @@ fn different_laws_and_gains_share_a_batch_bitwise() {
     assert!(!batchable(&runs[0], &removed), "one linearization serves the batch: the lift is treated alike");
 }
 
+/// Hong's law runs in lanes for HOSM batches with one discretization (implicit or explicit
+/// top level); batches whose laws cannot share the vector code (another homogeneity degree
+/// changes the top level's powers, or mixed discretizations) run their laws lane by lane.
+/// Every run keeps its bits alone either way, over a run long enough for the laws' cached
+/// powers to be retaken many times.
+#[test]
+fn hosm_laws_in_lanes_keep_their_bits() {
+    use fahv_core::discretization::Discretization::{Explicit, Implicit};
+    let family = |f: &dyn Fn(usize, &mut Scenario)| -> Vec<Scenario> {
+        (0..4)
+            .map(|i| {
+                let mut s = run(i, if i == 2 { "hosm" } else { "hosm_smdo" }, 4.0);
+                f(i, &mut s);
+                s
+            })
+            .collect()
+    };
+    let batches = [
+        family(&|_, _| {}),
+        family(&|_, s| s.controller.law_step = Explicit),
+        family(&|i, s| s.controller.law_step = if i == 1 { Explicit } else { Implicit }),
+        family(&|i, s| s.controller.p = if i == 3 { -0.05 } else { -0.1 }),
+    ];
+    for runs in &batches {
+        let refs: Vec<&Scenario> = runs.iter().collect();
+        assert!(refs.iter().all(|s| batchable(refs[0], s)));
+        for (s, o) in runs.iter().zip(simulate_batch(&refs, &|| false)) {
+            let o = o.unwrap();
+            assert!(o.success, "{}", o.message);
+            assert_eq!(bits(&o), alone(s), "{:?} p={}", s.controller.law_step, s.controller.p);
+        }
+    }
+}
+
 /// A lane that leaves the domain, one that starts outside it and one whose scenario is
 /// refused leave the others' bits alone, and fail as they fail alone.
 #[test]

@@ -25,25 +25,8 @@
 use super::implicit::HongState;
 use super::law::HongLaw;
 use super::powers::{pow_slope, series_minus_one, spow_exact, Binomial, PowerNear, SERIES, SERIES_T};
-use crate::num::lanes::{F64x4, LANES};
+use crate::num::lanes::{F64x4, Mask, LANES};
 use crate::num::MulAdd;
-
-type Mask = [bool; LANES];
-
-#[inline(always)]
-fn and(a: Mask, b: Mask) -> Mask {
-    std::array::from_fn(|i| a[i] & b[i])
-}
-
-#[inline(always)]
-fn not(a: Mask) -> Mask {
-    std::array::from_fn(|i| !a[i])
-}
-
-#[inline(always)]
-fn all(a: Mask) -> bool {
-    a.iter().fold(true, |x, &y| x & y)
-}
 
 /// How the top level takes a power whose exponent may be 1 or 2 (or 1 or 1/2): the scalar
 /// law branches on the exponent, so the lanes must agree on the branch.
@@ -82,18 +65,18 @@ impl Kinds {
 /// A binomial series with each lane's coefficients (and each lane's scalar series, for the
 /// lanes the scalar code redoes).
 #[derive(Clone, Copy, Debug)]
-struct Series<'a> {
+struct Series {
     coef: [F64x4; SERIES],
     valid: Mask,
-    scalar: [&'a Binomial; LANES],
+    scalar: [Binomial; LANES],
 }
 
-impl<'a> Series<'a> {
-    fn new(b: [&'a Binomial; LANES]) -> Self {
+impl Series {
+    fn new(b: [&Binomial; LANES]) -> Self {
         Series {
             coef: std::array::from_fn(|k| F64x4(std::array::from_fn(|i| b[i].coef[k]))),
-            valid: std::array::from_fn(|i| b[i].valid),
-            scalar: b,
+            valid: Mask::from_fn(|i| b[i].valid),
+            scalar: b.map(|s| *s),
         }
     }
 
@@ -130,32 +113,32 @@ impl PowersNear {
     }
 
     /// `PowerNear::get` in every lane: the series where |tau| <= SERIES_T in all four, else
-    /// the scalar `get` (exact power and new base) in the lanes `live` outside the range.
+    /// the scalar `get` (exact power and new base) in the lanes outside the range.
     #[inline(always)]
-    fn get<M: MulAdd>(&mut self, x: F64x4, s: &Series, live: Mask, exact: &dyn Fn(usize, f64) -> f64) -> F64x4 {
+    fn get<M: MulAdd>(&mut self, x: F64x4, s: &Series, exact: &dyn Fn(usize, f64) -> f64) -> F64x4 {
         let tau = self.tau::<M>(x);
         let r = self.at::<M>(tau, s);
         if tau.all(in_range) {
             return r;
         }
-        self.get_outside::<M>(x, tau, r, s, live, exact)
+        self.get_outside(x, tau, r, s, exact)
     }
 
     #[cold]
     #[inline(never)]
-    fn get_outside<M: MulAdd>(
+    fn get_outside(
         &mut self,
         x: F64x4,
         tau: F64x4,
         mut r: F64x4,
         s: &Series,
-        live: Mask,
         exact: &dyn Fn(usize, f64) -> f64,
     ) -> F64x4 {
+        // The scalar `get` of these lanes takes its exact branch (its tau is this tau).
         for i in 0..LANES {
-            if live[i] && !in_range(tau.0[i]) {
+            if !in_range(tau.0[i]) {
                 let mut p = self.lane(i);
-                r.0[i] = p.get::<M>(x.0[i], s.scalar[i], |v| exact(i, v));
+                r.0[i] = p.retake(x.0[i], &s.scalar[i], |v| exact(i, v));
                 self.set_lane(i, p);
             }
         }
@@ -203,33 +186,33 @@ impl HongStates {
 }
 
 /// Four lanes' laws for one chain (the same length and [`Kinds`] in every lane).
-pub struct HongLanes<'a> {
-    laws: [&'a HongLaw; LANES],
+pub struct HongLanes {
+    laws: [HongLaw; LANES],
     r: usize,
     kinds: Kinds,
     gains: [F64x4; 4],
     beta: [F64x4; 4],
     outer: [F64x4; 4],
     d_gain: [F64x4; 4],
-    z_series: [Series<'a>; 4],
-    d_series: [Series<'a>; 4],
-    top_outer: Series<'a>,
-    top_beta: Series<'a>,
-    top_inv_outer: Series<'a>,
+    z_series: [Series; 4],
+    d_series: [Series; 4],
+    top_outer: Series,
+    top_beta: Series,
+    top_inv_outer: Series,
 }
 
-impl<'a> HongLanes<'a> {
+impl HongLanes {
     /// The four lanes' laws, or None where they cannot share the vector code (different
     /// chain lengths or top-level branches).
-    pub fn new(laws: [&'a HongLaw; LANES]) -> Option<Self> {
+    pub fn new(laws: [&HongLaw; LANES]) -> Option<Self> {
         let (r, kinds) = (laws[0].r, Kinds::of(laws[0]));
         if laws.iter().any(|l| l.r != r || Kinds::of(l) != kinds) {
             return None;
         }
         let per = |f: &dyn Fn(&HongLaw) -> f64| F64x4(std::array::from_fn(|i| f(laws[i])));
-        let series = |f: &dyn Fn(&'a HongLaw) -> &'a Binomial| Series::new(std::array::from_fn(|i| f(laws[i])));
+        let series = |f: &dyn Fn(&HongLaw) -> &Binomial| Series::new(std::array::from_fn(|i| f(laws[i])));
         Some(HongLanes {
-            laws,
+            laws: laws.map(|l| *l),
             r,
             kinds,
             gains: std::array::from_fn(|k| per(&|l| l.gains[k])),
@@ -250,16 +233,16 @@ impl<'a> HongLanes<'a> {
     }
 
     /// [`super::implicit_controls`] of the four lanes (`z[k]`: the chain's level k in every
-    /// lane; `live`: the lanes whose memory may change where the scalar law changes it).
+    /// lane). A lane's result and memory depend on that lane's inputs and memory alone.
     #[inline(always)]
-    pub fn implicit<M: MulAdd>(&self, st: &mut HongStates, z: &[F64x4; 4], dt: f64, live: Mask) -> F64x4 {
-        let (explicit, zb, c) = self.explicit_tops::<M>(st, z, live);
+    pub fn implicit<M: MulAdd>(&self, st: &mut HongStates, z: &[F64x4; 4], dt: f64) -> F64x4 {
+        let (explicit, zb, c) = self.explicit_tops::<M>(st, z);
         let mut top = TopLanes::new(self, st, z[self.r - 1], explicit, zb, c, dt);
         for _ in 0..60 {
-            if all(top.done) {
+            if top.done.all() {
                 break;
             }
-            top.step::<M>(live);
+            top.step::<M>();
         }
         st.top = top.cache;
         let keep = top.trivial;
@@ -269,24 +252,23 @@ impl<'a> HongLanes<'a> {
 
     /// [`super::explicit_controls`] of the four lanes.
     #[inline(always)]
-    pub fn explicit<M: MulAdd>(&self, st: &mut HongStates, z: &[F64x4; 4], live: Mask) -> F64x4 {
-        self.explicit_tops::<M>(st, z, live).0
+    pub fn explicit<M: MulAdd>(&self, st: &mut HongStates, z: &[F64x4; 4]) -> F64x4 {
+        self.explicit_tops::<M>(st, z).0
     }
 
     /// `explicit_tops` of `implicit.rs` in every lane.
     #[inline(always)]
-    fn explicit_tops<M: MulAdd>(&self, st: &mut HongStates, z: &[F64x4; 4], live: Mask) -> (F64x4, F64x4, F64x4) {
-        let laws = self.laws;
+    fn explicit_tops<M: MulAdd>(&self, st: &mut HongStates, z: &[F64x4; 4]) -> (F64x4, F64x4, F64x4) {
+        let laws = &self.laws;
         let mut zb = [F64x4::splat(0.0); 4];
         for k in 0..self.r {
-            zb[k] = st.z[k].get::<M>(z[k], &self.z_series[k], live, &|i, x| spow_exact(x, laws[i].beta[k]));
+            zb[k] = st.z[k].get::<M>(z[k], &self.z_series[k], &|i, x| spow_exact(x, laws[i].beta[k]));
         }
         let mut wb = F64x4::splat(0.0);
         for k in 0..self.r - 1 {
             let d = zb[k] - wb;
-            let pow = st.d[k + 1].get::<M>(d, &self.d_series[k + 1], live, &|i, x| {
-                spow_exact(x, laws[i].outer[k] * laws[i].beta[k + 1])
-            });
+            let pow = st.d[k + 1]
+                .get::<M>(d, &self.d_series[k + 1], &|i, x| spow_exact(x, laws[i].outer[k] * laws[i].beta[k + 1]));
             wb = -self.d_gain[k + 1] * pow;
         }
         let top = self.r - 1;
@@ -295,11 +277,11 @@ impl<'a> HongLanes<'a> {
         let outer = match self.kinds.outer {
             Kind::One => d,
             Kind::Special => d.map(|x| x.abs().sqrt().copysign(x)),
-            Kind::General => st.outer.get::<M>(d, &self.top_outer, live, &|i, x| spow_exact(x, laws[i].outer[top])),
+            Kind::General => st.outer.get::<M>(d, &self.top_outer, &|i, x| spow_exact(x, laws[i].outer[top])),
         };
         let explicit = -self.gains[top] * outer;
-        let finite = and(and(explicit.test(f64::is_finite), c.test(f64::is_finite)), zbt.test(f64::is_finite));
-        if all(finite) {
+        let finite = explicit.test(f64::is_finite).and(c.test(f64::is_finite)).and(zbt.test(f64::is_finite));
+        if finite.all() {
             return (explicit, zbt, c);
         }
         self.exact_tops(z, explicit, zbt, c, finite)
@@ -318,7 +300,7 @@ impl<'a> HongLanes<'a> {
     ) -> (F64x4, F64x4, F64x4) {
         for i in 0..LANES {
             let zi: [f64; 4] = std::array::from_fn(|k| z[k].0[i]);
-            if !finite[i] && zi[..self.r].iter().all(|v| !v.is_nan()) {
+            if !finite.lane(i) && zi[..self.r].iter().all(|v| !v.is_nan()) {
                 (explicit.0[i], zbt.0[i], c.0[i]) = self.laws[i].exact_top_inputs(&zi[..self.r]);
             }
         }
@@ -327,8 +309,8 @@ impl<'a> HongLanes<'a> {
 }
 
 /// `TopSolve` of `implicit.rs` in every lane.
-struct TopLanes<'l, 'a> {
-    lanes: &'l HongLanes<'a>,
+struct TopLanes<'l> {
+    lanes: &'l HongLanes,
     explicit: F64x4,
     trivial: Mask,
     zr: F64x4,
@@ -346,17 +328,9 @@ struct TopLanes<'l, 'a> {
     done: Mask,
 }
 
-impl<'l, 'a> TopLanes<'l, 'a> {
+impl<'l> TopLanes<'l> {
     #[inline(always)]
-    fn new(
-        lanes: &'l HongLanes<'a>,
-        st: &HongStates,
-        zr: F64x4,
-        explicit: F64x4,
-        zb: F64x4,
-        c: F64x4,
-        dt: f64,
-    ) -> Self {
+    fn new(lanes: &'l HongLanes, st: &HongStates, zr: F64x4, explicit: F64x4, zb: F64x4, c: F64x4, dt: f64) -> Self {
         let (cache, roots) = (st.top, st.roots);
         let top = lanes.r - 1;
         let (b, e, g) = (lanes.beta[top], lanes.outer[top], lanes.gains[top]);
@@ -364,18 +338,18 @@ impl<'l, 'a> TopLanes<'l, 'a> {
         let u_e = -explicit / g;
         let d_e = zb - c;
         let k_t = F64x4::splat(dt) * g / zr;
-        let series_ok = and(and(lanes.top_beta.valid, zr.test(|v| v != 0.0)), d_e.test(f64::is_finite));
+        let series_ok = lanes.top_beta.valid.and(zr.test(|v| v != 0.0)).and(d_e.test(f64::is_finite));
         let positive = u_e.test(|v| v > 0.0);
         let (lo, hi) = (u_e.select(positive, zero), zero.select(positive, u_e));
         let lin = e * (u_e / d_e) * zb * b * k_t + 1.0;
         let mut u = u_e.select(lin.test(|v| v.is_finite() && v >= 1.0), u_e / lin);
         let predicted = roots[0] * 2.0 - roots[1];
         let extrapolate =
-            and(roots[1].test(|v| v != 0.0), and(predicted.test2(lo, |p, l| p > l), predicted.test2(hi, |p, h| p < h)));
+            roots[1].test(|v| v != 0.0).and(predicted.test2(lo, |p, l| p > l).and(predicted.test2(hi, |p, h| p < h)));
         u = u.select(extrapolate, predicted);
-        let inputs_ok = and(and(u_e.test(f64::is_finite), c.test(f64::is_finite)), zb.test(f64::is_finite));
-        let trivial: Mask = std::array::from_fn(|i| u_e.0[i] == 0.0 || !(inputs_ok[i] && dt > 0.0));
-        let near = and(and(not(trivial), d_e.test(f64::is_finite)), lanes.top_inv_outer.valid);
+        let inputs_ok = u_e.test(f64::is_finite).and(c.test(f64::is_finite)).and(zb.test(f64::is_finite));
+        let trivial = u_e.test(|v| v == 0.0).or(!inputs_ok.and(Mask::splat(dt > 0.0)));
+        let near = (!trivial).and(d_e.test(f64::is_finite)).and(lanes.top_inv_outer.valid);
         let near_explicit =
             PowersNear { inv_base: zero.select(near, u_e.map(|v| 1.0 / v)), pow: zero.select(near, d_e) };
         TopLanes {
@@ -426,8 +400,8 @@ impl<'l, 'a> TopLanes<'l, 'a> {
         let mut f = F64x4::mul_add::<M>(-zb, s1, ue - self.d_e);
         let mut floor = (ue.abs() + self.d_e.abs() + (zb * s1).abs()) * (4.0 * f64::EPSILON);
         let mut xb_slope = slope;
-        let series = and(self.series_ok, t.test(in_range));
-        if !all(series) {
+        let series = self.series_ok.and(t.test(in_range));
+        if !series.all() {
             self.direct(u, ue, series, &mut f, &mut floor, &mut xb_slope);
         }
         let d2x = -xb_slope * (b - 1.0) * k_t * inv_omt;
@@ -436,8 +410,7 @@ impl<'l, 'a> TopLanes<'l, 'a> {
 
     /// [u]^(1/e) in the lanes where u is far from the explicit value: the cache, exact in
     /// the active lanes that left its range.
-    #[cold]
-    #[inline(never)]
+    #[inline(always)]
     fn inverse_outside<M: MulAdd>(&mut self, u: F64x4, tau: F64x4, mut v: F64x4, active: Mask) -> F64x4 {
         let l = self.lanes;
         for i in 0..LANES {
@@ -447,8 +420,8 @@ impl<'l, 'a> TopLanes<'l, 'a> {
             let law = l.laws[i];
             let inv_e = 1.0 / law.outer[law.r - 1];
             let mut p = self.cache.lane(i);
-            v.0[i] = p.get::<M>(u.0[i], l.top_inv_outer.scalar[i], |x| spow_exact(x, inv_e));
-            if active[i] {
+            v.0[i] = p.get::<M>(u.0[i], &l.top_inv_outer.scalar[i], |x| spow_exact(x, inv_e));
+            if active.lane(i) {
                 self.cache.set_lane(i, p);
             }
         }
@@ -461,7 +434,7 @@ impl<'l, 'a> TopLanes<'l, 'a> {
     fn direct(&self, u: F64x4, ue: F64x4, series: Mask, f: &mut F64x4, floor: &mut F64x4, slope: &mut F64x4) {
         let l = self.lanes;
         for i in 0..LANES {
-            if series[i] {
+            if series.lane(i) {
                 continue;
             }
             let law = l.laws[i];
@@ -477,30 +450,27 @@ impl<'l, 'a> TopLanes<'l, 'a> {
 
     /// One safeguarded Halley step in the lanes not yet final.
     #[inline(always)]
-    fn step<M: MulAdd>(&mut self, live: Mask) {
-        let active = not(self.done);
+    fn step<M: MulAdd>(&mut self) {
+        let active = !self.done;
         let u = self.u;
-        let (f, df, d2f, floor) = self.phi::<M>(u, and(active, live));
+        let (f, df, d2f, floor) = self.phi::<M>(u, active);
         let final_now = f.test2(floor, |f, fl| f.abs() <= fl);
-        let moving = and(active, not(final_now));
+        let moving = active.and(!final_now);
         let positive = f.test(|v| v > 0.0);
-        self.hi = self.hi.select(and(moving, positive), u);
-        self.lo = self.lo.select(and(moving, not(positive)), u);
+        self.hi = self.hi.select(moving.and(positive), u);
+        self.lo = self.lo.select(moving.and(!positive), u);
         let halley = f * 2.0 * df / F64x4::mul_add::<M>(df * 2.0, df, -(f * d2f));
-        let use_halley: Mask = std::array::from_fn(|i| {
-            let h = halley.0[i];
-            h.is_finite() && h * f.0[i] * df.0[i] > 0.0
-        });
+        let use_halley = halley.test(f64::is_finite).and((halley * f * df).test(|v| v > 0.0));
         let step = (f / df).select(use_halley, halley);
         let small = step.test2(u, |s, u| s.abs() <= 1e-6 * u.abs());
         let next = u - step;
-        let inside = and(next.test2(self.lo, |n, l| n > l), next.test2(self.hi, |n, h| n < h));
+        let inside = next.test2(self.lo, |n, l| n > l).and(next.test2(self.hi, |n, h| n < h));
         let bisect = (self.lo + self.hi) * 0.5;
         let safeguarded = bisect.select(inside, next);
         let moved = safeguarded.select(small, next);
         self.u = u.select(moving, moved);
         let collapsed = self.lo.test2(self.hi, |l, h| l == h);
-        self.done = std::array::from_fn(|i| self.done[i] || final_now[i] || (moving[i] && (small[i] || collapsed[i])));
+        self.done = self.done.or(final_now).or(moving.and(small.or(collapsed)));
     }
 }
 
@@ -544,11 +514,10 @@ mod tests {
                 });
                 let zl: [F64x4; 4] = std::array::from_fn(|k| F64x4(std::array::from_fn(|i| z[i][k])));
                 let dt = if n % 1000 == 500 { 0.5 } else { 1e-3 };
-                let live = [true; LANES];
                 let w = if implicit {
-                    lanes.implicit::<M>(&mut packed, &zl, dt, live)
+                    lanes.implicit::<M>(&mut packed, &zl, dt)
                 } else {
-                    lanes.explicit::<M>(&mut packed, &zl, live)
+                    lanes.explicit::<M>(&mut packed, &zl)
                 };
                 for i in 0..LANES {
                     let want = if implicit {

@@ -69,12 +69,18 @@ impl PowerNear {
         if tau.abs() <= SERIES_T {
             self.at::<M>(tau, series)
         } else {
-            let p = exact(x);
-            if series.valid && x != 0.0 && x.is_finite() && p != 0.0 && p.is_finite() {
-                *self = PowerNear { inv_base: 1.0 / x, pow: p };
-            }
-            p
+            self.retake(x, series, exact)
         }
+    }
+
+    /// [x]^c taken exactly, which becomes the base where the series can start from it.
+    #[inline(always)]
+    pub(super) fn retake(&mut self, x: f64, series: &Binomial, exact: impl FnOnce(f64) -> f64) -> f64 {
+        let p = exact(x);
+        if series.valid && x != 0.0 && x.is_finite() && p != 0.0 && p.is_finite() {
+            *self = PowerNear { inv_base: 1.0 / x, pow: p };
+        }
+        p
     }
 
     /// The power at tau = 1 - x / base.

@@ -62,12 +62,11 @@ impl F64x4 {
 
     /// `a` where `take` holds, else `self`.
     #[inline(always)]
-    pub fn select(self, take: [bool; LANES], a: Self) -> Self {
+    pub fn select(self, take: Mask, a: Self) -> Self {
         let mut r = self.0;
         for i in 0..LANES {
-            if take[i] {
-                r[i] = a.0[i];
-            }
+            let m = take.0[i];
+            r[i] = f64::from_bits((a.0[i].to_bits() & m) | (self.0[i].to_bits() & !m));
         }
         F64x4(r)
     }
@@ -86,22 +85,75 @@ impl F64x4 {
 
     /// Which lanes satisfy `f`.
     #[inline(always)]
-    pub fn test(self, f: impl Fn(f64) -> bool) -> [bool; LANES] {
-        let mut m = [false; LANES];
+    pub fn test(self, f: impl Fn(f64) -> bool) -> Mask {
+        let mut m = [0; LANES];
         for i in 0..LANES {
-            m[i] = f(self.0[i]);
+            m[i] = Mask::bits(f(self.0[i]));
         }
-        m
+        Mask(m)
     }
 
     /// Which lanes of `self` and `o` satisfy `f`.
     #[inline(always)]
-    pub fn test2(self, o: Self, f: impl Fn(f64, f64) -> bool) -> [bool; LANES] {
-        let mut m = [false; LANES];
+    pub fn test2(self, o: Self, f: impl Fn(f64, f64) -> bool) -> Mask {
+        let mut m = [0; LANES];
         for i in 0..LANES {
-            m[i] = f(self.0[i], o.0[i]);
+            m[i] = Mask::bits(f(self.0[i], o.0[i]));
         }
-        m
+        Mask(m)
+    }
+}
+
+/// Which of four lanes: all bits set in a lane that is in, none in one that is not (the
+/// form of a vector comparison's result, so that tests, their combinations and
+/// [`F64x4::select`] stay vector instructions).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, align(32))]
+pub struct Mask(pub [u64; LANES]);
+
+impl Mask {
+    #[inline(always)]
+    fn bits(b: bool) -> u64 {
+        (b as u64).wrapping_neg()
+    }
+
+    #[inline(always)]
+    pub fn splat(b: bool) -> Self {
+        Mask([Mask::bits(b); LANES])
+    }
+
+    #[inline(always)]
+    pub fn from_fn(f: impl Fn(usize) -> bool) -> Self {
+        Mask(std::array::from_fn(|i| Mask::bits(f(i))))
+    }
+
+    #[inline(always)]
+    pub fn lane(&self, i: usize) -> bool {
+        self.0[i] != 0
+    }
+
+    #[inline(always)]
+    pub fn and(self, o: Self) -> Self {
+        Mask(std::array::from_fn(|i| self.0[i] & o.0[i]))
+    }
+
+    #[inline(always)]
+    pub fn or(self, o: Self) -> Self {
+        Mask(std::array::from_fn(|i| self.0[i] | o.0[i]))
+    }
+
+    /// Whether every lane is in (one test of the four).
+    #[inline(always)]
+    pub fn all(self) -> bool {
+        self.0.iter().fold(u64::MAX, |a, &m| a & m) != 0
+    }
+}
+
+impl std::ops::Not for Mask {
+    type Output = Self;
+    #[inline(always)]
+    fn not(self) -> Self {
+        Mask(std::array::from_fn(|i| !self.0[i]))
     }
 }
 

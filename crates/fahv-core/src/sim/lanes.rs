@@ -9,8 +9,9 @@
 //! [`Stepper`] (its sample, metrics, record, domain check and outcome are the single-run
 //! loop's code); the batch evaluates, for all lanes at once, the parts that have no
 //! data-dependent branch: the four RK4 stages of the truth plant and the prefilters, and the
-//! design model's input-output linearization. The states stay in lanes from step to step
-//! while the same runs step together. The control law after the linearization runs lane by
+//! design model's input-output linearization, and for the HOSM laws, Hong's law of the four
+//! runs' V and h chains (`hosm::HongLanes`). The states and the laws' memory stay in lanes
+//! from step to step. The rest of the control (errors, observer, input map) runs lane by
 //! lane (docs/performance.md: what that costs).
 //!
 //! Every vector operation is the scalar one in each lane with the same rounding (see
@@ -23,24 +24,72 @@
 
 use super::integrate::NA;
 use super::{simulate, Outcome, Scenario, Stepper};
-use crate::control::{build, Control, ControlOutput, Law, Measurement};
+use crate::control::{build, Control, ControlOutput, HosmController, HosmSample, Law, Measurement};
+use crate::discretization::Discretization;
 use crate::error::{invalid, Result};
+use crate::hosm::{HongLanes, HongStates};
 use crate::iolin::{design_state, io_linearization_by, ElevatorLift, IoLinearization, ND};
 use crate::num::lanes::{F64x4, LANES};
 use crate::num::{MulAdd, Unfused};
 use crate::plant::{derivatives_by, ix, Coupling, Factors, Inertia, NU, NX};
 use crate::vehicle::Vehicle;
 
-/// A built-in law whose linearization at the coming sample the batch evaluated.
+/// A built-in law whose linearization at the coming sample the batch evaluated (and, for
+/// the HOSM laws in lanes, whose output the batch computed: `pending`).
 pub(super) struct LaneLaw {
     law: Law,
     io: IoLinearization,
+    pending: Option<Result<ControlOutput>>,
 }
 
 impl Control for LaneLaw {
     #[inline(always)]
     fn control<M: MulAdd>(&mut self, _t: f64, m: &Measurement, dt: f64) -> Result<ControlOutput> {
-        self.law.update_from::<M>(m, &self.io, dt)
+        match self.pending.take() {
+            Some(out) => out,
+            None => self.law.update_from::<M>(m, &self.io, dt),
+        }
+    }
+}
+
+/// The HOSM laws of a batch in lanes: Hong's law of each chain for the four slots (a slot
+/// without a run repeats the first run's law), and their memory, kept here between samples.
+struct HosmLanes {
+    step: Discretization,
+    v: HongLanes,
+    h: HongLanes,
+    memory: [HongStates; 2],
+}
+
+impl HosmLanes {
+    /// When every run of the batch is a HOSM law with the same discretization whose laws
+    /// can share the vector code.
+    fn of(lanes: &mut [Result<Lane>]) -> Option<HosmLanes> {
+        // Slot i holds lane i's law; slots without a started run repeat the first one's.
+        let mut hosm: [Option<&HosmController>; LANES] = [None; LANES];
+        for (i, lane) in lanes.iter_mut().enumerate() {
+            if let Ok(st) = lane {
+                hosm[i] = Some(st.controller_mut().law.hosm_mut()?);
+            }
+        }
+        let first = hosm.iter().flatten().next()?;
+        let step = first.law_step();
+        if hosm.iter().flatten().any(|c| c.law_step() != step) {
+            return None;
+        }
+        let laws = |k: usize| std::array::from_fn(|i| hosm[i].unwrap_or(first).laws()[k]);
+        let (v, h) = (HongLanes::new(laws(0))?, HongLanes::new(laws(1))?);
+        Some(HosmLanes { step, v, h, memory: Default::default() })
+    }
+
+    /// The V and h controls of the four slots for the chains `zv`, `zh`.
+    #[inline(always)]
+    fn controls<M: MulAdd>(&mut self, zv: &[F64x4; 4], zh: &[F64x4; 4], dt: f64) -> [F64x4; 2] {
+        let [mv, mh] = &mut self.memory;
+        match self.step {
+            Discretization::Explicit => [self.v.explicit::<M>(mv, zv), self.h.explicit::<M>(mh, zh)],
+            Discretization::Implicit => [self.v.implicit::<M>(mv, zv, dt), self.h.implicit::<M>(mh, zh, dt)],
+        }
     }
 }
 
@@ -113,7 +162,7 @@ type Lane<'a> = Stepper<&'a Scenario, LaneLaw>;
 fn start_lane(sc: &Scenario) -> Result<Lane<'_>> {
     sc.steps()?;
     let law = build(&sc.controller, &sc.design, sc.u0[1])?;
-    Stepper::new(sc, LaneLaw { law, io: IoLinearization::default() })
+    Stepper::new(sc, LaneLaw { law, io: IoLinearization::default(), pending: None })
 }
 
 /// What the lanes share and what differs lane by lane in the truth plant's rate.
@@ -129,6 +178,8 @@ struct Plant<'a> {
 #[inline(always)]
 fn batch_loop<M: MulAdd>(scs: &[&Scenario], should_stop: &dyn Fn() -> bool) -> Vec<Result<Outcome>> {
     let mut lanes: Vec<Result<Lane>> = scs.iter().map(|s| start_lane(s)).collect();
+    // Lanes that never started are not slots of the law: the hosm check skips them.
+    let mut hosm = HosmLanes::of(&mut lanes);
     // The slot of a missing lane repeats the first run's values.
     let slot = |i: usize| scs[if i < scs.len() { i } else { 0 }];
     let per_lane = |f: &dyn Fn(&Scenario) -> f64| F64x4(std::array::from_fn(|i| f(slot(i))));
@@ -153,7 +204,7 @@ fn batch_loop<M: MulAdd>(scs: &[&Scenario], should_stop: &dyn Fn() -> bool) -> V
         if !sampling.iter().any(|l| *l) {
             break;
         }
-        sample_lanes::<M>(&mut lanes, sampling);
+        sample_lanes::<M>(&mut lanes, sampling, hosm.as_mut(), dt);
         let stepping = lanes_where(&lanes, |st| st.awaiting_step());
         let Some(k) =
             stepping.iter().zip(&lanes).find_map(|(s, l)| l.as_ref().ok().filter(|_| *s)).map(|st| st.steps().0)
@@ -194,9 +245,10 @@ fn lanes_where(lanes: &[Result<Lane>], f: impl Fn(&Lane) -> bool) -> [bool; LANE
 }
 
 /// Take the sample of the lanes `live` at their step k: the linearizations together, then
-/// each lane's law, metrics and record (a lane whose law fails stops there).
+/// each lane's law (the HOSM laws' Hong's law together), metrics and record (a lane whose
+/// law fails stops there).
 #[inline(always)]
-fn sample_lanes<M: MulAdd>(lanes: &mut [Result<Lane>], live: [bool; LANES]) {
+fn sample_lanes<M: MulAdd>(lanes: &mut [Result<Lane>], live: [bool; LANES], hosm: Option<&mut HosmLanes>, dt: f64) {
     let first = live.iter().position(|l| *l).unwrap_or(0);
     let mut ms: [Option<Measurement>; LANES] = [None; LANES];
     let (mut xd, mut frozen) = ([F64x4::splat(0.0); ND], [None::<f64>; LANES]);
@@ -226,9 +278,59 @@ fn sample_lanes<M: MulAdd>(lanes: &mut [Result<Lane>], live: [bool; LANES]) {
     let Ok(st) = &lanes[first] else { return };
     let io = io_linearization_by::<M, F64x4>(st.controller().law.design(), &xd, frozen);
     for (i, lane) in lanes.iter_mut().enumerate() {
-        if let (Some(m), Ok(st)) = (&ms[i], lane) {
+        if let (true, Ok(st)) = (live[i], lane) {
             st.controller_mut().io = io.lane(i);
+        }
+    }
+    if let Some(hosm) = hosm {
+        hosm_outputs::<M>(lanes, &ms, first, hosm, dt);
+    }
+    for (i, lane) in lanes.iter_mut().enumerate() {
+        if let (Some(m), Ok(st)) = (&ms[i], lane) {
             st.sample_from::<M>(*m, None);
+        }
+    }
+}
+
+/// The HOSM laws' outputs of the lanes with a measurement `ms`, into each lane's `pending`:
+/// each lane's sample up to Hong's law, the laws of the four in lanes, the rest lane by lane.
+#[inline(always)]
+fn hosm_outputs<M: MulAdd>(
+    lanes: &mut [Result<Lane>],
+    ms: &[Option<Measurement>; LANES],
+    first: usize,
+    hosm: &mut HosmLanes,
+    dt: f64,
+) {
+    let mut before: [Option<HosmSample>; LANES] = [None; LANES];
+    let (mut zv, mut zh) = ([F64x4::splat(0.0); 4], [F64x4::splat(0.0); 4]);
+    for (i, lane) in lanes.iter_mut().enumerate() {
+        if let (Some(m), Ok(st)) = (&ms[i], lane) {
+            let law = st.controller_mut();
+            let Some(c) = law.law.hosm_mut() else { return };
+            let p = c.before_law(m, &law.io, dt);
+            for k in 0..3 {
+                zv[k].0[i] = p.zv[k];
+            }
+            for k in 0..4 {
+                zh[k].0[i] = p.zh[k];
+            }
+            before[i] = Some(p);
+        }
+    }
+    for i in 0..LANES {
+        if ms[i].is_none() {
+            for z in zv.iter_mut().chain(zh.iter_mut()) {
+                z.0[i] = z.0[first];
+            }
+        }
+    }
+    let [wv, wh] = hosm.controls::<M>(&zv, &zh, dt);
+    for (i, lane) in lanes.iter_mut().enumerate() {
+        if let (Some(m), Some(p), Ok(st)) = (&ms[i], before[i], lane) {
+            let law = st.controller_mut();
+            let Some(c) = law.law.hosm_mut() else { continue };
+            law.pending = Some(c.after_law(m, &law.io, dt, p, [wv.0[i], wh.0[i]]));
         }
     }
 }
