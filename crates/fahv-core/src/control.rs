@@ -324,6 +324,14 @@ impl Law {
     }
 
     /// The HOSM law, if this is one.
+    pub fn hosm(&self) -> Option<&HosmController> {
+        match self {
+            Law::Hosm(c) => Some(c),
+            Law::Smc(_) => None,
+        }
+    }
+
+    /// The HOSM law, if this is one, to update.
     pub fn hosm_mut(&mut self) -> Option<&mut HosmController> {
         match self {
             Law::Hosm(c) => Some(c),

@@ -124,6 +124,12 @@ fn hosm_laws_in_lanes_keep_their_bits() {
         family(&|_, s| s.controller.law_step = Explicit),
         family(&|i, s| s.controller.law_step = if i == 1 { Explicit } else { Implicit }),
         family(&|i, s| s.controller.p = if i == 3 { -0.05 } else { -0.1 }),
+        // An SMC law among them runs its law lane by lane beside the packed ones.
+        family(&|i, s| {
+            if i == 1 {
+                *s = run(i, "smc_sat", 4.0);
+            }
+        }),
     ];
     for runs in &batches {
         let refs: Vec<&Scenario> = runs.iter().collect();

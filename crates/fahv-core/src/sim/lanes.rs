@@ -52,34 +52,32 @@ impl Control for LaneLaw {
     }
 }
 
-/// The HOSM laws of a batch in lanes: Hong's law of each chain for the four slots (a slot
-/// without a run repeats the first run's law), and their memory, kept here between samples.
+/// The HOSM laws of a batch in lanes: Hong's law of each chain for the four slots, and
+/// their memory, kept here between samples. The members are the HOSM runs with the first
+/// one's discretization; a slot without a member repeats the first member's law, and the
+/// other runs (the SMC laws, another discretization) run their law lane by lane.
 struct HosmLanes {
     step: Discretization,
+    members: [bool; LANES],
     v: HongLanes,
     h: HongLanes,
     memory: [HongStates; 2],
 }
 
 impl HosmLanes {
-    /// When every run of the batch is a HOSM law with the same discretization whose laws
-    /// can share the vector code.
-    fn of(lanes: &mut [Result<Lane>]) -> Option<HosmLanes> {
-        // Slot i holds lane i's law; slots without a started run repeat the first one's.
-        let mut hosm: [Option<&HosmController>; LANES] = [None; LANES];
-        for (i, lane) in lanes.iter_mut().enumerate() {
-            if let Ok(st) = lane {
-                hosm[i] = Some(st.controller_mut().law.hosm_mut()?);
-            }
-        }
-        let first = hosm.iter().flatten().next()?;
+    /// The packed laws of the batch's HOSM runs, when there is one and their laws can share
+    /// the vector code. Runs that never started are not members.
+    fn of(lanes: &[Result<Lane>]) -> Option<HosmLanes> {
+        let mut hosm: [Option<&HosmController>; LANES] =
+            std::array::from_fn(|i| lanes.get(i)?.as_ref().ok()?.controller().law.hosm());
+        let first = hosm.iter().flatten().next().copied()?;
         let step = first.law_step();
-        if hosm.iter().flatten().any(|c| c.law_step() != step) {
-            return None;
+        for c in &mut hosm {
+            *c = c.filter(|c| c.law_step() == step);
         }
         let laws = |k: usize| std::array::from_fn(|i| hosm[i].unwrap_or(first).laws()[k]);
         let (v, h) = (HongLanes::new(laws(0))?, HongLanes::new(laws(1))?);
-        Some(HosmLanes { step, v, h, memory: Default::default() })
+        Some(HosmLanes { step, members: hosm.map(|c| c.is_some()), v, h, memory: Default::default() })
     }
 
     /// The V and h controls of the four slots for the chains `zv`, `zh`.
@@ -179,7 +177,7 @@ struct Plant<'a> {
 fn batch_loop<M: MulAdd>(scs: &[&Scenario], should_stop: &dyn Fn() -> bool) -> Vec<Result<Outcome>> {
     let mut lanes: Vec<Result<Lane>> = scs.iter().map(|s| start_lane(s)).collect();
     // Lanes that never started are not slots of the law: the hosm check skips them.
-    let mut hosm = HosmLanes::of(&mut lanes);
+    let mut hosm = HosmLanes::of(&lanes);
     // The slot of a missing lane repeats the first run's values.
     let slot = |i: usize| scs[if i < scs.len() { i } else { 0 }];
     let per_lane = |f: &dyn Fn(&Scenario) -> f64| F64x4(std::array::from_fn(|i| f(slot(i))));
@@ -283,7 +281,7 @@ fn sample_lanes<M: MulAdd>(lanes: &mut [Result<Lane>], live: [bool; LANES], hosm
         }
     }
     if let Some(hosm) = hosm {
-        hosm_outputs::<M>(lanes, &ms, first, hosm, dt);
+        hosm_outputs::<M>(lanes, &ms, hosm, dt);
     }
     for (i, lane) in lanes.iter_mut().enumerate() {
         if let (Some(m), Ok(st)) = (&ms[i], lane) {
@@ -292,22 +290,24 @@ fn sample_lanes<M: MulAdd>(lanes: &mut [Result<Lane>], live: [bool; LANES], hosm
     }
 }
 
-/// The HOSM laws' outputs of the lanes with a measurement `ms`, into each lane's `pending`:
-/// each lane's sample up to Hong's law, the laws of the four in lanes, the rest lane by lane.
+/// The packed laws' outputs for their members with a measurement `ms`, into each lane's
+/// `pending`: each lane's sample up to Hong's law, the laws of the four in lanes, the rest
+/// lane by lane.
 #[inline(always)]
 fn hosm_outputs<M: MulAdd>(
     lanes: &mut [Result<Lane>],
     ms: &[Option<Measurement>; LANES],
-    first: usize,
     hosm: &mut HosmLanes,
     dt: f64,
 ) {
+    let sampled: [bool; LANES] = std::array::from_fn(|i| hosm.members[i] && ms[i].is_some());
+    let Some(first) = sampled.iter().position(|s| *s) else { return };
     let mut before: [Option<HosmSample>; LANES] = [None; LANES];
     let (mut zv, mut zh) = ([F64x4::splat(0.0); 4], [F64x4::splat(0.0); 4]);
     for (i, lane) in lanes.iter_mut().enumerate() {
-        if let (Some(m), Ok(st)) = (&ms[i], lane) {
+        if let (true, Some(m), Ok(st)) = (sampled[i], &ms[i], lane) {
             let law = st.controller_mut();
-            let Some(c) = law.law.hosm_mut() else { return };
+            let Some(c) = law.law.hosm_mut() else { continue };
             let p = c.before_law(m, &law.io, dt);
             for k in 0..3 {
                 zv[k].0[i] = p.zv[k];
@@ -319,7 +319,7 @@ fn hosm_outputs<M: MulAdd>(
         }
     }
     for i in 0..LANES {
-        if ms[i].is_none() {
+        if !sampled[i] {
             for z in zv.iter_mut().chain(zh.iter_mut()) {
                 z.0[i] = z.0[first];
             }
@@ -420,5 +420,30 @@ fn rk4<M: MulAdd>(p: &Plant, pf: &crate::reference::Prefilter, dt: f64, b: &mut 
     let (sixth, two) = (F64x4::splat(dt / 6.0), F64x4::splat(2.0));
     for i in 0..NA {
         next[i] = fma(sixth, fma(two, k2[i] + k3[i], k1[i]) + k4[i], a[i]);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The packed laws take the HOSM runs with the first one's discretization, and only
+    /// those; a batch without a HOSM run has none.
+    #[test]
+    fn packed_laws_take_the_hosm_runs_of_one_discretization() {
+        let base = Scenario::from_trim(Vehicle::parker2007(), 7710.0, 85000.0, 100.0, 2000.0).unwrap();
+        let with = |kind: &str, step: Discretization| {
+            let mut s = base.clone();
+            s.controller.kind = crate::control::ControllerKind::from_name(kind).unwrap();
+            s.controller.law_step = step;
+            s
+        };
+        let (imp, exp) = (Discretization::Implicit, Discretization::Explicit);
+        let runs = [with("smc_sat", imp), with("hosm_smdo", imp), with("hosm", exp), with("hosm_red", imp)];
+        let lanes: Vec<Result<Lane>> = runs.iter().map(start_lane).collect();
+        assert_eq!(HosmLanes::of(&lanes).unwrap().members, [false, true, false, true]);
+        let smc_runs = [with("smc_sign", imp), with("smc_sat", imp)];
+        let smc: Vec<Result<Lane>> = smc_runs.iter().map(start_lane).collect();
+        assert!(HosmLanes::of(&smc).is_none());
     }
 }
