@@ -223,15 +223,14 @@ fn batch_loop<M: MulAdd>(scs: &[&Scenario], should_stop: &dyn Fn() -> bool) -> V
         for (i, lane) in lanes.iter_mut().enumerate() {
             if let (true, Ok(st)) = (stepping[i], lane) {
                 accepted[i] = st.accept_lane(|next| {
-                    for (n, b) in next.iter_mut().zip(&buf.next) {
+                    for (n, b) in next.iter_mut().zip(&buf.a) {
                         *n = b.0[i];
                     }
                 });
             }
         }
-        // The next step starts where this one ended, in every slot: the states stay in lanes
-        // unless the set of lanes changes.
-        buf.a = buf.next;
+        // The next step starts where this one ended (`buf.a`), in every slot: the states stay
+        // in lanes unless the set of lanes changes.
         carried = accepted;
     }
     lanes.into_iter().map(|l| l.map(Stepper::finish)).collect()
@@ -335,18 +334,19 @@ fn hosm_outputs<M: MulAdd>(
     }
 }
 
-/// The RK4 step's state and stage buffers, lane by lane.
+/// The RK4 step's state and stage buffers, lane by lane: `a` holds the step's start, and
+/// its end once `rk4` returns (the next step starts there).
 struct Buffers {
     a: [F64x4; NA],
     u: [F64x4; NU],
     k: [[F64x4; NA]; 4],
-    next: [F64x4; NA],
+    stage: [F64x4; NA],
 }
 
 impl Default for Buffers {
     fn default() -> Self {
         let z = F64x4::splat(0.0);
-        Buffers { a: [z; NA], u: [z; NU], k: [[z; NA]; 4], next: [z; NA] }
+        Buffers { a: [z; NA], u: [z; NU], k: [[z; NA]; 4], stage: [z; NA] }
     }
 }
 
@@ -399,10 +399,11 @@ fn rate<M: MulAdd>(
     out[NX + 9] = x[ix::H] - pf.value_by(fh);
 }
 
-/// `Loop::rk4` lane by lane (the inputs are held over the step: no actuator model).
+/// `Loop::rk4` lane by lane (the inputs are held over the step: no actuator model), from
+/// `b.a` into `b.a`.
 #[inline(always)]
 fn rk4<M: MulAdd>(p: &Plant, pf: &crate::reference::Prefilter, dt: f64, b: &mut Buffers) {
-    let Buffers { a, u, k, next } = b;
+    let Buffers { a, u, k, stage: next } = b;
     let [k1, k2, k3, k4] = k;
     let fma = F64x4::mul_add::<M>;
     let stage = |s: &mut [F64x4; NA], h: f64, k: &[F64x4; NA]| {
@@ -419,7 +420,7 @@ fn rk4<M: MulAdd>(p: &Plant, pf: &crate::reference::Prefilter, dt: f64, b: &mut 
     rate::<M>(p, pf, next, u, k4);
     let (sixth, two) = (F64x4::splat(dt / 6.0), F64x4::splat(2.0));
     for i in 0..NA {
-        next[i] = fma(sixth, fma(two, k2[i] + k3[i], k1[i]) + k4[i], a[i]);
+        a[i] = fma(sixth, fma(two, k2[i] + k3[i], k1[i]) + k4[i], a[i]);
     }
 }
 
