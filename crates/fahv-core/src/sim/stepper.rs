@@ -98,6 +98,7 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
 
     /// What the controller sees now (state, reference, error integrals): the sample taken at
     /// this step, else the true state with the reference.
+    #[inline(always)]
     pub fn measurement(&self) -> Measurement {
         match self.held {
             Some((m, _)) => m,
