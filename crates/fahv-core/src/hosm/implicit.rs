@@ -5,7 +5,7 @@
 //! the iteration starts from the extrapolation of the last two roots.
 
 use super::law::{spow_outer, HongLaw};
-use super::powers::{pow_slope, spow_exact, Binomial, PowerNear, SERIES_T};
+use super::powers::{in_series, pow_slope, spow_exact, Binomial, PowerNear};
 use crate::num::{MulAdd, Unfused};
 
 /// Binomial series of the implicit law's powers (see [`HongState`]): [z_k]^beta_k,
@@ -290,7 +290,7 @@ impl<'a> TopSolve<'a> {
         } else {
             let series = &law.implicit.top_inv_outer;
             let tau = M::mul_add(-u, self.near_explicit.inv_base, 1.0);
-            let v = if tau.abs() <= SERIES_T {
+            let v = if in_series(tau) {
                 self.near_explicit.at::<M>(tau, series)
             } else {
                 self.cache.get::<M>(u, series, |x| spow_exact(x, inv_e))
@@ -298,7 +298,7 @@ impl<'a> TopSolve<'a> {
             (v, inv_e * v * inv_u)
         };
         let d2u = due * (inv_e - 1.0) * inv_u; // d/du of due
-        let (f, floor, xb_slope) = if self.series_ok && t.abs() <= SERIES_T {
+        let (f, floor, xb_slope) = if self.series_ok && in_series(t) {
             let s1 = law.implicit.top_beta.minus_one::<M>(t);
             // d/du [z_r - dt g u]^b = -[z_r]^b b k_t (1 - t)^(b - 1).
             let slope = zb * b * k_t * (1.0 + s1) * inv_omt;

@@ -24,7 +24,7 @@
 
 use super::implicit::HongState;
 use super::law::HongLaw;
-use super::powers::{pow_slope, series_minus_one, spow_exact, Binomial, PowerNear, SERIES, SERIES_T};
+use super::powers::{in_series, pow_slope, series_minus_one, spow_exact, Binomial, PowerNear, SERIES};
 use crate::num::lanes::{F64x4, Mask, LANES};
 use crate::num::MulAdd;
 
@@ -118,7 +118,7 @@ impl PowersNear {
     fn get<M: MulAdd>(&mut self, x: F64x4, s: &Series, exact: &dyn Fn(usize, f64) -> f64) -> F64x4 {
         let tau = self.tau::<M>(x);
         let r = self.at::<M>(tau, s);
-        if tau.all(in_range) {
+        if tau.all(in_series) {
             return r;
         }
         self.get_outside(x, tau, r, s, exact)
@@ -136,7 +136,7 @@ impl PowersNear {
     ) -> F64x4 {
         // The scalar `get` of these lanes takes its exact branch (its tau is this tau).
         for i in 0..LANES {
-            if !in_range(tau.0[i]) {
+            if !in_series(tau.0[i]) {
                 let mut p = self.lane(i);
                 r.0[i] = p.retake(x.0[i], &s.scalar[i], |v| exact(i, v));
                 self.set_lane(i, p);
@@ -144,11 +144,6 @@ impl PowersNear {
         }
         r
     }
-}
-
-#[inline(always)]
-fn in_range(tau: f64) -> bool {
-    tau.abs() <= SERIES_T
 }
 
 /// Four lanes' [`HongState`], kept by the batch between samples.
@@ -171,17 +166,6 @@ impl HongStates {
             top: self.top.lane(i),
             roots: [self.roots[0].0[i], self.roots[1].0[i]],
         }
-    }
-
-    /// Lane `i` takes the single-run state `s`.
-    pub fn set_lane(&mut self, i: usize, s: &HongState) {
-        for k in 0..4 {
-            self.z[k].set_lane(i, s.z[k]);
-            self.d[k].set_lane(i, s.d[k]);
-        }
-        self.outer.set_lane(i, s.outer);
-        self.top.set_lane(i, s.top);
-        (self.roots[0].0[i], self.roots[1].0[i]) = (s.roots[0], s.roots[1]);
     }
 }
 
@@ -225,11 +209,6 @@ impl HongLanes {
             top_beta: series(&|l| &l.implicit.top_beta),
             top_inv_outer: series(&|l| &l.implicit.top_inv_outer),
         })
-    }
-
-    /// The chain length.
-    pub fn r(&self) -> usize {
-        self.r
     }
 
     /// [`super::implicit_controls`] of the four lanes (`z[k]`: the chain's level k in every
@@ -390,7 +369,7 @@ impl<'l> TopLanes<'l> {
             Kind::General => {
                 let tau = self.near_explicit.tau::<M>(u);
                 let near = self.near_explicit.at::<M>(tau, &l.top_inv_outer);
-                let v = if tau.all(in_range) { near } else { self.inverse_outside::<M>(u, tau, near, active) };
+                let v = if tau.all(in_series) { near } else { self.inverse_outside::<M>(u, tau, near, active) };
                 (v, inv_e * v * inv_u)
             }
         };
@@ -400,7 +379,7 @@ impl<'l> TopLanes<'l> {
         let mut f = F64x4::mul_add::<M>(-zb, s1, ue - self.d_e);
         let mut floor = (ue.abs() + self.d_e.abs() + (zb * s1).abs()) * (4.0 * f64::EPSILON);
         let mut xb_slope = slope;
-        let series = self.series_ok.and(t.test(in_range));
+        let series = self.series_ok.and(t.test(in_series));
         if !series.all() {
             self.direct(u, ue, series, &mut f, &mut floor, &mut xb_slope);
         }
@@ -414,7 +393,7 @@ impl<'l> TopLanes<'l> {
     fn inverse_outside<M: MulAdd>(&mut self, u: F64x4, tau: F64x4, mut v: F64x4, active: Mask) -> F64x4 {
         let l = self.lanes;
         for i in 0..LANES {
-            if in_range(tau.0[i]) {
+            if in_series(tau.0[i]) {
                 continue;
             }
             let law = l.laws[i];

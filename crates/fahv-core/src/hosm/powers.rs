@@ -11,6 +11,12 @@ use crate::num::MulAdd;
 pub(super) const SERIES: usize = 13;
 pub(super) const SERIES_T: f64 = 0.05;
 
+/// Whether t is within the series' range, |t| <= SERIES_T.
+#[inline(always)]
+pub(super) fn in_series(t: f64) -> bool {
+    t.abs() <= SERIES_T
+}
+
 /// (1 - t)^p - 1 by its binomial series, for |t| <= SERIES_T; `valid` is false when the
 /// truncation error could exceed 1e-19 there (large p), and exp/log must serve.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -66,7 +72,7 @@ impl PowerNear {
     #[inline(always)]
     pub(super) fn get<M: MulAdd>(&mut self, x: f64, series: &Binomial, exact: impl FnOnce(f64) -> f64) -> f64 {
         let tau = M::mul_add(-x, self.inv_base, 1.0);
-        if tau.abs() <= SERIES_T {
+        if in_series(tau) {
             self.at::<M>(tau, series)
         } else {
             self.retake(x, series, exact)
