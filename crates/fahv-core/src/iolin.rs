@@ -69,8 +69,11 @@ impl<T: Real> IoLinearization<T> {
 /// Design-model state from the 13-element plant state.
 #[inline]
 pub fn design_state(x: &[f64; NX]) -> [f64; ND] {
-    [x[ix::V], x[ix::GAMMA], x[ix::ALPHA], x[ix::Q], x[ix::H], x[ix::PHI], x[ix::PHI_DOT]]
+    DESIGN_STATES.map(|j| x[j])
 }
+
+/// Where the design model's states are in the truth plant's state (`design_state`).
+pub const DESIGN_STATES: [usize; ND] = [ix::V, ix::GAMMA, ix::ALPHA, ix::Q, ix::H, ix::PHI, ix::PHI_DOT];
 
 /// Right-hand side of the design model with inputs (phi_c, delta_e).
 #[inline(always)]

@@ -90,20 +90,26 @@ impl Prefilter {
     /// Reference and its derivatives (y, y', y'', y''', y'''') under command `r`.
     #[inline(always)]
     pub fn output(&self, s: &FilterState, r: f64) -> [f64; 5] {
+        self.output_by(s, r)
+    }
+
+    /// [`Prefilter::output`] over any number type (the batched loop's measurement).
+    #[inline(always)]
+    pub fn output_by<T: Scalar>(&self, s: &[T; 4], r: T) -> [T; 5] {
         let (w2, c) = (self.omega * self.omega, 2.0 * self.zeta * self.omega);
         // Each stage: y'' = w2 (input - y) - c y'; differentiate the relation repeatedly.
-        let y1 = [s[0], s[1], w2 * (r - s[0]) - c * s[1]];
-        let y1_3 = -w2 * y1[1] - c * y1[2];
+        let y1 = [s[0], s[1], (r - s[0]) * w2 - s[1] * c];
+        let y1_3 = y1[1] * -w2 - y1[2] * c;
         match self.order {
             PrefilterOrder::Second => {
-                let y4 = -w2 * y1[2] - c * y1_3;
+                let y4 = y1[2] * -w2 - y1_3 * c;
                 [y1[0], y1[1], y1[2], y1_3, y4]
             }
             PrefilterOrder::Fourth => {
                 let (y, yd) = (s[2], s[3]);
-                let ydd = w2 * (y1[0] - y) - c * yd;
-                let y3 = w2 * (y1[1] - yd) - c * ydd;
-                let y4 = w2 * (y1[2] - ydd) - c * y3;
+                let ydd = (y1[0] - y) * w2 - yd * c;
+                let y3 = (y1[1] - yd) * w2 - ydd * c;
+                let y4 = (y1[2] - ydd) * w2 - y3 * c;
                 [y, yd, ydd, y3, y4]
             }
         }

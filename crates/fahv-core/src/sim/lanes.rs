@@ -28,8 +28,8 @@ use crate::control::{build, Control, ControlOutput, HosmController, HosmSample, 
 use crate::discretization::Discretization;
 use crate::error::{invalid, Result};
 use crate::hosm::{HongLanes, HongStates};
-use crate::iolin::{design_state, io_linearization_by, ElevatorLift, IoLinearization, ND};
-use crate::num::lanes::{F64x4, LANES};
+use crate::iolin::{io_linearization_by, ElevatorLift, IoLinearization, DESIGN_STATES};
+use crate::num::lanes::{F64x4, Mask, LANES};
 use crate::num::{MulAdd, Unfused};
 use crate::plant::{derivatives_by, ix, Coupling, Factors, Inertia, NU, NX};
 use crate::vehicle::Vehicle;
@@ -194,15 +194,15 @@ fn batch_loop<M: MulAdd>(scs: &[&Scenario], should_stop: &dyn Fn() -> bool) -> V
         command: [per_lane(&|s| s.command[0]), per_lane(&|s| s.command[1])],
     };
     let (dt, prefilter) = (scs[0].sim.dt, scs[0].prefilter);
-    let mut buf = Buffers::default();
-    // The lanes whose states are in `buf.a` from the last step (none before the first).
-    let mut carried = [false; LANES];
+    // The runs' states live in `buf.a` from here on; a run gets its own back where it stops.
+    let mut buf = Buffers::starting(&lanes);
     loop {
         let sampling = lanes_where(&lanes, |st| st.awaiting_sample());
         if !sampling.iter().any(|l| *l) {
             break;
         }
-        sample_lanes::<M>(&mut lanes, sampling, hosm.as_mut(), dt);
+        let ms = measurements(&lanes, sampling, &plant, &prefilter, &buf.a);
+        sample_lanes::<M>(&mut lanes, ms, &buf.a, hosm.as_mut(), dt);
         let stepping = lanes_where(&lanes, |st| st.awaiting_step());
         let Some(k) =
             stepping.iter().zip(&lanes).find_map(|(s, l)| l.as_ref().ok().filter(|_| *s)).map(|st| st.steps().0)
@@ -217,23 +217,37 @@ fn batch_loop<M: MulAdd>(scs: &[&Scenario], should_stop: &dyn Fn() -> bool) -> V
             }
             break;
         }
-        gather(&lanes, stepping, stepping != carried, &mut buf);
+        gather(&lanes, stepping, &mut buf);
         rk4::<M>(&plant, &prefilter, dt, &mut buf);
-        let mut accepted = stepping;
+        let inside = in_domain(&scs[0].truth.envelope, &buf.a);
         for (i, lane) in lanes.iter_mut().enumerate() {
             if let (true, Ok(st)) = (stepping[i], lane) {
-                accepted[i] = st.accept_lane(|next| {
-                    for (n, b) in next.iter_mut().zip(&buf.a) {
-                        *n = b.0[i];
-                    }
-                });
+                if inside.lane(i) {
+                    st.step_lane();
+                } else {
+                    st.leave_lane(|next| {
+                        for (n, b) in next.iter_mut().zip(&buf.a) {
+                            *n = b.0[i];
+                        }
+                    });
+                }
             }
         }
-        // The next step starts where this one ended (`buf.a`), in every slot: the states stay
-        // in lanes unless the set of lanes changes.
-        carried = accepted;
     }
     lanes.into_iter().map(|l| l.map(Stepper::finish)).collect()
+}
+
+/// `Loop::in_domain` in lanes: the plant's state finite, and V, h and alpha in range.
+#[inline(always)]
+fn in_domain(e: &crate::vehicle::Envelope, a: &[F64x4; NA]) -> Mask {
+    let inf = F64x4::splat(f64::INFINITY);
+    let finite = a[..NX].iter().fold(Mask::splat(true), |m, x| m.and(x.abs().test2(inf, |v, i| v < i)));
+    let range = |x: F64x4, lo: f64, hi: f64| x.test(|v| v > lo && v < hi);
+    finite.and(range(a[ix::V], e.v_min, e.v_max)).and(range(a[ix::H], e.h_min, e.h_max)).and(range(
+        a[ix::ALPHA],
+        e.alpha_min,
+        e.alpha_max,
+    ))
 }
 
 /// Which lanes (of the four slots) hold a run for which `f` holds.
@@ -241,30 +255,52 @@ fn lanes_where(lanes: &[Result<Lane>], f: impl Fn(&Lane) -> bool) -> [bool; LANE
     std::array::from_fn(|i| matches!(lanes.get(i), Some(Ok(st)) if f(st)))
 }
 
-/// Take the sample of the lanes `live` at their step k: the linearizations together, then
-/// each lane's law (the HOSM laws' Hong's law together), metrics and record (a lane whose
-/// law fails stops there).
+/// The measurements of the lanes `live` at their step k, from the states `a` in lanes (the
+/// references in lanes, as `Loop::measure` takes them for a step command).
 #[inline(always)]
-fn sample_lanes<M: MulAdd>(lanes: &mut [Result<Lane>], live: [bool; LANES], hosm: Option<&mut HosmLanes>, dt: f64) {
-    let first = live.iter().position(|l| *l).unwrap_or(0);
-    let mut ms: [Option<Measurement>; LANES] = [None; LANES];
-    let (mut xd, mut frozen) = ([F64x4::splat(0.0); ND], [None::<f64>; LANES]);
+fn measurements(
+    lanes: &[Result<Lane>],
+    live: [bool; LANES],
+    p: &Plant,
+    pf: &crate::reference::Prefilter,
+    a: &[F64x4; NA],
+) -> [Option<Measurement>; LANES] {
+    let (fv, fh) = ([a[NX], a[NX + 1], a[NX + 2], a[NX + 3]], [a[NX + 4], a[NX + 5], a[NX + 6], a[NX + 7]]);
+    let (rv, rh) = (pf.output_by(&fv, p.command[0]), pf.output_by(&fh, p.command[1]));
+    std::array::from_fn(|i| {
+        matches!(lanes.get(i), Some(Ok(_)) if live[i]).then(|| Measurement {
+            x: std::array::from_fn(|j| a[j].0[i]),
+            ref_v: rv.map(|r| r.0[i]),
+            ref_h: rh.map(|r| r.0[i]),
+            int_e: [a[NX + 8].0[i], a[NX + 9].0[i]],
+        })
+    })
+}
+
+/// Take the samples `ms` of the lanes (None: the lane does not sample): the linearizations
+/// together from the states `a`, then each lane's law (the HOSM laws' Hong's law together),
+/// metrics and record (a lane whose law fails stops there).
+#[inline(always)]
+fn sample_lanes<M: MulAdd>(
+    lanes: &mut [Result<Lane>],
+    ms: [Option<Measurement>; LANES],
+    a: &[F64x4; NA],
+    hosm: Option<&mut HosmLanes>,
+    dt: f64,
+) {
+    let Some(first) = ms.iter().position(|m| m.is_some()) else { return };
+    let mut xd = DESIGN_STATES.map(|j| a[j]);
+    let mut frozen = [None::<f64>; LANES];
     for (i, lane) in lanes.iter().enumerate() {
-        if let (true, Ok(st)) = (live[i], lane) {
-            let m = st.measurement();
-            let d = design_state(&m.x);
-            for j in 0..ND {
-                xd[j].0[i] = d[j];
-            }
+        if let (Some(_), Ok(st)) = (&ms[i], lane) {
             frozen[i] = match st.controller().law.elevator_lift() {
                 ElevatorLift::Removed => None,
                 ElevatorLift::Frozen(de) => Some(de),
             };
-            ms[i] = Some(m);
         }
     }
     for i in 0..LANES {
-        if !live[i] {
+        if ms[i].is_none() {
             for x in xd.iter_mut() {
                 x.0[i] = x.0[first];
             }
@@ -275,16 +311,16 @@ fn sample_lanes<M: MulAdd>(lanes: &mut [Result<Lane>], live: [bool; LANES], hosm
     let Ok(st) = &lanes[first] else { return };
     let io = io_linearization_by::<M, F64x4>(st.controller().law.design(), &xd, frozen);
     for (i, lane) in lanes.iter_mut().enumerate() {
-        if let (true, Ok(st)) = (live[i], lane) {
+        if let (Some(_), Ok(st)) = (&ms[i], lane) {
             st.controller_mut().io = io.lane(i);
         }
     }
     if let Some(hosm) = hosm {
         hosm_outputs::<M>(lanes, &ms, hosm, dt);
     }
-    for (i, lane) in lanes.iter_mut().enumerate() {
-        if let (Some(m), Ok(st)) = (&ms[i], lane) {
-            st.sample_from::<M>(*m, None);
+    for (m, lane) in ms.into_iter().zip(lanes.iter_mut()) {
+        if let (Some(m), Ok(st)) = (m, lane) {
+            st.sample_lane::<M>(m);
         }
     }
 }
@@ -343,29 +379,36 @@ struct Buffers {
     stage: [F64x4; NA],
 }
 
-impl Default for Buffers {
-    fn default() -> Self {
+impl Buffers {
+    /// The buffers at the runs' start: the started runs' states in their lanes, the other
+    /// slots a copy of the first started run's.
+    fn starting(lanes: &[Result<Lane>]) -> Self {
         let z = F64x4::splat(0.0);
-        Buffers { a: [z; NA], u: [z; NU], k: [[z; NA]; 4], stage: [z; NA] }
+        let mut buf = Buffers { a: [z; NA], u: [z; NU], k: [[z; NA]; 4], stage: [z; NA] };
+        let started: [bool; LANES] = lanes_where(lanes, |_| true);
+        let first = started.iter().position(|s| *s).unwrap_or(0);
+        for i in 0..LANES {
+            let from = if started[i] { i } else { first };
+            if let Some(Ok(st)) = lanes.get(from) {
+                for (b, x) in buf.a.iter_mut().zip(st.augmented_state()) {
+                    b.0[i] = *x;
+                }
+            }
+        }
+        buf
     }
 }
 
-/// The live lanes' held inputs, and their states unless `states` is false (they are in the
-/// buffers from the last step), into the buffers; the other slots copy a live one.
+/// The live lanes' held inputs into the buffers (their states are there from the last
+/// step); the other slots copy a live one's inputs and state.
 #[inline(always)]
-fn gather(lanes: &[Result<Lane>], live: [bool; LANES], states: bool, buf: &mut Buffers) {
+fn gather(lanes: &[Result<Lane>], live: [bool; LANES], buf: &mut Buffers) {
     let first = live.iter().position(|l| *l).unwrap_or(0);
     for (i, lane) in lanes.iter().enumerate() {
         if let (true, Ok(st)) = (live[i], lane) {
             let u = st.held_output().map_or([0.0; NU], |o| o.u);
             for j in 0..NU {
                 buf.u[j].0[i] = u[j];
-            }
-            if states {
-                let (a, _, _) = st.lane_state();
-                for j in 0..NA {
-                    buf.a[j].0[i] = a[j];
-                }
             }
         }
     }

@@ -163,7 +163,22 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
     /// The sample at step k from its measurement `m`: control, metrics, record; it is held
     /// over the coming step. False when the run stopped.
     #[inline(always)]
-    pub(super) fn sample_from<M: MulAdd>(&mut self, m: Measurement, u: Option<[f64; 2]>) -> bool {
+    fn sample_from<M: MulAdd>(&mut self, m: Measurement, u: Option<[f64; 2]>) -> bool {
+        let x: [f64; NX] = self.a[..NX].try_into().unwrap();
+        self.sample_at::<M>(&x, m, u)
+    }
+
+    /// For the batched loop, whose lanes keep the state: the sample at step k from its
+    /// measurement `m`, whose state is the plant's (the batch's runs have an ideal sensor).
+    #[inline(always)]
+    pub(super) fn sample_lane<M: MulAdd>(&mut self, m: Measurement) -> bool {
+        let x = m.x;
+        self.sample_at::<M>(&x, m, None)
+    }
+
+    /// [`Stepper::sample_from`] with the plant's state `x` at step k.
+    #[inline(always)]
+    fn sample_at<M: MulAdd>(&mut self, x: &[f64; NX], m: Measurement, u: Option<[f64; 2]>) -> bool {
         let sc = self.sc.borrow();
         let (cfg, t) = (&sc.sim, self.k as f64 * sc.sim.dt);
         let out = match u {
@@ -183,10 +198,9 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
                 Some(format!("controller produced a non-finite {} at t = {t} s ({})", INPUT_NAMES[i], out.u[i]));
             return false;
         }
-        let x: [f64; NX] = self.a[..NX].try_into().unwrap();
-        self.metrics.observe(t, &x, &m, &out);
+        self.metrics.observe(t, x, &m, &out);
         if self.k.is_multiple_of(cfg.record_every) || self.k == self.steps {
-            if let Err(e) = push_sample(&mut self.rec, sc, self.actuator.as_ref(), t, &x, &m, &out) {
+            if let Err(e) = push_sample(&mut self.rec, sc, self.actuator.as_ref(), t, x, &m, &out) {
                 // Only a run extended past its horizon can grow the record (fallibly).
                 self.stopped = Some(format!("recording failed at t = {t} s: {e}"));
                 return false;
@@ -240,10 +254,9 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
         true
     }
 
-    /// For the batched loop (`sim::lanes`): the augmented state, the step and the horizon.
-    #[inline(always)]
-    pub(super) fn lane_state(&self) -> (&[f64; NA], usize, usize) {
-        (&self.a, self.k, self.steps)
+    /// For the batched loop (`sim::lanes`): the augmented state the run starts from.
+    pub(super) fn augmented_state(&self) -> &[f64; NA] {
+        &self.a
     }
 
     /// For the batched loop: the sample at step k is still to be taken.
@@ -270,13 +283,28 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
         self.stopped = Some(format!("interrupted at t = {} s", self.time()));
     }
 
-    /// For the batched loop: take the state that `fill` writes, integrated over the step with
-    /// the held sample, as `advance` takes its own RK4 step's. False when the run stopped.
+    /// For the batched loop, which keeps the state in its lanes: the step from the held
+    /// sample ended inside the model's domain. The run's own state is not updated (the batch
+    /// hands it over only where the run stops: `leave_lane`).
     #[inline(always)]
-    pub(super) fn accept_lane(&mut self, fill: impl FnOnce(&mut [f64; NA])) -> bool {
+    pub(super) fn step_lane(&mut self) -> bool {
         if self.held.is_none() {
             return false;
         }
+        self.k += 1;
+        self.held = None;
+        true
+    }
+
+    /// For the batched loop: the step from the held sample ended at the state that `fill`
+    /// writes, outside the model's domain. The run stops as `advance` stops it, with its last
+    /// good sample recorded; false when it stopped.
+    #[cold]
+    pub(super) fn leave_lane(&mut self, fill: impl FnOnce(&mut [f64; NA])) -> bool {
+        let Some((m, _)) = &self.held else { return false };
+        // The state at the sample (the batch's runs have an ideal sensor).
+        let x = m.x;
+        self.a[..NX].copy_from_slice(&x);
         fill(&mut self.next);
         self.accept()
     }
