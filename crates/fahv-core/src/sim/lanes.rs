@@ -196,13 +196,14 @@ fn batch_loop<M: MulAdd>(scs: &[&Scenario], should_stop: &dyn Fn() -> bool) -> V
     let (dt, prefilter) = (scs[0].sim.dt, scs[0].prefilter);
     // The runs' states live in `buf.a` from here on; a run gets its own back where it stops.
     let mut buf = Buffers::starting(&lanes);
+    let mut ms = [None; LANES];
     loop {
         let sampling = lanes_where(&lanes, |st| st.awaiting_sample());
         if !sampling.iter().any(|l| *l) {
             break;
         }
-        let ms = measurements(&lanes, sampling, &plant, &prefilter, &buf.a);
-        sample_lanes::<M>(&mut lanes, ms, &buf.a, hosm.as_mut(), dt);
+        measurements(&lanes, sampling, &plant, &prefilter, &buf.a, &mut ms);
+        sample_lanes::<M>(&mut lanes, &ms, &buf.a, hosm.as_mut(), dt);
         let stepping = lanes_where(&lanes, |st| st.awaiting_step());
         let Some(k) =
             stepping.iter().zip(&lanes).find_map(|(s, l)| l.as_ref().ok().filter(|_| *s)).map(|st| st.steps().0)
@@ -255,8 +256,9 @@ fn lanes_where(lanes: &[Result<Lane>], f: impl Fn(&Lane) -> bool) -> [bool; LANE
     std::array::from_fn(|i| matches!(lanes.get(i), Some(Ok(st)) if f(st)))
 }
 
-/// The measurements of the lanes `live` at their step k, from the states `a` in lanes (the
-/// references in lanes, as `Loop::measure` takes them for a step command).
+/// The measurements of the lanes `live` at their step k into `ms` (None for the others), from
+/// the states `a` in lanes (the references in lanes, as `Loop::measure` takes them for a
+/// step command).
 #[inline(always)]
 fn measurements(
     lanes: &[Result<Lane>],
@@ -264,17 +266,24 @@ fn measurements(
     p: &Plant,
     pf: &crate::reference::Prefilter,
     a: &[F64x4; NA],
-) -> [Option<Measurement>; LANES] {
+    ms: &mut [Option<Measurement>; LANES],
+) {
     let (fv, fh) = ([a[NX], a[NX + 1], a[NX + 2], a[NX + 3]], [a[NX + 4], a[NX + 5], a[NX + 6], a[NX + 7]]);
     let (rv, rh) = (pf.output_by(&fv, p.command[0]), pf.output_by(&fh, p.command[1]));
-    std::array::from_fn(|i| {
-        matches!(lanes.get(i), Some(Ok(_)) if live[i]).then(|| Measurement {
-            x: std::array::from_fn(|j| a[j].0[i]),
-            ref_v: rv.map(|r| r.0[i]),
-            ref_h: rh.map(|r| r.0[i]),
-            int_e: [a[NX + 8].0[i], a[NX + 9].0[i]],
-        })
-    })
+    // Written in place: `array::from_fn`, `map` and a returned array copied every measurement.
+    for (i, m) in ms.iter_mut().enumerate() {
+        *m = None;
+        if matches!(lanes.get(i), Some(Ok(_)) if live[i]) {
+            let m = m.insert(Measurement { x: [0.0; NX], ref_v: [0.0; 5], ref_h: [0.0; 5], int_e: [0.0; 2] });
+            for j in 0..NX {
+                m.x[j] = a[j].0[i];
+            }
+            for k in 0..5 {
+                (m.ref_v[k], m.ref_h[k]) = (rv[k].0[i], rh[k].0[i]);
+            }
+            m.int_e = [a[NX + 8].0[i], a[NX + 9].0[i]];
+        }
+    }
 }
 
 /// Take the samples `ms` of the lanes (None: the lane does not sample): the linearizations
@@ -283,7 +292,7 @@ fn measurements(
 #[inline(always)]
 fn sample_lanes<M: MulAdd>(
     lanes: &mut [Result<Lane>],
-    ms: [Option<Measurement>; LANES],
+    ms: &[Option<Measurement>; LANES],
     a: &[F64x4; NA],
     hosm: Option<&mut HosmLanes>,
     dt: f64,
@@ -316,9 +325,9 @@ fn sample_lanes<M: MulAdd>(
         }
     }
     if let Some(hosm) = hosm {
-        hosm_outputs::<M>(lanes, &ms, hosm, dt);
+        hosm_outputs::<M>(lanes, ms, hosm, dt);
     }
-    for (m, lane) in ms.into_iter().zip(lanes.iter_mut()) {
+    for (m, lane) in ms.iter().zip(lanes.iter_mut()) {
         if let (Some(m), Ok(st)) = (m, lane) {
             st.sample_lane::<M>(m);
         }
