@@ -537,7 +537,7 @@ impl HosmController {
             Discretization::Explicit => explicit_controls::<M, 2>([&self.law_v, &self.law_h], [sv, sh], [&zv, &zh]),
             Discretization::Implicit => implicit_controls::<M, 2>([&self.law_v, &self.law_h], [sv, sh], [&zv, &zh], dt),
         };
-        self.after_law(m, io, dt, p, w)
+        self.after_law(m, io, dt, &p, w)
     }
 
     /// The sample up to the law: errors, chains, drift, and the observer's sample.
@@ -583,10 +583,10 @@ impl HosmController {
         m: &Measurement,
         io: &IoLinearization,
         dt: f64,
-        p: HosmSample,
+        p: &HosmSample,
         w: [f64; 2],
     ) -> Result<ControlOutput> {
-        let HosmSample { zv, zh, a_ref, a, s, d_hat } = p;
+        let HosmSample { zv, zh, a_ref, a, s, d_hat } = *p;
         // u~ = -A - d_hat + w  <=>  B u = nu - f with nu = -A_ref - d_hat + w.
         let nu = [w[0] - d_hat[0] - a_ref[0], w[1] - d_hat[1] - a_ref[1]];
         let (u, bu, saturated) = self.base.inputs(io, nu, dt)?;

@@ -34,21 +34,16 @@ use crate::num::{MulAdd, Unfused};
 use crate::plant::{derivatives_by, ix, Coupling, Factors, Inertia, NU, NX};
 use crate::vehicle::Vehicle;
 
-/// A built-in law whose linearization at the coming sample the batch evaluated (and, for
-/// the HOSM laws in lanes, whose output the batch computed: `pending`).
+/// A built-in law whose linearization at the coming sample the batch evaluated.
 pub(super) struct LaneLaw {
     law: Law,
     io: IoLinearization,
-    pending: Option<Result<ControlOutput>>,
 }
 
 impl Control for LaneLaw {
     #[inline(always)]
     fn control<M: MulAdd>(&mut self, _t: f64, m: &Measurement, dt: f64) -> Result<ControlOutput> {
-        match self.pending.take() {
-            Some(out) => out,
-            None => self.law.update_from::<M>(m, &self.io, dt),
-        }
+        self.law.update_from::<M>(m, &self.io, dt)
     }
 }
 
@@ -160,7 +155,7 @@ type Lane<'a> = Stepper<&'a Scenario, LaneLaw>;
 fn start_lane(sc: &Scenario) -> Result<Lane<'_>> {
     sc.steps()?;
     let law = build(&sc.controller, &sc.design, sc.u0[1])?;
-    Stepper::new(sc, LaneLaw { law, io: IoLinearization::default(), pending: None })
+    Stepper::new(sc, LaneLaw { law, io: IoLinearization::default() })
 }
 
 /// What the lanes share and what differs lane by lane in the truth plant's rate.
@@ -324,28 +319,29 @@ fn sample_lanes<M: MulAdd>(
             st.controller_mut().io = io.lane(i);
         }
     }
-    if let Some(hosm) = hosm {
-        hosm_outputs::<M>(lanes, ms, hosm, dt);
-    }
-    for (m, lane) in ms.iter().zip(lanes.iter_mut()) {
-        if let (Some(m), Ok(st)) = (m, lane) {
-            st.sample_lane::<M>(m);
+    let packed = match hosm {
+        Some(hosm) => hosm_samples::<M>(lanes, ms, hosm, dt),
+        None => [false; LANES],
+    };
+    for ((m, lane), packed) in ms.iter().zip(lanes.iter_mut()).zip(packed) {
+        if let (Some(m), Ok(st), false) = (m, lane, packed) {
+            st.sample_lane::<M>(m, None);
         }
     }
 }
 
-/// The packed laws' outputs for their members with a measurement `ms`, into each lane's
-/// `pending`: each lane's sample up to Hong's law, the laws of the four in lanes, the rest
-/// lane by lane.
+/// The samples of the packed laws' members with a measurement in `ms`: each lane's sample
+/// up to Hong's law, the laws of the four in lanes, the rest lane by lane. Returns the lanes
+/// it sampled.
 #[inline(always)]
-fn hosm_outputs<M: MulAdd>(
+fn hosm_samples<M: MulAdd>(
     lanes: &mut [Result<Lane>],
     ms: &[Option<Measurement>; LANES],
     hosm: &mut HosmLanes,
     dt: f64,
-) {
+) -> [bool; LANES] {
     let sampled: [bool; LANES] = std::array::from_fn(|i| hosm.members[i] && ms[i].is_some());
-    let Some(first) = sampled.iter().position(|s| *s) else { return };
+    let Some(first) = sampled.iter().position(|s| *s) else { return sampled };
     let mut before: [Option<HosmSample>; LANES] = [None; LANES];
     let (mut zv, mut zh) = ([F64x4::splat(0.0); 4], [F64x4::splat(0.0); 4]);
     for (i, lane) in lanes.iter_mut().enumerate() {
@@ -371,12 +367,14 @@ fn hosm_outputs<M: MulAdd>(
     }
     let [wv, wh] = hosm.controls::<M>(&zv, &zh, dt);
     for (i, lane) in lanes.iter_mut().enumerate() {
-        if let (Some(m), Some(p), Ok(st)) = (&ms[i], before[i], lane) {
+        if let (Some(m), Some(p), Ok(st)) = (&ms[i], &before[i], lane) {
             let law = st.controller_mut();
             let Some(c) = law.law.hosm_mut() else { continue };
-            law.pending = Some(c.after_law(m, &law.io, dt, p, [wv.0[i], wh.0[i]]));
+            let out = c.after_law(m, &law.io, dt, p, [wv.0[i], wh.0[i]]);
+            st.sample_lane::<M>(m, Some(out));
         }
     }
+    sampled
 }
 
 /// The RK4 step's state and stage buffers, lane by lane: `a` holds the step's start, and

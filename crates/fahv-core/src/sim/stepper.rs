@@ -165,25 +165,31 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
     #[inline(always)]
     fn sample_from<M: MulAdd>(&mut self, m: Measurement, u: Option<[f64; 2]>) -> bool {
         let x: [f64; NX] = self.a[..NX].try_into().unwrap();
-        self.sample_at::<M>(&x, &m, u)
+        let out = match u {
+            None => self.ctrl.control::<M>(self.time(), &m, self.scenario().sim.dt),
+            Some(u) => held_output(u, self.scenario().controller.limits),
+        };
+        self.sample_at(&x, &m, out)
     }
 
     /// For the batched loop, whose lanes keep the state: the sample at step k from its
-    /// measurement `m`, whose state is the plant's (the batch's runs have an ideal sensor).
+    /// measurement `m` (whose state is the plant's: the batch's runs have an ideal sensor),
+    /// with the controller's output `out` where the batch computed it.
     #[inline(always)]
-    pub(super) fn sample_lane<M: MulAdd>(&mut self, m: &Measurement) -> bool {
-        self.sample_at::<M>(&m.x, m, None)
+    pub(super) fn sample_lane<M: MulAdd>(&mut self, m: &Measurement, out: Option<Result<ControlOutput>>) -> bool {
+        let out = match out {
+            Some(out) => out,
+            None => self.ctrl.control::<M>(self.time(), m, self.scenario().sim.dt),
+        };
+        self.sample_at(&m.x, m, out)
     }
 
-    /// [`Stepper::sample_from`] with the plant's state `x` at step k.
+    /// The sample at step k of the plant's state `x`, measured `m`, where the controller
+    /// gave `out`: checks, metrics and record.
     #[inline(always)]
-    fn sample_at<M: MulAdd>(&mut self, x: &[f64; NX], m: &Measurement, u: Option<[f64; 2]>) -> bool {
+    fn sample_at(&mut self, x: &[f64; NX], m: &Measurement, out: Result<ControlOutput>) -> bool {
         let sc = self.sc.borrow();
         let (cfg, t) = (&sc.sim, self.k as f64 * sc.sim.dt);
-        let out = match u {
-            None => self.ctrl.control::<M>(t, m, cfg.dt),
-            Some(u) => held_output(u, sc.controller.limits),
-        };
         let out = match out {
             Ok(o) => o,
             Err(e) => {
@@ -197,15 +203,17 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
                 Some(format!("controller produced a non-finite {} at t = {t} s ({})", INPUT_NAMES[i], out.u[i]));
             return false;
         }
-        self.metrics.observe(t, x, m, &out);
+        // Held from here on (written once, then read in place).
+        let (m, out) = self.held.insert((*m, out));
+        self.metrics.observe(t, x, m, out);
         if self.k.is_multiple_of(cfg.record_every) || self.k == self.steps {
-            if let Err(e) = push_sample(&mut self.rec, sc, self.actuator.as_ref(), t, x, m, &out) {
+            if let Err(e) = push_sample(&mut self.rec, sc, self.actuator.as_ref(), t, x, m, out) {
                 // Only a run extended past its horizon can grow the record (fallibly).
                 self.stopped = Some(format!("recording failed at t = {t} s: {e}"));
+                self.held = None;
                 return false;
             }
         }
-        self.held = Some((*m, out));
         true
     }
 
