@@ -90,10 +90,29 @@ impl Prefilter {
     /// Reference and its derivatives (y, y', y'', y''', y'''') under command `r`.
     #[inline(always)]
     pub fn output(&self, s: &FilterState, r: f64) -> [f64; 5] {
-        self.output_by(s, r)
+        let (w2, c) = (self.omega * self.omega, 2.0 * self.zeta * self.omega);
+        // Each stage: y'' = w2 (input - y) - c y'; differentiate the relation repeatedly.
+        let y1 = [s[0], s[1], w2 * (r - s[0]) - c * s[1]];
+        let y1_3 = -w2 * y1[1] - c * y1[2];
+        match self.order {
+            PrefilterOrder::Second => {
+                let y4 = -w2 * y1[2] - c * y1_3;
+                [y1[0], y1[1], y1[2], y1_3, y4]
+            }
+            PrefilterOrder::Fourth => {
+                let (y, yd) = (s[2], s[3]);
+                let ydd = w2 * (y1[0] - y) - c * yd;
+                let y3 = w2 * (y1[1] - yd) - c * ydd;
+                let y4 = w2 * (y1[2] - ydd) - c * y3;
+                [y, yd, ydd, y3, y4]
+            }
+        }
     }
 
-    /// [`Prefilter::output`] over any number type (the batched loop's measurement).
+    /// [`Prefilter::output`] over any number type (the batched loop's measurement), with the
+    /// same operations. `output` keeps its own f64 copy: through this one the single-run loop
+    /// ran 3-4 % slower in its explicit mode (docs/performance.md, "Copies"); a test checks
+    /// that the two agree bit for bit.
     #[inline(always)]
     pub fn output_by<T: Scalar>(&self, s: &[T; 4], r: T) -> [T; 5] {
         let (w2, c) = (self.omega * self.omega, 2.0 * self.zeta * self.omega);
@@ -119,6 +138,21 @@ impl Prefilter {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The generic output (the batch's) has the bits of the f64 one, for both orders.
+    #[test]
+    fn generic_output_has_the_bits_of_the_f64_one() {
+        let mut u = crate::test_rng::uniform_pm1(7);
+        for order in [PrefilterOrder::Second, PrefilterOrder::Fourth] {
+            let f = Prefilter { order, ..Prefilter::default() };
+            for _ in 0..200 {
+                let s = [8e4 + 1e4 * u(), 50.0 * u(), 8e4 + 1e4 * u(), 9.0 * u()];
+                let r = 8e4 + 2e3 * u();
+                let (a, b) = (f.output(&s, r), f.output_by(&s, r));
+                assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits), "{order:?} {s:?} {r}");
+            }
+        }
+    }
 
     #[test]
     fn second_order_prefilter_jumps_at_the_step_match_closed_form() {

@@ -164,12 +164,36 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
     /// over the coming step. False when the run stopped.
     #[inline(always)]
     fn sample_from<M: MulAdd>(&mut self, m: Measurement, u: Option<[f64; 2]>) -> bool {
-        let x: [f64; NX] = self.a[..NX].try_into().unwrap();
+        let sc = self.sc.borrow();
+        let (cfg, t) = (&sc.sim, self.k as f64 * sc.sim.dt);
         let out = match u {
-            None => self.ctrl.control::<M>(self.time(), &m, self.scenario().sim.dt),
-            Some(u) => held_output(u, self.scenario().controller.limits),
+            None => self.ctrl.control::<M>(t, &m, cfg.dt),
+            Some(u) => held_output(u, sc.controller.limits),
         };
-        self.sample_at(&x, &m, out)
+        let out = match out {
+            Ok(o) => o,
+            Err(e) => {
+                self.stopped = Some(format!("controller failed at t = {t} s: {e}"));
+                return false;
+            }
+        };
+        if let Some(i) = out.u.iter().position(|u| !u.is_finite()) {
+            // The controller's fault, before the plant integrates it into a non-finite state.
+            self.stopped =
+                Some(format!("controller produced a non-finite {} at t = {t} s ({})", INPUT_NAMES[i], out.u[i]));
+            return false;
+        }
+        let x: [f64; NX] = self.a[..NX].try_into().unwrap();
+        self.metrics.observe(t, &x, &m, &out);
+        if self.k.is_multiple_of(cfg.record_every) || self.k == self.steps {
+            if let Err(e) = push_sample(&mut self.rec, sc, self.actuator.as_ref(), t, &x, &m, &out) {
+                // Only a run extended past its horizon can grow the record (fallibly).
+                self.stopped = Some(format!("recording failed at t = {t} s: {e}"));
+                return false;
+            }
+        }
+        self.held = Some((m, out));
+        true
     }
 
     /// For the batched loop, whose lanes keep the state: the sample at step k from its
@@ -184,8 +208,9 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
         self.sample_at(&m.x, m, out)
     }
 
-    /// The sample at step k of the plant's state `x`, measured `m`, where the controller
-    /// gave `out`: checks, metrics and record.
+    /// [`Stepper::sample_from`] for the batch: the plant's state `x`, measured `m`, where the
+    /// controller gave `out`. The single-run loop keeps its own copy of these lines: calling
+    /// this from `sample_from` made its step 2-4 % slower (docs/performance.md, "Copies").
     #[inline(always)]
     fn sample_at(&mut self, x: &[f64; NX], m: &Measurement, out: Result<ControlOutput>) -> bool {
         let sc = self.sc.borrow();
