@@ -197,7 +197,7 @@ fn batch_loop<M: MulAdd>(scs: &[&Scenario], should_stop: &dyn Fn() -> bool) -> V
         if !sampling.iter().any(|l| *l) {
             break;
         }
-        measurements(&lanes, sampling, &plant, &prefilter, &buf.a, &mut ms);
+        measurements(sampling, &plant, &prefilter, &buf.a, &mut ms);
         sample_lanes::<M>(&mut lanes, &ms, &buf.a, hosm.as_mut(), dt);
         let stepping = lanes_where(&lanes, |st| st.awaiting_step());
         let Some(k) =
@@ -256,7 +256,6 @@ fn lanes_where(lanes: &[Result<Lane>], f: impl Fn(&Lane) -> bool) -> [bool; LANE
 /// step command).
 #[inline(always)]
 fn measurements(
-    lanes: &[Result<Lane>],
     live: [bool; LANES],
     p: &Plant,
     pf: &crate::reference::Prefilter,
@@ -268,7 +267,7 @@ fn measurements(
     // Written in place: `array::from_fn`, `map` and a returned array copied every measurement.
     for (i, m) in ms.iter_mut().enumerate() {
         *m = None;
-        if matches!(lanes.get(i), Some(Ok(_)) if live[i]) {
+        if live[i] {
             let m = m.insert(Measurement { x: [0.0; NX], ref_v: [0.0; 5], ref_h: [0.0; 5], int_e: [0.0; 2] });
             for j in 0..NX {
                 m.x[j] = a[j].0[i];
@@ -332,7 +331,7 @@ fn sample_lanes<M: MulAdd>(
 
 /// The samples of the packed laws' members with a measurement in `ms`: each lane's sample
 /// up to Hong's law, the laws of the four in lanes, the rest lane by lane. Returns the lanes
-/// it sampled.
+/// it sampled (the caller samples the others with their own law).
 #[inline(always)]
 fn hosm_samples<M: MulAdd>(
     lanes: &mut [Result<Lane>],
@@ -341,7 +340,8 @@ fn hosm_samples<M: MulAdd>(
     dt: f64,
 ) -> [bool; LANES] {
     let sampled: [bool; LANES] = std::array::from_fn(|i| hosm.members[i] && ms[i].is_some());
-    let Some(first) = sampled.iter().position(|s| *s) else { return sampled };
+    let mut done = [false; LANES];
+    let Some(first) = sampled.iter().position(|s| *s) else { return done };
     let mut before: [Option<HosmSample>; LANES] = [None; LANES];
     let (mut zv, mut zh) = ([F64x4::splat(0.0); 4], [F64x4::splat(0.0); 4]);
     for (i, lane) in lanes.iter_mut().enumerate() {
@@ -372,9 +372,10 @@ fn hosm_samples<M: MulAdd>(
             let Some(c) = law.law.hosm_mut() else { continue };
             let out = c.after_law(m, &law.io, dt, p, [wv.0[i], wh.0[i]]);
             st.sample_lane::<M>(m, Some(out));
+            done[i] = true;
         }
     }
-    sampled
+    done
 }
 
 /// The RK4 step's state and stage buffers, lane by lane: `a` holds the step's start, and
