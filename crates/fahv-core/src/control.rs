@@ -599,6 +599,25 @@ impl HosmController {
         Ok(ControlOutput { u, chain_v: zv, chain_h: zh, d_hat, surface: s, saturated })
     }
 
+    /// What the batched loop needs to take this law's samples in lanes
+    /// (`sim::hosm_lanes`): lambda and the observer's gains (None without an observer), when
+    /// the chains come from the design model and the observer steps implicitly.
+    pub fn paper_sample(&self) -> Option<([f64; 2], Option<SmdoGains>)> {
+        let implicit = self.observer_step == Discretization::Implicit;
+        match (&self.chains, self.use_observer) {
+            (Chains::Design, false) => Some((self.lambda, None)),
+            (Chains::Design, true) if implicit && self.observer.is_none() => Some((self.lambda, Some(self.smdo_gains))),
+            _ => None,
+        }
+    }
+
+    /// The input map of [`HosmController::after_law`]: B u = nu - f solved, limited, and the
+    /// frozen deflection updated. Returns (u, B u, saturated).
+    #[inline(always)]
+    pub fn input_map(&mut self, io: &IoLinearization, nu: [f64; 2], dt: f64) -> Result<([f64; 2], [f64; 2], bool)> {
+        self.base.inputs(io, nu, dt)
+    }
+
     /// Hong's laws of the V and h chains.
     pub fn laws(&self) -> [&HongLaw; 2] {
         [&self.law_v, &self.law_h]

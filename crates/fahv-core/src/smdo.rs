@@ -5,6 +5,7 @@
 
 use crate::discretization::Discretization;
 use crate::hosm::spow;
+use crate::num::lanes::{F64x4, Mask, LANES};
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SmdoGains {
@@ -166,6 +167,108 @@ fn positive_cubic_root(a: f64, b: f64, c: f64) -> f64 {
     y
 }
 
+/// The implicit observers of one channel of four runs side by side (the batched loop,
+/// `sim::hosm_lanes`): each lane has the bits of an [`Smdo`] with the implicit method fed
+/// that lane's values, whatever the other lanes hold. Like the single-run law, the observers
+/// start at the first sample (zeta_0 = S) and step at each later one with the values held.
+#[derive(Clone, Copy, Debug)]
+pub struct SmdoLanes {
+    /// c0, c1, c2 of [`Smdo::step_implicit`], lane by lane.
+    c: [F64x4; 3],
+    pub z: [F64x4; 3],
+    started: bool,
+    /// (A, u~) held over the current interval.
+    held: Option<(F64x4, F64x4)>,
+}
+
+impl SmdoLanes {
+    /// Four lanes' observers, not started.
+    pub fn new(gains: [SmdoGains; LANES]) -> Self {
+        let one = gains.map(|g| Smdo::at(g, [0.0; 3]));
+        let per = |f: &dyn Fn(&Smdo) -> f64| F64x4(std::array::from_fn(|i| f(&one[i])));
+        let c = [per(&|o| o.k[0]), per(&|o| o.c1), per(&|o| o.k[2])];
+        SmdoLanes { c, z: [F64x4::splat(0.0); 3], started: false, held: None }
+    }
+
+    /// [`Smdo::sample`] (or the start, at the first sample) in every lane.
+    #[inline(always)]
+    pub fn sample(&mut self, s: F64x4, dt: f64) {
+        if !self.started {
+            (self.z, self.started) = ([s, F64x4::splat(0.0), F64x4::splat(0.0)], true);
+        } else if let Some((a, u)) = self.held.take() {
+            self.step_implicit(s, a, u, dt);
+        }
+    }
+
+    /// [`Smdo::hold`] of the implicit method in every lane.
+    #[inline(always)]
+    pub fn hold(&mut self, a: F64x4, u: F64x4) {
+        self.held = Some((a, u));
+    }
+
+    /// Lane `from`'s state and held values into lane `to` (a slot whose run stopped), so
+    /// that its iterations follow a live lane's.
+    pub fn copy_lane(&mut self, from: usize, to: usize) {
+        for z in &mut self.z {
+            z.0[to] = z.0[from];
+        }
+        if let Some((a, u)) = &mut self.held {
+            (a.0[to], u.0[to]) = (a.0[from], u.0[from]);
+        }
+    }
+
+    /// [`Smdo::step_implicit`], the same operations in lanes.
+    #[inline(always)]
+    #[allow(clippy::neg_cmp_op_on_partial_ord)] // NaN > 0 is false, as in the scalar step
+    fn step_implicit(&mut self, s: F64x4, a: F64x4, u: F64x4, dt: f64) {
+        let [c0, c1, c2] = self.c;
+        let [z0, z1, z2] = self.z;
+        let (dt1, dt2, zero) = (F64x4::splat(dt), F64x4::splat(dt * dt), F64x4::splat(0.0));
+        let r = z0 - s + dt1 * (z1 + a + u) + dt2 * z2;
+        let dead = F64x4::splat(dt * dt * dt) * c2;
+        let inside = r.abs().test2(dead, |r, d| r <= d);
+        let sgn_dead = (r / dead).select(dead.test(|d| !(d > 0.0)), zero);
+        let mut y = zero;
+        if !inside.all() {
+            y = positive_cubic_roots(dt1 * c0, dt2 * c1, r.abs() - dead, !inside).select(inside, zero);
+        }
+        let sgn = r.signum().select(inside, sgn_dead);
+        let z2n = z2 - dt1 * c2 * sgn;
+        let z1n = z1 + dt1 * (-c1 * y * sgn + z2n);
+        self.z = [s + y * y * y * sgn, z1n, z2n];
+    }
+}
+
+/// [`positive_cubic_root`] in the lanes `active` (the others' values are not meaningful):
+/// each lane's Newton iterates, stopped where the scalar iteration stops, so that the
+/// iteration runs to the slowest lane and a lane's root has the scalar bits.
+#[inline(always)]
+#[allow(clippy::neg_cmp_op_on_partial_ord)] // a NaN stops the iteration too
+fn positive_cubic_roots(a: F64x4, b: F64x4, c: F64x4, mut active: Mask) -> F64x4 {
+    let mut y = c;
+    for i in 0..LANES {
+        if active.lane(i) {
+            y.0[i] = c.0[i].cbrt();
+        }
+    }
+    let positive = |v: F64x4| v.test(|v| v > 0.0);
+    y = y.select(positive(a), y.min((c / a).sqrt()));
+    y = y.select(positive(b), y.min(c / b));
+    let (two, three, zero) = (F64x4::splat(2.0), F64x4::splat(3.0), F64x4::splat(0.0));
+    for _ in 0..100 {
+        let f = ((y + a) * y + b) * y - c;
+        let df = (three * y + two * a) * y + b;
+        active = active.and(f.test2(df, |f, df| f > 0.0 && df > 0.0));
+        let next = y - f / df;
+        active = active.and(next.test2(y, |n, y| n < y));
+        if !active.any() {
+            break;
+        }
+        y = y.select(active, next.max(zero));
+    }
+    y
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -285,5 +388,59 @@ mod tests {
         assert!(err_e < 1e-3 && err_i < 1e-3, "errors {err_e}, {err_i}");
         assert!(tv_e > 10.0 * tv_true, "explicit TV of zeta_2 {tv_e} vs {tv_true}");
         assert!((tv_i / tv_true - 1.0).abs() < 0.05, "implicit TV of zeta_2 {tv_i} vs {tv_true}");
+    }
+
+    /// Four lanes with their own gains, fed signals that the observers track (their errors
+    /// inside the dead zone and out), that jump and that stall, give sample by sample the
+    /// bits of each observer alone; a lane fed NaN goes NaN alone.
+    #[test]
+    fn lanes_have_the_bits_of_each_observer_alone() {
+        let gains = [SmdoGains::paper(), SmdoGains::levant(), SmdoGains { lipschitz: 0.5, lambda: [1.1, 1.5, 2.0] }, {
+            SmdoGains { lipschitz: 40.0, lambda: [1.5, 1.3, 1.1] }
+        }];
+        let mut alone: Option<[Smdo; LANES]> = None;
+        let mut packed = SmdoLanes::new(gains);
+        let mut unif = crate::test_rng::uniform_pm1(0x6a09_e667_f3bc_c909);
+        let (mut sv, mut dead_hits, mut out_hits) = ([0.0; LANES], 0, 0);
+        for n in 0..20_000 {
+            let t = n as f64 * 1e-3;
+            let dt = if n % 5000 == 2500 { 0.2 } else { 1e-3 };
+            let inputs: [(f64, f64); LANES] =
+                std::array::from_fn(|i| (0.3 * (0.2 * t + i as f64).cos(), -0.1 + 1e-8 * i as f64 * unif()));
+            for i in 0..LANES {
+                let delta = 0.2 + 0.5 * (0.5 * t + i as f64).sin();
+                sv[i] += dt * (inputs[i].0 + inputs[i].1 + delta);
+                if (n + 311 * i) % 4000 == 0 {
+                    sv[i] += 10.0 * unif();
+                }
+                if n > 15_000 && i == 3 {
+                    sv[i] = f64::NAN;
+                }
+            }
+            let s = F64x4(sv);
+            packed.sample(s, dt);
+            let obs = alone.get_or_insert_with(|| {
+                std::array::from_fn(|i| Smdo::new(gains[i], sv[i]).stepped(Discretization::Implicit))
+            });
+            for i in 0..LANES {
+                let before = obs[i].z;
+                obs[i].sample(sv[i], dt);
+                let r = before[0] - sv[i] + dt * (before[1] + inputs[i].0 + inputs[i].1) + dt * dt * before[2];
+                if n > 0 && r.abs() <= dt * dt * dt * obs[i].k[2] {
+                    dead_hits += 1;
+                } else {
+                    out_hits += 1;
+                }
+                for k in 0..3 {
+                    let (p, want) = (packed.z[k].0[i], obs[i].z[k]);
+                    let same = p.to_bits() == want.to_bits() || (p.is_nan() && want.is_nan());
+                    assert!(same, "n={n} lane {i} z{k}: {p} vs {want}");
+                }
+                assert_eq!(packed.z[0].0[i].is_nan(), i == 3 && n > 15_000, "n={n} lane {i}");
+                obs[i].hold(sv[i], inputs[i].0, inputs[i].1, dt);
+            }
+            packed.hold(F64x4(inputs.map(|p| p.0)), F64x4(inputs.map(|p| p.1)));
+        }
+        assert!(dead_hits > 1000 && out_hits > 1000, "dead zone {dead_hits}, outside {out_hits}");
     }
 }

@@ -76,6 +76,29 @@ impl F64x4 {
         self.map(f64::abs)
     }
 
+    #[inline(always)]
+    pub fn sqrt(self) -> Self {
+        self.map(f64::sqrt)
+    }
+
+    /// `f64::signum` in every lane (NaN stays NaN).
+    #[inline(always)]
+    pub fn signum(self) -> Self {
+        self.map(f64::signum)
+    }
+
+    /// `f64::min` in every lane.
+    #[inline(always)]
+    pub fn min(self, o: Self) -> Self {
+        self.zip(o, f64::min)
+    }
+
+    /// `f64::max` in every lane.
+    #[inline(always)]
+    pub fn max(self, o: Self) -> Self {
+        self.zip(o, f64::max)
+    }
+
     /// Whether every lane satisfies `f`: all four tested, without a branch per lane (which
     /// would keep the lanes in memory around the caller: docs/performance.md).
     #[inline(always)]
@@ -146,6 +169,12 @@ impl Mask {
     #[inline(always)]
     pub fn all(self) -> bool {
         self.0.iter().fold(u64::MAX, |a, &m| a & m) != 0
+    }
+
+    /// Whether some lane is in.
+    #[inline(always)]
+    pub fn any(self) -> bool {
+        self.0.iter().fold(0, |a, &m| a | m) != 0
     }
 }
 

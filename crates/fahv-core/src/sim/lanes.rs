@@ -9,10 +9,12 @@
 //! record and outcome are the single-run loop's code); the batch evaluates, for all lanes at
 //! once, the parts that have no data-dependent branch: the measurement, the four RK4 stages
 //! of the truth plant and the prefilters, the domain test, the design model's input-output
-//! linearization, and for the HOSM laws, Hong's law of the four runs' V and h chains
-//! (`hosm::HongLanes`). The states and the laws' memory stay in lanes from step to step; a
-//! run's `Stepper` gets its state back only where it stops. The rest of the control (errors,
-//! observer, input map) runs lane by lane (docs/performance.md: what that costs).
+//! linearization, and for the HOSM laws, Hong's law of the four runs' V and h chains and,
+//! for the paper's laws, the errors, chains and observers around it (`sim::hosm_lanes`).
+//! The states, the laws' memory and the observers stay in lanes from step to step; a run's
+//! `Stepper` gets its state back only where it stops. The input map, the other laws and
+//! each run's checks, metrics and record run lane by lane (docs/performance.md: what that
+//! costs).
 //!
 //! Every vector operation is the scalar one in each lane with the same rounding (see
 //! `num::lanes`), so a lane's result has the bits of the run alone on the same CPU loop,
@@ -22,12 +24,11 @@
 
 #![allow(clippy::needless_range_loop)] // i is the lane: it indexes every per-lane array
 
+use super::hosm_lanes::{hosm_samples, HosmLanes, LaneInputs};
 use super::integrate::NA;
 use super::{simulate, Outcome, Scenario, Stepper};
-use crate::control::{build, Control, ControlOutput, HosmController, HosmSample, Law, Measurement};
-use crate::discretization::Discretization;
+use crate::control::{build, Control, ControlOutput, Law, Measurement};
 use crate::error::{invalid, Result};
-use crate::hosm::{HongLanes, HongStates};
 use crate::iolin::{io_linearization_by, ElevatorLift, IoLinearization, DESIGN_STATES};
 use crate::num::lanes::{F64x4, Mask, LANES};
 use crate::num::{MulAdd, Unfused};
@@ -36,53 +37,14 @@ use crate::vehicle::Vehicle;
 
 /// A built-in law whose linearization at the coming sample the batch evaluated.
 pub(super) struct LaneLaw {
-    law: Law,
-    io: IoLinearization,
+    pub(super) law: Law,
+    pub(super) io: IoLinearization,
 }
 
 impl Control for LaneLaw {
     #[inline(always)]
     fn control<M: MulAdd>(&mut self, _t: f64, m: &Measurement, dt: f64) -> Result<ControlOutput> {
         self.law.update_from::<M>(m, &self.io, dt)
-    }
-}
-
-/// The HOSM laws of a batch in lanes: Hong's law of each chain for the four slots, and
-/// their memory, kept here between samples. The members are the HOSM runs with the first
-/// one's discretization; a slot without a member repeats the first member's law, and the
-/// other runs (the SMC laws, another discretization) run their law lane by lane.
-struct HosmLanes {
-    step: Discretization,
-    members: [bool; LANES],
-    v: HongLanes,
-    h: HongLanes,
-    memory: [HongStates; 2],
-}
-
-impl HosmLanes {
-    /// The packed laws of the batch's HOSM runs, when there is one and their laws can share
-    /// the vector code. Runs that never started are not members.
-    fn of(lanes: &[Result<Lane>]) -> Option<HosmLanes> {
-        let mut hosm: [Option<&HosmController>; LANES] =
-            std::array::from_fn(|i| lanes.get(i)?.as_ref().ok()?.controller().law.hosm());
-        let first = hosm.iter().flatten().next().copied()?;
-        let step = first.law_step();
-        for c in &mut hosm {
-            *c = c.filter(|c| c.law_step() == step);
-        }
-        let laws = |k: usize| std::array::from_fn(|i| hosm[i].unwrap_or(first).laws()[k]);
-        let (v, h) = (HongLanes::new(laws(0))?, HongLanes::new(laws(1))?);
-        Some(HosmLanes { step, members: hosm.map(|c| c.is_some()), v, h, memory: Default::default() })
-    }
-
-    /// The V and h controls of the four slots for the chains `zv`, `zh`.
-    #[inline(always)]
-    fn controls<M: MulAdd>(&mut self, zv: &[F64x4; 4], zh: &[F64x4; 4], dt: f64) -> [F64x4; 2] {
-        let [mv, mh] = &mut self.memory;
-        match self.step {
-            Discretization::Explicit => [self.v.explicit::<M>(mv, zv), self.h.explicit::<M>(mh, zh)],
-            Discretization::Implicit => [self.v.implicit::<M>(mv, zv, dt), self.h.implicit::<M>(mh, zh, dt)],
-        }
     }
 }
 
@@ -149,10 +111,10 @@ unsafe fn batch_v3(scs: &[&Scenario], should_stop: &dyn Fn() -> bool) -> Vec<Res
     batch_loop::<crate::num::Fused>(scs, should_stop)
 }
 
-type Lane<'a> = Stepper<&'a Scenario, LaneLaw>;
+pub(super) type Lane<'a> = Stepper<&'a Scenario, LaneLaw>;
 
 /// The lane of a run, as `simulate` starts it (the same checks, in the same order).
-fn start_lane(sc: &Scenario) -> Result<Lane<'_>> {
+pub(super) fn start_lane(sc: &Scenario) -> Result<Lane<'_>> {
     sc.steps()?;
     let law = build(&sc.controller, &sc.design, sc.u0[1])?;
     Stepper::new(sc, LaneLaw { law, io: IoLinearization::default() })
@@ -197,8 +159,8 @@ fn batch_loop<M: MulAdd>(scs: &[&Scenario], should_stop: &dyn Fn() -> bool) -> V
         if !sampling.iter().any(|l| *l) {
             break;
         }
-        measurements(sampling, &plant, &prefilter, &buf.a, &mut ms);
-        sample_lanes::<M>(&mut lanes, &ms, &buf.a, hosm.as_mut(), dt);
+        let refs = measurements(sampling, &plant, &prefilter, &buf.a, &mut ms);
+        sample_lanes::<M>(&mut lanes, &ms, &buf.a, &refs, hosm.as_mut(), dt);
         let stepping = lanes_where(&lanes, |st| st.awaiting_step());
         let Some(k) =
             stepping.iter().zip(&lanes).find_map(|(s, l)| l.as_ref().ok().filter(|_| *s)).map(|st| st.steps().0)
@@ -261,7 +223,7 @@ fn measurements(
     pf: &crate::reference::Prefilter,
     a: &[F64x4; NA],
     ms: &mut [Option<Measurement>; LANES],
-) {
+) -> [[F64x4; 5]; 2] {
     let (fv, fh) = ([a[NX], a[NX + 1], a[NX + 2], a[NX + 3]], [a[NX + 4], a[NX + 5], a[NX + 6], a[NX + 7]]);
     let (rv, rh) = (pf.output_by(&fv, p.command[0]), pf.output_by(&fh, p.command[1]));
     // Written in place: `array::from_fn`, `map` and a returned array copied every measurement.
@@ -278,6 +240,7 @@ fn measurements(
             m.int_e = [a[NX + 8].0[i], a[NX + 9].0[i]];
         }
     }
+    [rv, rh]
 }
 
 /// Take the samples `ms` of the lanes (None: the lane does not sample): the linearizations
@@ -288,6 +251,7 @@ fn sample_lanes<M: MulAdd>(
     lanes: &mut [Result<Lane>],
     ms: &[Option<Measurement>; LANES],
     a: &[F64x4; NA],
+    refs: &[[F64x4; 5]; 2],
     hosm: Option<&mut HosmLanes>,
     dt: f64,
 ) {
@@ -319,7 +283,7 @@ fn sample_lanes<M: MulAdd>(
         }
     }
     let packed = match hosm {
-        Some(hosm) => hosm_samples::<M>(lanes, ms, hosm, dt),
+        Some(hosm) => hosm_samples::<M>(lanes, ms, &LaneInputs { a, refs, io: &io }, hosm, dt),
         None => [false; LANES],
     };
     for ((m, lane), packed) in ms.iter().zip(lanes.iter_mut()).zip(packed) {
@@ -327,55 +291,6 @@ fn sample_lanes<M: MulAdd>(
             st.sample_lane::<M>(m, None);
         }
     }
-}
-
-/// The samples of the packed laws' members with a measurement in `ms`: each lane's sample
-/// up to Hong's law, the laws of the four in lanes, the rest lane by lane. Returns the lanes
-/// it sampled (the caller samples the others with their own law).
-#[inline(always)]
-fn hosm_samples<M: MulAdd>(
-    lanes: &mut [Result<Lane>],
-    ms: &[Option<Measurement>; LANES],
-    hosm: &mut HosmLanes,
-    dt: f64,
-) -> [bool; LANES] {
-    let sampled: [bool; LANES] = std::array::from_fn(|i| hosm.members[i] && ms[i].is_some());
-    let mut done = [false; LANES];
-    let Some(first) = sampled.iter().position(|s| *s) else { return done };
-    let mut before: [Option<HosmSample>; LANES] = [None; LANES];
-    let (mut zv, mut zh) = ([F64x4::splat(0.0); 4], [F64x4::splat(0.0); 4]);
-    for (i, lane) in lanes.iter_mut().enumerate() {
-        if let (true, Some(m), Ok(st)) = (sampled[i], &ms[i], lane) {
-            let law = st.controller_mut();
-            let Some(c) = law.law.hosm_mut() else { continue };
-            let p = c.before_law(m, &law.io, dt);
-            for k in 0..3 {
-                zv[k].0[i] = p.zv[k];
-            }
-            for k in 0..4 {
-                zh[k].0[i] = p.zh[k];
-            }
-            before[i] = Some(p);
-        }
-    }
-    for i in 0..LANES {
-        if !sampled[i] {
-            for z in zv.iter_mut().chain(zh.iter_mut()) {
-                z.0[i] = z.0[first];
-            }
-        }
-    }
-    let [wv, wh] = hosm.controls::<M>(&zv, &zh, dt);
-    for (i, lane) in lanes.iter_mut().enumerate() {
-        if let (Some(m), Some(p), Ok(st)) = (&ms[i], &before[i], lane) {
-            let law = st.controller_mut();
-            let Some(c) = law.law.hosm_mut() else { continue };
-            let out = c.after_law(m, &law.io, dt, p, [wv.0[i], wh.0[i]]);
-            st.sample_lane::<M>(m, Some(out));
-            done[i] = true;
-        }
-    }
-    done
 }
 
 /// The RK4 step's state and stage buffers, lane by lane: `a` holds the step's start, and
@@ -472,30 +387,5 @@ fn rk4<M: MulAdd>(p: &Plant, pf: &crate::reference::Prefilter, dt: f64, b: &mut 
     let (sixth, two) = (F64x4::splat(dt / 6.0), F64x4::splat(2.0));
     for i in 0..NA {
         a[i] = fma(sixth, fma(two, k2[i] + k3[i], k1[i]) + k4[i], a[i]);
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// The packed laws take the HOSM runs with the first one's discretization, and only
-    /// those; a batch without a HOSM run has none.
-    #[test]
-    fn packed_laws_take_the_hosm_runs_of_one_discretization() {
-        let base = Scenario::from_trim(Vehicle::parker2007(), 7710.0, 85000.0, 100.0, 2000.0).unwrap();
-        let with = |kind: &str, step: Discretization| {
-            let mut s = base.clone();
-            s.controller.kind = crate::control::ControllerKind::from_name(kind).unwrap();
-            s.controller.law_step = step;
-            s
-        };
-        let (imp, exp) = (Discretization::Implicit, Discretization::Explicit);
-        let runs = [with("smc_sat", imp), with("hosm_smdo", imp), with("hosm", exp), with("hosm_red", imp)];
-        let lanes: Vec<Result<Lane>> = runs.iter().map(start_lane).collect();
-        assert_eq!(HosmLanes::of(&lanes).unwrap().members, [false, true, false, true]);
-        let smc_runs = [with("smc_sign", imp), with("smc_sat", imp)];
-        let smc: Vec<Result<Lane>> = smc_runs.iter().map(start_lane).collect();
-        assert!(HosmLanes::of(&smc).is_none());
     }
 }

@@ -4,6 +4,7 @@
 
 mod cpu;
 mod exo;
+mod hosm_lanes;
 mod integrate;
 mod lanes;
 mod metrics;

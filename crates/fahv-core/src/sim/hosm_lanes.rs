@@ -1,0 +1,279 @@
+//! The HOSM laws of a batch (`sim::lanes`) in lanes: Hong's law of the four runs' V and h
+//! chains (`hosm::HongLanes`) and, for the paper's laws (chains from the design model, the
+//! observer stepped implicitly), the whole sample around it: the errors and chains from
+//! the measured state and the linearization in lanes, the observers (`smdo::SmdoLanes`)
+//! and the inputs the law asks for. Only the input map (its singular-matrix check and its
+//! limits) and the output a run records are taken lane by lane. Other HOSM laws (`hosm_red`)
+//! take their sample up to Hong's law and after it lane by lane.
+//!
+//! Every operation is the one the single-run law does, in the same order, so that each
+//! lane has the bits of its run alone (tests/lanes.rs).
+
+#![allow(clippy::needless_range_loop)] // i is the lane: it indexes every per-lane array
+
+use super::integrate::NA;
+use super::lanes::Lane;
+use crate::control::{ControlOutput, HosmController, HosmSample, Measurement};
+use crate::discretization::Discretization;
+use crate::error::Result;
+use crate::hosm::{HongLanes, HongStates};
+use crate::iolin::IoLinearization;
+use crate::num::lanes::{F64x4, Mask, LANES};
+use crate::num::MulAdd;
+use crate::plant::{ix, NX};
+use crate::smdo::{SmdoGains, SmdoLanes};
+
+/// The HOSM laws of a batch: Hong's law of each chain for the four slots and its memory,
+/// kept here between samples, and for the paper's laws their observers. The members are the
+/// HOSM runs with the first one's discretization; a slot without a member repeats the first
+/// member's law, and the other runs (the SMC laws, another discretization) run their law
+/// lane by lane.
+pub(super) struct HosmLanes {
+    step: Discretization,
+    pub(super) members: [bool; LANES],
+    v: HongLanes,
+    h: HongLanes,
+    memory: [HongStates; 2],
+    paper: PaperLanes,
+}
+
+/// The paper's sample in lanes, for the members whose law allows it (`paper`).
+struct PaperLanes {
+    paper: [bool; LANES],
+    lambda: [F64x4; 2],
+    /// The lanes whose law has an observer (the others' estimate is zero).
+    observed: Mask,
+    observers: [SmdoLanes; 2],
+}
+
+/// The paper's sample of four lanes up to Hong's law (`HosmSample` in lanes).
+struct PaperSample {
+    zv: [F64x4; 3],
+    zh: [F64x4; 4],
+    a_ref: [F64x4; 2],
+    a: [F64x4; 2],
+    s: [F64x4; 2],
+    d_hat: [F64x4; 2],
+}
+
+/// What the batch measured at a sample, in lanes: the augmented states (plant, prefilters,
+/// error integrals), the references (V_d, h_d and their derivatives) and the design
+/// model's linearization.
+pub(super) struct LaneInputs<'a> {
+    pub a: &'a [F64x4; NA],
+    pub refs: &'a [[F64x4; 5]; 2],
+    pub io: &'a IoLinearization<F64x4>,
+}
+
+impl HosmLanes {
+    /// The packed laws of the batch's HOSM runs, when there is one and their laws can share
+    /// the vector code. Runs that never started are not members.
+    pub(super) fn of(lanes: &[Result<Lane>]) -> Option<HosmLanes> {
+        let mut hosm: [Option<&HosmController>; LANES] =
+            std::array::from_fn(|i| lanes.get(i)?.as_ref().ok()?.controller().law.hosm());
+        let first = hosm.iter().flatten().next().copied()?;
+        let step = first.law_step();
+        for c in &mut hosm {
+            *c = c.filter(|c| c.law_step() == step);
+        }
+        let laws = |k: usize| std::array::from_fn(|i| hosm[i].unwrap_or(first).laws()[k]);
+        let (v, h) = (HongLanes::new(laws(0))?, HongLanes::new(laws(1))?);
+        let paper = PaperLanes::of(hosm.map(|c| c.and_then(HosmController::paper_sample)));
+        Some(HosmLanes { step, members: hosm.map(|c| c.is_some()), v, h, memory: Default::default(), paper })
+    }
+
+    /// The V and h controls of the four slots for the chains `zv`, `zh`.
+    #[inline(always)]
+    fn controls<M: MulAdd>(&mut self, zv: &[F64x4; 4], zh: &[F64x4; 4], dt: f64) -> [F64x4; 2] {
+        let [mv, mh] = &mut self.memory;
+        match self.step {
+            Discretization::Explicit => [self.v.explicit::<M>(mv, zv), self.h.explicit::<M>(mh, zh)],
+            Discretization::Implicit => [self.v.implicit::<M>(mv, zv, dt), self.h.implicit::<M>(mh, zh, dt)],
+        }
+    }
+}
+
+impl PaperLanes {
+    /// From each slot's `HosmController::paper_sample` (None: not taken in lanes).
+    fn of(sample: [Option<([f64; 2], Option<SmdoGains>)>; LANES]) -> Self {
+        let lambda = |k: usize| F64x4(sample.map(|p| p.map_or(1.0, |(l, _)| l[k])));
+        let gains = sample.map(|p| p.and_then(|(_, g)| g).unwrap_or(SmdoGains::paper()));
+        PaperLanes {
+            paper: sample.map(|p| p.is_some()),
+            lambda: [lambda(0), lambda(1)],
+            observed: Mask::from_fn(|i| matches!(sample[i], Some((_, Some(_))))),
+            observers: [SmdoLanes::new(gains), SmdoLanes::new(gains)],
+        }
+    }
+
+    /// `HosmController::before_law` of the design-model chains in every lane; `sampled`
+    /// are the lanes whose runs take this sample (the others' observers copy one of them).
+    #[inline(always)]
+    fn before_law(&mut self, sampled: [bool; LANES], x: &LaneInputs, dt: f64) -> PaperSample {
+        let (a, [rv, rh], io) = (x.a, x.refs, x.io);
+        let ev = [a[ix::V] - rv[0], io.v_dot - rv[1], io.v_ddot - rv[2]];
+        let eh = [a[ix::H] - rh[0], io.h_dot - rh[1], io.h_ddot - rh[2], io.h_dddot - rh[3]];
+        let [lv, lh] = self.lambda;
+        let int_e = [a[NX + 8], a[NX + 9]];
+        let zv = [ev[0] + lv * int_e[0], ev[1] + lv * ev[0], ev[2] + lv * ev[1]];
+        let zh = [eh[0] + lh * int_e[1], eh[1] + lh * eh[0], eh[2] + lh * eh[1], eh[3] + lh * eh[2]];
+        let a_ref = [-rv[3] + lv * ev[2], -rh[4] + lh * eh[3]];
+        let a = [io.f[0] + a_ref[0], io.f[1] + a_ref[1]];
+        let s = [zv[2], zh[3]];
+        if let Some(first) = sampled.iter().position(|s| *s) {
+            for i in (0..LANES).filter(|i| !sampled[*i]) {
+                for o in &mut self.observers {
+                    o.copy_lane(first, i);
+                }
+            }
+        }
+        let zero = F64x4::splat(0.0);
+        let mut d_hat = [zero; 2];
+        for k in 0..2 {
+            self.observers[k].sample(s[k], dt);
+            d_hat[k] = zero.select(self.observed, self.observers[k].z[1]);
+        }
+        PaperSample { zv, zh, a_ref, a, s, d_hat }
+    }
+
+    /// `HosmController::after_law` for the controls `w` of every lane: the laws' inputs
+    /// (`nu`) in lanes, each run's input map, then the observers' hold. Returns each lane's
+    /// output (None for the lanes not in `sampled`).
+    #[inline(always)]
+    fn after_law(
+        &mut self,
+        lanes: &mut [Result<Lane>],
+        sampled: [bool; LANES],
+        p: &PaperSample,
+        w: [F64x4; 2],
+        dt: f64,
+    ) -> [Option<Result<ControlOutput>>; LANES] {
+        let nu = [w[0] - p.d_hat[0] - p.a_ref[0], w[1] - p.d_hat[1] - p.a_ref[1]];
+        let mut bu = [F64x4::splat(0.0); 2];
+        let mut outs: [Option<Result<ControlOutput>>; LANES] = [None, None, None, None];
+        for (i, lane) in lanes.iter_mut().enumerate() {
+            let (true, Ok(st)) = (sampled[i], lane) else { continue };
+            let law = st.controller_mut();
+            let Some(c) = law.law.hosm_mut() else { continue };
+            let out = c.input_map(&law.io, [nu[0].0[i], nu[1].0[i]], dt).map(|(u, b, saturated)| {
+                (bu[0].0[i], bu[1].0[i]) = (b[0], b[1]);
+                let lane = |v: &F64x4| v.0[i];
+                ControlOutput {
+                    u,
+                    chain_v: p.zv.each_ref().map(lane),
+                    chain_h: p.zh.each_ref().map(lane),
+                    d_hat: p.d_hat.each_ref().map(lane),
+                    surface: p.s.each_ref().map(lane),
+                    saturated,
+                }
+            });
+            outs[i] = Some(out);
+        }
+        for k in 0..2 {
+            self.observers[k].hold(p.a[k], bu[k]);
+        }
+        outs
+    }
+}
+
+/// The samples of the packed laws' members with a measurement in `ms`: the paper's laws in
+/// lanes around Hong's law, the other members up to Hong's law and after it lane by lane,
+/// Hong's law of the four in lanes. Returns the lanes it sampled (the caller samples the
+/// others with their own law).
+#[inline(always)]
+pub(super) fn hosm_samples<M: MulAdd>(
+    lanes: &mut [Result<Lane>],
+    ms: &[Option<Measurement>; LANES],
+    x: &LaneInputs,
+    hosm: &mut HosmLanes,
+    dt: f64,
+) -> [bool; LANES] {
+    let sampled: [bool; LANES] = std::array::from_fn(|i| hosm.members[i] && ms[i].is_some());
+    let mut done = [false; LANES];
+    let Some(first) = sampled.iter().position(|s| *s) else { return done };
+    let paper: [bool; LANES] = std::array::from_fn(|i| sampled[i] && hosm.paper.paper[i]);
+    let packed = paper.iter().any(|p| *p).then(|| hosm.paper.before_law(paper, x, dt));
+    let (mut zv, mut zh) = ([F64x4::splat(0.0); 4], [F64x4::splat(0.0); 4]);
+    if let Some(p) = &packed {
+        zv[..3].copy_from_slice(&p.zv);
+        zh.copy_from_slice(&p.zh);
+    }
+    let mut before: [Option<HosmSample>; LANES] = [None; LANES];
+    for (i, lane) in lanes.iter_mut().enumerate() {
+        if let (true, false, Some(m), Ok(st)) = (sampled[i], paper[i], &ms[i], lane) {
+            let law = st.controller_mut();
+            let Some(c) = law.law.hosm_mut() else { continue };
+            let p = c.before_law(m, &law.io, dt);
+            for k in 0..3 {
+                zv[k].0[i] = p.zv[k];
+            }
+            for k in 0..4 {
+                zh[k].0[i] = p.zh[k];
+            }
+            before[i] = Some(p);
+        }
+    }
+    for i in 0..LANES {
+        if !sampled[i] {
+            for z in zv.iter_mut().chain(zh.iter_mut()) {
+                z.0[i] = z.0[first];
+            }
+        }
+    }
+    let [wv, wh] = hosm.controls::<M>(&zv, &zh, dt);
+    let mut outs = match &packed {
+        Some(p) => hosm.paper.after_law(lanes, paper, p, [wv, wh], dt),
+        None => [None, None, None, None],
+    };
+    for (i, lane) in lanes.iter_mut().enumerate() {
+        let (Some(m), Ok(st)) = (&ms[i], lane) else { continue };
+        if let Some(p) = &before[i] {
+            let law = st.controller_mut();
+            let Some(c) = law.law.hosm_mut() else { continue };
+            outs[i] = Some(c.after_law(m, &law.io, dt, p, [wv.0[i], wh.0[i]]));
+        }
+        if let Some(out) = outs[i].take() {
+            st.sample_lane::<M>(m, Some(out));
+            done[i] = true;
+        }
+    }
+    done
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::lanes::start_lane;
+    use super::*;
+    use crate::sim::Scenario;
+    use crate::vehicle::Vehicle;
+
+    /// The packed laws take the HOSM runs with the first one's discretization, and only
+    /// those; a batch without a HOSM run has none. The paper's sample is taken in lanes for
+    /// the laws on the design model's chains with an implicit observer or none.
+    #[test]
+    fn packed_laws_take_the_hosm_runs_of_one_discretization() {
+        let base = Scenario::from_trim(Vehicle::parker2007(), 7710.0, 85000.0, 100.0, 2000.0).unwrap();
+        let with = |kind: &str, step: Discretization| {
+            let mut s = base.clone();
+            s.controller.kind = crate::control::ControllerKind::from_name(kind).unwrap();
+            s.controller.law_step = step;
+            s
+        };
+        let (imp, exp) = (Discretization::Implicit, Discretization::Explicit);
+        let runs = [with("smc_sat", imp), with("hosm_smdo", imp), with("hosm", exp), with("hosm_red", imp)];
+        let lanes: Vec<Result<Lane>> = runs.iter().map(start_lane).collect();
+        let packed = HosmLanes::of(&lanes).unwrap();
+        assert_eq!(packed.members, [false, true, false, true]);
+        assert_eq!(packed.paper.paper, [false, true, false, false]);
+        let mut explicit_observer = with("hosm_smdo", imp);
+        explicit_observer.controller.observer_step = exp;
+        let paper_runs = [with("hosm", imp), explicit_observer, with("hosm_smdo", imp)];
+        let paper_lanes: Vec<Result<Lane>> = paper_runs.iter().map(start_lane).collect();
+        let packed = HosmLanes::of(&paper_lanes).unwrap();
+        assert_eq!(packed.paper.paper, [true, false, true, false]);
+        assert_eq!(packed.paper.observed, Mask::from_fn(|i| i == 2));
+        let smc_runs = [with("smc_sign", imp), with("smc_sat", imp)];
+        let smc: Vec<Result<Lane>> = smc_runs.iter().map(start_lane).collect();
+        assert!(HosmLanes::of(&smc).is_none());
+    }
+}
