@@ -130,7 +130,7 @@ impl F64x4 {
 /// Which of four lanes: all bits set in a lane that is in, none in one that is not (the
 /// form of a vector comparison's result, so that tests, their combinations and
 /// [`F64x4::select`] stay vector instructions).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 #[repr(C, align(32))]
 pub struct Mask(pub [u64; LANES]);
 

@@ -13,6 +13,7 @@
 
 use super::integrate::NA;
 use super::lanes::Lane;
+use super::metrics::LaneSample;
 use crate::control::{ControlOutput, HosmController, HosmSample, Measurement};
 use crate::discretization::Discretization;
 use crate::error::Result;
@@ -138,7 +139,8 @@ impl PaperLanes {
 
     /// `HosmController::after_law` for the controls `w` of every lane: the laws' inputs
     /// (`nu`) in lanes, each run's input map, then the observers' hold. Returns each lane's
-    /// output (None for the lanes not in `sampled`).
+    /// output (None for the lanes not in `sampled`), and writes the sampled lanes' into
+    /// `lane_out`.
     #[inline(always)]
     fn after_law(
         &mut self,
@@ -147,8 +149,10 @@ impl PaperLanes {
         p: &PaperSample,
         w: [F64x4; 2],
         dt: f64,
+        lane_out: &mut LaneSample,
     ) -> [Option<Result<ControlOutput>>; LANES] {
         let nu = [w[0] - p.d_hat[0] - p.a_ref[0], w[1] - p.d_hat[1] - p.a_ref[1]];
+        (lane_out.chain_v, lane_out.chain_h) = (p.zv, p.zh);
         let mut bu = [F64x4::splat(0.0); 2];
         let mut outs: [Option<Result<ControlOutput>>; LANES] = [None, None, None, None];
         for (i, lane) in lanes.iter_mut().enumerate() {
@@ -157,6 +161,8 @@ impl PaperLanes {
             let Some(c) = law.law.hosm_mut() else { continue };
             let out = c.input_map(&law.io, [nu[0].0[i], nu[1].0[i]], dt).map(|(u, b, saturated)| {
                 (bu[0].0[i], bu[1].0[i]) = (b[0], b[1]);
+                (lane_out.u[0].0[i], lane_out.u[1].0[i]) = (u[0], u[1]);
+                lane_out.saturated.0[i] = Mask::splat(saturated).0[i];
                 let lane = |v: &F64x4| v.0[i];
                 ControlOutput {
                     u,
@@ -178,8 +184,9 @@ impl PaperLanes {
 
 /// The samples of the packed laws' members with a measurement in `ms`: the paper's laws in
 /// lanes around Hong's law, the other members up to Hong's law and after it lane by lane,
-/// Hong's law of the four in lanes. Returns the lanes it sampled (the caller samples the
-/// others with their own law).
+/// Hong's law of the four in lanes. Returns, for the lanes it sampled, whether the sample
+/// passed its checks (the caller samples the others with their own law), and the lanes
+/// whose outputs it wrote into `out` (the paper's).
 #[inline(always)]
 pub(super) fn hosm_samples<M: MulAdd>(
     lanes: &mut [Result<Lane>],
@@ -187,10 +194,11 @@ pub(super) fn hosm_samples<M: MulAdd>(
     x: &LaneInputs,
     hosm: &mut HosmLanes,
     dt: f64,
-) -> [bool; LANES] {
+    out: &mut LaneSample,
+) -> ([Option<bool>; LANES], [bool; LANES]) {
     let sampled: [bool; LANES] = std::array::from_fn(|i| hosm.members[i] && ms[i].is_some());
-    let mut done = [false; LANES];
-    let Some(first) = sampled.iter().position(|s| *s) else { return done };
+    let mut done = [None; LANES];
+    let Some(first) = sampled.iter().position(|s| *s) else { return (done, [false; LANES]) };
     let paper: [bool; LANES] = std::array::from_fn(|i| sampled[i] && hosm.paper.paper[i]);
     let packed = paper.iter().any(|p| *p).then(|| hosm.paper.before_law(paper, x, dt));
     let (mut zv, mut zh) = ([F64x4::splat(0.0); 4], [F64x4::splat(0.0); 4]);
@@ -222,7 +230,7 @@ pub(super) fn hosm_samples<M: MulAdd>(
     }
     let [wv, wh] = hosm.controls::<M>(&zv, &zh, dt);
     let mut outs = match &packed {
-        Some(p) => hosm.paper.after_law(lanes, paper, p, [wv, wh], dt),
+        Some(p) => hosm.paper.after_law(lanes, paper, p, [wv, wh], dt, out),
         None => [None, None, None, None],
     };
     for (i, lane) in lanes.iter_mut().enumerate() {
@@ -233,11 +241,10 @@ pub(super) fn hosm_samples<M: MulAdd>(
             outs[i] = Some(c.after_law(m, &law.io, dt, p, [wv.0[i], wh.0[i]]));
         }
         if let Some(out) = outs[i].take() {
-            st.sample_lane::<M>(m, Some(out));
-            done[i] = true;
+            done[i] = Some(st.sample_lane::<M>(m, Some(out)));
         }
     }
-    done
+    (done, paper)
 }
 
 #[cfg(test)]

@@ -26,6 +26,7 @@
 
 use super::hosm_lanes::{hosm_samples, HosmLanes, LaneInputs};
 use super::integrate::NA;
+use super::metrics::{LaneSample, MetricsLanes};
 use super::{simulate, Outcome, Scenario, Stepper};
 use crate::control::{build, Control, ControlOutput, Law, Measurement};
 use crate::error::{invalid, Result};
@@ -120,6 +121,15 @@ pub(super) fn start_lane(sc: &Scenario) -> Result<Lane<'_>> {
     Stepper::new(sc, LaneLaw { law, io: IoLinearization::default() })
 }
 
+/// What the batch keeps in lanes from sample to sample: the packed HOSM laws, the runs'
+/// metrics (a batch's runs share their SimConfig; each gets its own back at the end) and the
+/// last sample's outputs (for the metrics, and the inputs of the step).
+struct Kept {
+    hosm: Option<HosmLanes>,
+    metrics: MetricsLanes,
+    outs: LaneSample,
+}
+
 /// What the lanes share and what differs lane by lane in the truth plant's rate.
 struct Plant<'a> {
     truth: &'a Vehicle,
@@ -134,7 +144,7 @@ struct Plant<'a> {
 fn batch_loop<M: MulAdd>(scs: &[&Scenario], should_stop: &dyn Fn() -> bool) -> Vec<Result<Outcome>> {
     let mut lanes: Vec<Result<Lane>> = scs.iter().map(|s| start_lane(s)).collect();
     // Lanes that never started are not slots of the law: the hosm check skips them.
-    let mut hosm = HosmLanes::of(&lanes);
+    let hosm = HosmLanes::of(&lanes);
     // The slot of a missing lane repeats the first run's values.
     let slot = |i: usize| scs[if i < scs.len() { i } else { 0 }];
     let per_lane = |f: &dyn Fn(&Scenario) -> f64| F64x4(std::array::from_fn(|i| f(slot(i))));
@@ -154,13 +164,17 @@ fn batch_loop<M: MulAdd>(scs: &[&Scenario], should_stop: &dyn Fn() -> bool) -> V
     // The runs' states live in `buf.a` from here on; a run gets its own back where it stops.
     let mut buf = Buffers::starting(&lanes);
     let mut ms = [None; LANES];
+    let Some(Ok(st)) = lanes.iter_mut().find(|l| l.is_ok()) else {
+        return lanes.into_iter().map(|l| l.map(Stepper::finish)).collect();
+    };
+    let mut kept = Kept { hosm, metrics: MetricsLanes::new(st.metrics_mut()), outs: LaneSample::default() };
     loop {
         let sampling = lanes_where(&lanes, |st| st.awaiting_sample());
         if !sampling.iter().any(|l| *l) {
             break;
         }
         let refs = measurements(sampling, &plant, &prefilter, &buf.a, &mut ms);
-        sample_lanes::<M>(&mut lanes, &ms, &buf.a, &refs, hosm.as_mut(), dt);
+        sample_lanes::<M>(&mut lanes, &ms, &buf.a, &refs, &mut kept, dt);
         let stepping = lanes_where(&lanes, |st| st.awaiting_step());
         let Some(k) =
             stepping.iter().zip(&lanes).find_map(|(s, l)| l.as_ref().ok().filter(|_| *s)).map(|st| st.steps().0)
@@ -175,7 +189,7 @@ fn batch_loop<M: MulAdd>(scs: &[&Scenario], should_stop: &dyn Fn() -> bool) -> V
             }
             break;
         }
-        gather(&lanes, stepping, &mut buf);
+        gather(stepping, &kept.outs.u, &mut buf);
         rk4::<M>(&plant, &prefilter, dt, &mut buf);
         let inside = in_domain(&scs[0].truth.envelope, &buf.a);
         for (i, lane) in lanes.iter_mut().enumerate() {
@@ -190,6 +204,11 @@ fn batch_loop<M: MulAdd>(scs: &[&Scenario], should_stop: &dyn Fn() -> bool) -> V
                     });
                 }
             }
+        }
+    }
+    for (i, lane) in lanes.iter_mut().enumerate() {
+        if let Ok(st) = lane {
+            kept.metrics.hand_to_run(i, st.metrics_mut());
         }
     }
     lanes.into_iter().map(|l| l.map(Stepper::finish)).collect()
@@ -244,17 +263,18 @@ fn measurements(
 }
 
 /// Take the samples `ms` of the lanes (None: the lane does not sample): the linearizations
-/// together from the states `a`, then each lane's law (the HOSM laws' Hong's law together),
-/// metrics and record (a lane whose law fails stops there).
+/// together from the states `a`, then each lane's law (the HOSM laws' Hong's law together)
+/// and record (a lane whose law fails stops there), then the metrics of the lanes together.
 #[inline(always)]
 fn sample_lanes<M: MulAdd>(
     lanes: &mut [Result<Lane>],
     ms: &[Option<Measurement>; LANES],
     a: &[F64x4; NA],
     refs: &[[F64x4; 5]; 2],
-    hosm: Option<&mut HosmLanes>,
+    kept: &mut Kept,
     dt: f64,
 ) {
+    let Kept { hosm, metrics, outs: out } = kept;
     let Some(first) = ms.iter().position(|m| m.is_some()) else { return };
     let mut xd = DESIGN_STATES.map(|j| a[j]);
     let mut frozen = [None::<f64>; LANES];
@@ -282,15 +302,22 @@ fn sample_lanes<M: MulAdd>(
             st.controller_mut().io = io.lane(i);
         }
     }
-    let packed = match hosm {
-        Some(hosm) => hosm_samples::<M>(lanes, ms, &LaneInputs { a, refs, io: &io }, hosm, dt),
-        None => [false; LANES],
-    };
-    for ((m, lane), packed) in ms.iter().zip(lanes.iter_mut()).zip(packed) {
-        if let (Some(m), Ok(st), false) = (m, lane, packed) {
-            st.sample_lane::<M>(m, None);
+    let (mut taken, mut filled) = ([None; LANES], [false; LANES]);
+    if let Some(hosm) = hosm.as_mut() {
+        (taken, filled) = hosm_samples::<M>(lanes, ms, &LaneInputs { a, refs, io: &io }, hosm, dt, out);
+    }
+    for (i, lane) in lanes.iter_mut().enumerate() {
+        let (Some(m), Ok(st)) = (&ms[i], lane) else { continue };
+        if taken[i].is_none() {
+            taken[i] = Some(st.sample_lane::<M>(m, None));
+        }
+        if let (false, Some(o)) = (filled[i], st.held()) {
+            out.set_lane(i, o);
         }
     }
+    out.refs = [refs[0][0], refs[1][0]];
+    let Ok(st) = &lanes[first] else { return };
+    metrics.observe(st.time(), Mask::from_fn(|i| taken[i] == Some(true)), &a[..NX], out);
 }
 
 /// The RK4 step's state and stage buffers, lane by lane: `a` holds the step's start, and
@@ -322,19 +349,12 @@ impl Buffers {
     }
 }
 
-/// The live lanes' held inputs into the buffers (their states are there from the last
-/// step); the other slots copy a live one's inputs and state.
+/// The live lanes' inputs `u` (their last sample's) into the buffers (their states are
+/// there from the last step); the other slots copy a live one's inputs and state.
 #[inline(always)]
-fn gather(lanes: &[Result<Lane>], live: [bool; LANES], buf: &mut Buffers) {
+fn gather(live: [bool; LANES], u: &[F64x4; NU], buf: &mut Buffers) {
     let first = live.iter().position(|l| *l).unwrap_or(0);
-    for (i, lane) in lanes.iter().enumerate() {
-        if let (true, Ok(st)) = (live[i], lane) {
-            let u = st.held_output().map_or([0.0; NU], |o| o.u);
-            for j in 0..NU {
-                buf.u[j].0[i] = u[j];
-            }
-        }
-    }
+    buf.u = *u;
     for i in 0..LANES {
         if !live[i] {
             for x in buf.a.iter_mut().chain(buf.u.iter_mut()) {

@@ -2,6 +2,7 @@
 
 use super::SimConfig;
 use crate::control::{ControlOutput, Measurement};
+use crate::num::lanes::{F64x4, Mask};
 use crate::plant::{ix, NX};
 
 /// Streaming metrics, computed at every step (not from the decimated record). A windowed
@@ -228,5 +229,249 @@ impl MetricsAccumulator {
             mt.hp_rms_delta_e = (self.hp_sum[1] / self.n_hp as f64).sqrt();
         }
         mt
+    }
+}
+
+/// The outputs of one sample of four lanes, as [`MetricsAccumulator::observe`] takes them
+/// with the plant's state: the references V_d and h_d, and the outputs' inputs, chains and
+/// saturation.
+#[derive(Clone, Copy, Debug, Default)]
+pub(super) struct LaneSample {
+    pub refs: [F64x4; 2],
+    pub u: [F64x4; 2],
+    pub chain_v: [F64x4; 3],
+    pub chain_h: [F64x4; 4],
+    pub saturated: Mask,
+}
+
+impl LaneSample {
+    /// Lane `i` from its run's output.
+    #[inline(always)]
+    pub(super) fn set_lane(&mut self, i: usize, o: &ControlOutput) {
+        for k in 0..2 {
+            self.u[k].0[i] = o.u[k];
+        }
+        for k in 0..3 {
+            self.chain_v[k].0[i] = o.chain_v[k];
+        }
+        for k in 0..4 {
+            self.chain_h[k].0[i] = o.chain_h[k];
+        }
+        self.saturated.0[i] = Mask::splat(o.saturated).0[i];
+    }
+}
+
+/// [`MetricsAccumulator`] of the four lanes of a batch (the runs share their `SimConfig`):
+/// each lane's extremes, sums and counts have the bits of that run's own accumulator fed
+/// the same samples, and go back to it at the end ([`MetricsLanes::hand_to_run`]). The counts
+/// are exact integers in f64.
+#[derive(Clone)]
+pub(super) struct MetricsLanes {
+    cfg: SimConfig,
+    dt: f64,
+    t_final0: f64,
+    hp_a: f64,
+    max_err: [F64x4; 2],
+    max_err_after: [F64x4; 2],
+    final_err: [F64x4; 2],
+    sum_sq: [F64x4; 2],
+    n_err: F64x4,
+    settle: [F64x4; 2],
+    unsettled: [Mask; 2],
+    max_abs_u: [F64x4; 2],
+    max_abs_alpha: F64x4,
+    saturation_events: F64x4,
+    has_prev: Mask,
+    u_prev: [F64x4; 2],
+    hp: [F64x4; 2],
+    hp_sum: [F64x4; 2],
+    tv: [F64x4; 2],
+    max_step: [F64x4; 2],
+    n_hp: F64x4,
+    t_tv0: F64x4,
+}
+
+#[allow(clippy::needless_range_loop)] // k is the channel: it indexes every per-channel array
+impl MetricsLanes {
+    /// Four lanes of the runs' (equal) accumulator before any sample.
+    pub(super) fn new(acc: &MetricsAccumulator) -> Self {
+        let (mt, s) = (&acc.mt, F64x4::splat);
+        MetricsLanes {
+            cfg: acc.cfg,
+            dt: acc.dt,
+            t_final0: acc.t_final0,
+            hp_a: acc.hp_a,
+            max_err: [s(mt.max_abs_err_v), s(mt.max_abs_err_h)],
+            max_err_after: [s(mt.max_abs_err_v_after), s(mt.max_abs_err_h_after)],
+            final_err: [s(mt.final_abs_err_v), s(mt.final_abs_err_h)],
+            sum_sq: [s(acc.sum_ev), s(acc.sum_eh)],
+            n_err: s(acc.n_err as f64),
+            settle: [s(mt.settle_time_s1), s(mt.settle_time_s2)],
+            unsettled: acc.unsettled.map(Mask::splat),
+            max_abs_u: [s(mt.max_abs_phi_c), s(mt.max_abs_delta_e)],
+            max_abs_alpha: s(mt.max_abs_alpha),
+            saturation_events: s(mt.saturation_events as f64),
+            has_prev: Mask::splat(acc.u_prev.is_some()),
+            u_prev: acc.u_prev.unwrap_or_default().map(s),
+            hp: acc.hp.map(s),
+            hp_sum: acc.hp_sum.map(s),
+            tv: acc.tv.map(s),
+            max_step: [s(mt.max_step_phi_c), s(mt.max_step_delta_e)],
+            n_hp: s(acc.n_hp as f64),
+            t_tv0: s(acc.t_tv0),
+        }
+    }
+
+    /// [`MetricsAccumulator::observe`] in the lanes `on` (the others keep their values).
+    #[inline(always)]
+    pub(super) fn observe(&mut self, t: f64, on: Mask, x: &[F64x4], p: &LaneSample) {
+        let cfg = self.cfg;
+        let e = [(x[ix::V] - p.refs[0]).abs(), (x[ix::H] - p.refs[1]).abs()];
+        let one = F64x4::splat(1.0);
+        for k in 0..2 {
+            self.max_err[k] = self.max_err[k].select(on, self.max_err[k].max(e[k]));
+            if t >= cfg.tracking_from {
+                self.max_err_after[k] = self.max_err_after[k].select(on, self.max_err_after[k].max(e[k]));
+            }
+            if t >= self.t_final0 {
+                self.final_err[k] = self.final_err[k].select(on, self.final_err[k].max(e[k]));
+            }
+            self.sum_sq[k] = self.sum_sq[k].select(on, self.sum_sq[k] + e[k] * e[k]);
+            self.max_abs_u[k] = self.max_abs_u[k].select(on, self.max_abs_u[k].max(p.u[k].abs()));
+        }
+        self.n_err = self.n_err.select(on, self.n_err + one);
+        let outside = |z: &[F64x4]| {
+            let eps = cfg.settle_eps;
+            z.iter().fold(Mask::splat(false), |m, z| m.or(z.abs().test(|v| v > eps)))
+        };
+        let unsettled = [outside(&p.chain_v), outside(&p.chain_h)];
+        for k in 0..2 {
+            self.unsettled[k] = unsettled[k].and(on).or(self.unsettled[k].and(!on));
+            self.settle[k] = self.settle[k].select(on.and(unsettled[k]), F64x4::splat(t));
+        }
+        self.max_abs_alpha = self.max_abs_alpha.select(on, self.max_abs_alpha.max(x[ix::ALPHA].abs()));
+        self.saturation_events = self.saturation_events.select(on.and(p.saturated), self.saturation_events + one);
+        self.observe_inputs(t, on, &p.u);
+    }
+
+    /// `MetricsAccumulator::observe_inputs` in the lanes `on`.
+    #[inline(always)]
+    fn observe_inputs(&mut self, t: f64, on: Mask, u: &[F64x4; 2]) {
+        let (on_prev, chatter) = (on.and(self.has_prev), t >= self.cfg.chatter_from);
+        for k in 0..2 {
+            let du = u[k] - self.u_prev[k];
+            self.hp[k] = self.hp[k].select(on_prev, F64x4::splat(self.hp_a) * (self.hp[k] + du));
+            if chatter {
+                self.tv[k] = self.tv[k].select(on_prev, self.tv[k] + du.abs());
+                self.hp_sum[k] = self.hp_sum[k].select(on_prev, self.hp_sum[k] + self.hp[k] * self.hp[k]);
+                self.max_step[k] = self.max_step[k].select(on_prev, self.max_step[k].max(du.abs()));
+            }
+        }
+        if chatter {
+            self.n_hp = self.n_hp.select(on_prev, self.n_hp + F64x4::splat(1.0));
+            let first = on_prev.and(self.t_tv0.test(f64::is_nan));
+            self.t_tv0 = self.t_tv0.select(first, F64x4::splat(t - self.dt));
+        }
+        for k in 0..2 {
+            self.u_prev[k] = self.u_prev[k].select(on, u[k]);
+        }
+        self.has_prev = self.has_prev.or(on);
+    }
+
+    /// Lane `i`'s sums and extremes into its run's accumulator `acc`.
+    pub(super) fn hand_to_run(&self, i: usize, acc: &mut MetricsAccumulator) {
+        let (l, mt) = (|v: &F64x4| v.0[i], &mut acc.mt);
+        [mt.max_abs_err_v, mt.max_abs_err_h] = self.max_err.each_ref().map(l);
+        [mt.max_abs_err_v_after, mt.max_abs_err_h_after] = self.max_err_after.each_ref().map(l);
+        [mt.final_abs_err_v, mt.final_abs_err_h] = self.final_err.each_ref().map(l);
+        [mt.settle_time_s1, mt.settle_time_s2] = self.settle.each_ref().map(l);
+        [mt.max_abs_phi_c, mt.max_abs_delta_e] = self.max_abs_u.each_ref().map(l);
+        [mt.max_step_phi_c, mt.max_step_delta_e] = self.max_step.each_ref().map(l);
+        mt.max_abs_alpha = l(&self.max_abs_alpha);
+        mt.saturation_events = l(&self.saturation_events) as u64;
+        [acc.sum_ev, acc.sum_eh] = self.sum_sq.each_ref().map(l);
+        acc.n_err = l(&self.n_err) as usize;
+        acc.unsettled = self.unsettled.map(|m| m.lane(i));
+        acc.u_prev = self.has_prev.lane(i).then(|| self.u_prev.each_ref().map(l));
+        acc.hp = self.hp.each_ref().map(l);
+        acc.hp_sum = self.hp_sum.each_ref().map(l);
+        acc.tv = self.tv.each_ref().map(l);
+        acc.n_hp = l(&self.n_hp) as usize;
+        acc.t_tv0 = l(&self.t_tv0);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::num::lanes::LANES;
+
+    /// Four lanes observed on and off, with errors, inputs and chains that cross every
+    /// window and threshold, end with the bits of four accumulators fed only their lanes'
+    /// observed samples.
+    #[test]
+    #[allow(clippy::needless_range_loop)] // i is the lane, j the state: they index arrays
+    fn lanes_have_the_bits_of_each_run_alone() {
+        let cfg = SimConfig {
+            dt: 0.01,
+            duration: 10.0,
+            tracking_from: 4.0,
+            chatter_from: 2.5,
+            final_window: 1.0,
+            settle_eps: 0.05,
+            ..SimConfig::default()
+        };
+        let mut alone: [MetricsAccumulator; LANES] = std::array::from_fn(|_| MetricsAccumulator::new(&cfg, 10.0));
+        let mut packed = MetricsLanes::new(&alone[0]);
+        let mut unif = crate::test_rng::uniform_pm1(0x3c6e_f372_fe94_f82b);
+        for n in 0..1000 {
+            let t = n as f64 * cfg.dt;
+            let mut x = [F64x4::splat(0.0); NX];
+            let mut p = LaneSample::default();
+            let mut outs = [ControlOutput::default(); LANES];
+            let mut ms =
+                [(); LANES].map(|_| Measurement { x: [0.0; NX], ref_v: [0.0; 5], ref_h: [0.0; 5], int_e: [0.0; 2] });
+            for i in 0..LANES {
+                let scale = (-(t + i as f64) / 3.0).exp();
+                for j in 0..NX {
+                    x[j].0[i] = 100.0 * unif() * scale;
+                }
+                let o = &mut outs[i];
+                o.u = [0.2 * unif(), 0.01 * unif() * scale];
+                o.chain_v = std::array::from_fn(|_| 0.1 * unif() * scale);
+                o.chain_h = std::array::from_fn(|_| unif() * scale);
+                o.saturated = unif() > 0.7;
+                p.set_lane(i, o);
+                ms[i].ref_v[0] = x[ix::V].0[i] + 10.0 * unif() * scale;
+                ms[i].ref_h[0] = x[ix::H].0[i] + 30.0 * unif() * scale;
+                p.refs[0].0[i] = ms[i].ref_v[0];
+                p.refs[1].0[i] = ms[i].ref_h[0];
+                for j in 0..NX {
+                    ms[i].x[j] = x[j].0[i];
+                }
+            }
+            // Lane 3 stops for good at n = 150, unsettled; lanes 1 and 2 skip samples now and then.
+            let on = Mask::from_fn(|i| match i {
+                1 => n % 7 != 3,
+                2 => !(300..320).contains(&n),
+                3 => n < 150,
+                _ => true,
+            });
+            packed.observe(t, on, &x, &p);
+            for i in (0..LANES).filter(|i| on.lane(*i)) {
+                alone[i].observe(t, &ms[i].x, &ms[i], &outs[i]);
+            }
+        }
+        for (i, acc) in alone.iter().enumerate() {
+            let mut from_lanes = MetricsAccumulator::new(&cfg, 10.0);
+            packed.hand_to_run(i, &mut from_lanes);
+            let (want, got) = (acc.clone().finish(10.0), from_lanes.finish(10.0));
+            let bits = |m: &Metrics| m.values().map(f64::to_bits);
+            assert_eq!(bits(&got), bits(&want), "lane {i}: {got:?} vs {want:?}");
+            let windows = [want.max_abs_err_v_after, want.final_abs_err_h, want.hp_rms_phi_c, want.settle_time_s2];
+            // Lane 3 stopped before the final window.
+            let reached = windows.iter().all(|v| v.is_finite() && *v > 0.0) == (i < 3);
+            assert!(want.saturation_events > 20 && reached, "lane {i}: {want:?}");
+        }
     }
 }

@@ -198,7 +198,8 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
 
     /// For the batched loop, whose lanes keep the state: the sample at step k from its
     /// measurement `m` (whose state is the plant's: the batch's runs have an ideal sensor),
-    /// with the controller's output `out` where the batch computed it.
+    /// with the controller's output `out` where the batch computed it. True when the sample
+    /// passed its checks: the batch's metrics (`MetricsLanes`) then take it.
     #[inline(always)]
     pub(super) fn sample_lane<M: MulAdd>(&mut self, m: &Measurement, out: Option<Result<ControlOutput>>) -> bool {
         let out = match out {
@@ -208,9 +209,10 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
         self.sample_at(&m.x, m, out)
     }
 
-    /// [`Stepper::sample_from`] for the batch: the plant's state `x`, measured `m`, where the
-    /// controller gave `out`. The single-run loop keeps its own copy of these lines: calling
-    /// this from `sample_from` made its step 2-4 % slower (docs/performance.md, "Copies").
+    /// [`Stepper::sample_from`] for the batch, but for the metrics: the plant's state `x`,
+    /// measured `m`, where the controller gave `out`. The single-run loop keeps its own copy
+    /// of these lines: calling this from `sample_from` made its step 2-4 % slower
+    /// (docs/performance.md, "Copies").
     #[inline(always)]
     fn sample_at(&mut self, x: &[f64; NX], m: &Measurement, out: Result<ControlOutput>) -> bool {
         let sc = self.sc.borrow();
@@ -230,16 +232,19 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
         }
         // Held from here on (written once, then read in place).
         let (m, out) = self.held.insert((*m, out));
-        self.metrics.observe(t, x, m, out);
         if self.k.is_multiple_of(cfg.record_every) || self.k == self.steps {
             if let Err(e) = push_sample(&mut self.rec, sc, self.actuator.as_ref(), t, x, m, out) {
-                // Only a run extended past its horizon can grow the record (fallibly).
+                // Only a run extended past its horizon can grow the record (fallibly). The
+                // sample stays held for the batch's metrics; the run takes no step from it.
                 self.stopped = Some(format!("recording failed at t = {t} s: {e}"));
-                self.held = None;
-                return false;
             }
         }
         true
+    }
+
+    /// For the batched loop, which keeps the metrics of its runs in lanes.
+    pub(super) fn metrics_mut(&mut self) -> &mut MetricsAccumulator {
+        &mut self.metrics
     }
 
     /// Integrate over [t, t + dt] with the held output; false when the state left the domain.
@@ -303,10 +308,10 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
         self.stopped.is_none() && self.held.is_some() && self.k < self.steps
     }
 
-    /// The output held over the coming step, once its sample was taken.
+    /// The output of the sample taken at step k (held over the coming step).
     #[inline(always)]
-    pub(super) fn held_output(&self) -> Option<ControlOutput> {
-        self.held.map(|(_, o)| o)
+    pub(super) fn held(&self) -> Option<&ControlOutput> {
+        self.held.as_ref().map(|(_, o)| o)
     }
 
     /// For the batched loop: the run stops (interrupted, as `advance` does).
