@@ -67,6 +67,13 @@ pub(super) struct LaneInputs<'a> {
 }
 
 impl HosmLanes {
+    /// Whether slot `i`'s run takes its whole sample in lanes (the paper's laws): its law
+    /// needs no linearization of its own.
+    #[inline(always)]
+    pub(super) fn in_lanes(&self, i: usize) -> bool {
+        self.members[i] && self.paper.paper[i]
+    }
+
     /// The packed laws of the batch's HOSM runs, when there is one and their laws can share
     /// the vector code. Runs that never started are not members.
     pub(super) fn of(lanes: &[Result<Lane>]) -> Option<HosmLanes> {
@@ -138,28 +145,30 @@ impl PaperLanes {
     }
 
     /// `HosmController::after_law` for the controls `w` of every lane: the laws' inputs
-    /// (`nu`) in lanes, each run's input map, then the observers' hold. Returns each lane's
-    /// output (None for the lanes not in `sampled`), and writes the sampled lanes' into
-    /// `lane_out`.
+    /// (`nu`) in lanes, each run's input map (on the linearization `io` in lanes) and
+    /// sample, then the observers' hold. The sampled lanes' outputs go into `lane_out`.
+    /// Returns, for the lanes in `sampled`, whether their sample passed its checks.
     #[inline(always)]
-    fn after_law(
+    #[allow(clippy::too_many_arguments)] // the sample's parts, each used once
+    fn after_law<M: MulAdd>(
         &mut self,
         lanes: &mut [Result<Lane>],
+        ms: &[Option<Measurement>; LANES],
         sampled: [bool; LANES],
         p: &PaperSample,
+        io: &IoLinearization<F64x4>,
         w: [F64x4; 2],
         dt: f64,
         lane_out: &mut LaneSample,
-    ) -> [Option<Result<ControlOutput>>; LANES] {
+    ) -> [Option<bool>; LANES] {
         let nu = [w[0] - p.d_hat[0] - p.a_ref[0], w[1] - p.d_hat[1] - p.a_ref[1]];
         (lane_out.chain_v, lane_out.chain_h) = (p.zv, p.zh);
         let mut bu = [F64x4::splat(0.0); 2];
-        let mut outs: [Option<Result<ControlOutput>>; LANES] = [None, None, None, None];
+        let mut done = [None; LANES];
         for (i, lane) in lanes.iter_mut().enumerate() {
-            let (true, Ok(st)) = (sampled[i], lane) else { continue };
-            let law = st.controller_mut();
-            let Some(c) = law.law.hosm_mut() else { continue };
-            let out = c.input_map(&law.io, [nu[0].0[i], nu[1].0[i]], dt).map(|(u, b, saturated)| {
+            let (true, Some(m), Ok(st)) = (sampled[i], &ms[i], lane) else { continue };
+            let Some(c) = st.controller_mut().law.hosm_mut() else { continue };
+            let out = c.input_map(&io.lane(i), [nu[0].0[i], nu[1].0[i]], dt).map(|(u, b, saturated)| {
                 (bu[0].0[i], bu[1].0[i]) = (b[0], b[1]);
                 (lane_out.u[0].0[i], lane_out.u[1].0[i]) = (u[0], u[1]);
                 lane_out.saturated.0[i] = Mask::splat(saturated).0[i];
@@ -173,12 +182,12 @@ impl PaperLanes {
                     saturated,
                 }
             });
-            outs[i] = Some(out);
+            done[i] = Some(st.sample_lane::<M>(m, Some(out)));
         }
         for k in 0..2 {
             self.observers[k].hold(p.a[k], bu[k]);
         }
-        outs
+        done
     }
 }
 
@@ -229,20 +238,15 @@ pub(super) fn hosm_samples<M: MulAdd>(
         }
     }
     let [wv, wh] = hosm.controls::<M>(&zv, &zh, dt);
-    let mut outs = match &packed {
-        Some(p) => hosm.paper.after_law(lanes, paper, p, [wv, wh], dt, out),
-        None => [None, None, None, None],
-    };
+    if let Some(p) = &packed {
+        done = hosm.paper.after_law::<M>(lanes, ms, paper, p, x.io, [wv, wh], dt, out);
+    }
     for (i, lane) in lanes.iter_mut().enumerate() {
-        let (Some(m), Ok(st)) = (&ms[i], lane) else { continue };
-        if let Some(p) = &before[i] {
-            let law = st.controller_mut();
-            let Some(c) = law.law.hosm_mut() else { continue };
-            outs[i] = Some(c.after_law(m, &law.io, dt, p, [wv.0[i], wh.0[i]]));
-        }
-        if let Some(out) = outs[i].take() {
-            done[i] = Some(st.sample_lane::<M>(m, Some(out)));
-        }
+        let (Some(m), Some(p), Ok(st)) = (&ms[i], &before[i], lane) else { continue };
+        let law = st.controller_mut();
+        let Some(c) = law.law.hosm_mut() else { continue };
+        let out = c.after_law(m, &law.io, dt, p, [wv.0[i], wh.0[i]]);
+        done[i] = Some(st.sample_lane::<M>(m, Some(out)));
     }
     (done, paper)
 }

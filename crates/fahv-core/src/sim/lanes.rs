@@ -39,6 +39,8 @@ use crate::vehicle::Vehicle;
 /// A built-in law whose linearization at the coming sample the batch evaluated.
 pub(super) struct LaneLaw {
     pub(super) law: Law,
+    /// Written for the runs that take their law lane by lane; a run whose whole sample
+    /// the batch takes in lanes (`HosmLanes::in_lanes`) never reads it.
     pub(super) io: IoLinearization,
 }
 
@@ -298,7 +300,7 @@ fn sample_lanes<M: MulAdd>(
     let Ok(st) = &lanes[first] else { return };
     let io = io_linearization_by::<M, F64x4>(st.controller().law.design(), &xd, frozen);
     for (i, lane) in lanes.iter_mut().enumerate() {
-        if let (Some(_), Ok(st)) = (&ms[i], lane) {
+        if let (Some(_), Ok(st), false) = (&ms[i], lane, hosm.as_ref().is_some_and(|h| h.in_lanes(i))) {
             st.controller_mut().io = io.lane(i);
         }
     }
