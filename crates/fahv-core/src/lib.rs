@@ -3,6 +3,7 @@
 //! disturbance observer. No Python here: `cargo test -p fahv-core` runs on its own.
 
 pub mod accelerations;
+pub mod coefficients;
 pub mod control;
 pub mod discretization;
 pub mod error;

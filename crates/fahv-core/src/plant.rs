@@ -2,6 +2,7 @@
 //! curve-fit forces. Written once over [`Scalar`] so values, Jacobians and Lie derivatives
 //! all come from the same lines.
 
+use crate::coefficients::{PlantCoefficients, WithCoefficients};
 use crate::num::lanes::F64x4;
 use crate::num::{MulAdd, Scalar, Unfused};
 use crate::vehicle::Vehicle;
@@ -72,14 +73,15 @@ pub struct Surfaces<T> {
 }
 
 #[inline(always)]
-fn dot3<T: Scalar>(eta: &[T; 3], c: &[f64; 3]) -> T {
+fn dot3<C: Copy, T: WithCoefficients<C>>(eta: &[T; 3], c: &[C; 3]) -> T {
     eta[0] * c[0] + eta[1] * c[1] + eta[2] * c[2]
 }
 
 /// Thrust polynomial sum_k (ct_phi[k] phi + ct[k]) alpha^(3-k), in Horner form.
 #[inline(always)]
-pub fn thrust_poly<T: Scalar>(v: &Vehicle, alpha: T, phi: T) -> T {
-    let c = |k: usize| phi * v.ct_phi[k] + v.ct[k];
+pub fn thrust_poly<V: PlantCoefficients, T: WithCoefficients<V::C>>(v: &V, alpha: T, phi: T) -> T {
+    let (ct_phi, ct) = (v.ct_phi(), v.ct());
+    let c = |k: usize| phi * ct_phi[k] + ct[k];
     ((c(0) * alpha + c(1)) * alpha + c(2)) * alpha + c(3)
 }
 
@@ -127,7 +129,7 @@ pub fn forces<M: MulAdd, T: Scalar>(
     eta: [T; 3],
     unc: &Uncertainty,
 ) -> Forces<T> {
-    forces_by::<M, T, f64>(v, c, vel, h, alpha, phi, surf, eta, &Factors::of(unc))
+    forces_by::<M, Vehicle, T, f64>(v, c, vel, h, alpha, phi, surf, eta, &Factors::of(unc))
 }
 
 /// A multiplier of the force model: an `f64` for one run, or one per lane for runs side by
@@ -181,8 +183,8 @@ impl Factors<f64> {
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 #[allow(clippy::needless_range_loop)] // i is the mode: it indexes every per-mode array
-pub fn forces_by<M: MulAdd, T: Scalar, U: Factor<T>>(
-    v: &Vehicle,
+pub fn forces_by<M: MulAdd, V: PlantCoefficients, T: WithCoefficients<V::C>, U: Factor<T>>(
+    v: &V,
     c: Coupling,
     vel: T,
     h: T,
@@ -192,56 +194,58 @@ pub fn forces_by<M: MulAdd, T: Scalar, U: Factor<T>>(
     eta: [T; 3],
     unc: &Factors<U>,
 ) -> Forces<T> {
-    let rho = ((h + (-v.h0)) * (-1.0 / v.hs)).exp_with::<M>() * v.rho0;
+    let rho = ((h + v.neg_h0()) * v.neg_inv_hs()).exp_with::<M>() * v.rho0();
     let qbar = rho * vel * vel * 0.5;
     let a2 = alpha * alpha;
     // The terms are added in one fixed order whichever are present.
-    let mut cl = alpha * v.cl_alpha + v.cl_0;
-    let mut cd = a2 * v.cd_alpha2 + alpha * v.cd_alpha + v.cd_0;
+    let mut cl = alpha * v.cl_alpha() + v.cl_0();
+    let mut cd = a2 * v.cd_alpha2() + alpha * v.cd_alpha() + v.cd_0();
     if c.elastic {
-        cl = cl + dot3(&eta, &v.cl_eta);
-        cd = cd + dot3(&eta, &v.cd_eta);
+        cl = cl + dot3(&eta, &v.cl_eta());
+        cd = cd + dot3(&eta, &v.cd_eta());
     }
     let de = surf.moment;
-    let dc = de * v.k_ec;
+    let dc = de * v.k_ec();
     if let Some(de) = surf.lift_drag {
-        let dc = de * v.k_ec;
-        cl = cl + de * v.cl_de;
-        cd = cd + de * (de * v.cd_de2 + v.cd_de);
+        let dc = de * v.k_ec();
+        cl = cl + de * v.cl_de();
+        cd = cd + de * (de * v.cd_de2() + v.cd_de());
         if c.canard {
-            cl = cl + dc * v.cl_dc;
-            cd = cd + dc * (dc * v.cd_dc2 + v.cd_dc);
+            cl = cl + dc * v.cl_dc();
+            cd = cd + dc * (dc * v.cd_dc2() + v.cd_dc());
         }
     }
-    let mut cm = a2 * v.cm_alpha2 + alpha * v.cm_alpha + v.cm_0 + de * v.cm_de;
+    let mut cm = a2 * v.cm_alpha2() + alpha * v.cm_alpha() + v.cm_0() + de * v.cm_de();
     let mut tp = thrust_poly(v, alpha, phi);
     if c.canard {
-        cm = cm + dc * v.cm_dc;
+        cm = cm + dc * v.cm_dc();
     }
     if c.elastic {
-        cm = cm + dot3(&eta, &v.cm_eta);
-        tp = tp + dot3(&eta, &v.ct_eta);
+        cm = cm + dot3(&eta, &v.cm_eta());
+        tp = tp + dot3(&eta, &v.ct_eta());
     }
-    let thrust = unc.ct.scale(if v.thrust_scales_with_qbar { qbar * tp } else { tp });
-    let qs = qbar * v.s;
+    let thrust = unc.ct.scale(if v.thrust_scales_with_qbar() { qbar * tp } else { tp });
+    let qs = qbar * v.s();
     let mut n = [T::cst(0.0); 3];
     if c.modal {
+        let (n_alpha2, n_alpha, n_de, n_dc, n_eta, n_0) =
+            (v.n_alpha2(), v.n_alpha(), v.n_de(), v.n_dc(), v.n_eta(), v.n_0());
         for i in 0..3 {
-            let mut ni = a2 * v.n_alpha2[i] + alpha * v.n_alpha[i] + de * v.n_de[i];
+            let mut ni = a2 * n_alpha2[i] + alpha * n_alpha[i] + de * n_de[i];
             if c.canard {
-                ni = ni + dc * v.n_dc[i];
+                ni = ni + dc * n_dc[i];
             }
             if c.elastic {
-                ni = ni + dot3(&eta, &v.n_eta[i]);
+                ni = ni + dot3(&eta, &n_eta[i]);
             }
-            n[i] = qbar * (ni + v.n_0[i]);
+            n[i] = qbar * (ni + n_0[i]);
         }
     }
     Forces {
         lift: unc.cl.scale(qs * cl),
         drag: unc.cd.scale(qs * cd),
         thrust,
-        moment: thrust * v.z_t + unc.cm.times(v.cbar).scale(qs * cm),
+        moment: thrust * v.z_t() + unc.cm.times(v.cbar()).scale(qs * cm),
         n,
         qbar,
     }
@@ -251,7 +255,7 @@ pub fn forces_by<M: MulAdd, T: Scalar, U: Factor<T>>(
 /// cosines.
 #[inline(always)]
 pub fn rigid_rates<M: MulAdd, T: Scalar>(v: &Vehicle, vel: T, gamma: T, alpha: T, q: T, f: &Forces<T>) -> [T; 5] {
-    rigid_rates_by::<M, T, f64>(v, Inertia::of(v), vel, gamma, alpha, q, f)
+    rigid_rates_by::<M, Vehicle, T, f64>(v, Inertia::of(v), vel, gamma, alpha, q, f)
 }
 
 /// 1 / m and 1 / Iyy, as [`Factor`]s (per lane for runs side by side).
@@ -270,8 +274,8 @@ impl Inertia<f64> {
 
 /// [`rigid_rates`] with a mass and inertia that may differ lane by lane.
 #[inline(always)]
-pub fn rigid_rates_by<M: MulAdd, T: Scalar, U: Factor<T>>(
-    v: &Vehicle,
+pub fn rigid_rates_by<M: MulAdd, V: PlantCoefficients, T: WithCoefficients<V::C>, U: Factor<T>>(
+    v: &V,
     inertia: Inertia<U>,
     vel: T,
     gamma: T,
@@ -281,15 +285,15 @@ pub fn rigid_rates_by<M: MulAdd, T: Scalar, U: Factor<T>>(
 ) -> [T; 5] {
     let (sa, ca) = alpha.sin_cos_with::<M>();
     let (sg, cg) = gamma.sin_cos_with::<M>();
-    let vdot = inertia.inv_m.scale(f.thrust * ca - f.drag) - sg * v.g;
-    let gdot = (inertia.inv_m.scale(f.lift + f.thrust * sa) - cg * v.g) / vel;
+    let vdot = inertia.inv_m.scale(f.thrust * ca - f.drag) - sg * v.g();
+    let gdot = (inertia.inv_m.scale(f.lift + f.thrust * sa) - cg * v.g()) / vel;
     [vdot, gdot, q - gdot, inertia.inv_iyy.scale(f.moment), vel * sg]
 }
 
 /// Fuel-ratio actuator: phi'' = -2 zeta_n omega_n phi' - omega_n^2 (phi - phi_c).
 #[inline(always)]
-pub fn actuator_accel<T: Scalar>(v: &Vehicle, phi: T, phi_dot: T, phi_c: T) -> T {
-    -(phi_dot * (2.0 * v.zeta_n * v.omega_n) + (phi - phi_c) * (v.omega_n * v.omega_n))
+pub fn actuator_accel<V: PlantCoefficients, T: WithCoefficients<V::C>>(v: &V, phi: T, phi_dot: T, phi_c: T) -> T {
+    -(phi_dot * v.actuator_damping() + (phi - phi_c) * v.actuator_stiffness())
 }
 
 /// Forces of the full (truth) plant at state `x` and inputs `u` = (phi_c, delta_e).
@@ -306,14 +310,14 @@ fn truth_forces_with<M: MulAdd, T: Scalar>(
     u: &[T; NU],
     unc: &Uncertainty,
 ) -> Forces<T> {
-    truth_forces_by::<M, T, f64>(v, c, x, u, &Factors::of(unc))
+    truth_forces_by::<M, Vehicle, T, f64>(v, c, x, u, &Factors::of(unc))
 }
 
 /// The truth plant's forces at state `x` and inputs `u`, with multipliers that may differ
 /// lane by lane.
 #[inline(always)]
-fn truth_forces_by<M: MulAdd, T: Scalar, U: Factor<T>>(
-    v: &Vehicle,
+fn truth_forces_by<M: MulAdd, V: PlantCoefficients, T: WithCoefficients<V::C>, U: Factor<T>>(
+    v: &V,
     c: Coupling,
     x: &[T; NX],
     u: &[T; NU],
@@ -321,7 +325,7 @@ fn truth_forces_by<M: MulAdd, T: Scalar, U: Factor<T>>(
 ) -> Forces<T> {
     let eta = [x[ix::ETA[0]], x[ix::ETA[1]], x[ix::ETA[2]]];
     let surf = Surfaces { lift_drag: Some(u[1]), moment: u[1] };
-    forces_by::<M, T, U>(v, c, x[ix::V], x[ix::H], x[ix::ALPHA], x[ix::PHI], surf, eta, unc)
+    forces_by::<M, V, T, U>(v, c, x[ix::V], x[ix::H], x[ix::ALPHA], x[ix::PHI], surf, eta, unc)
 }
 
 /// Time derivative of the full 13-state plant.
@@ -347,22 +351,29 @@ pub fn derivatives_with<M: MulAdd, T: Scalar>(
 /// [`derivatives_with`] with multipliers, mass and inertia that may differ lane by lane
 /// (`v`'s own m and Iyy are not used): the batched loop's plant.
 #[inline(always)]
-pub fn derivatives_by<M: MulAdd, T: Scalar, U: Factor<T>>(
-    v: &Vehicle,
+pub fn derivatives_by<M: MulAdd, V: PlantCoefficients, T: WithCoefficients<V::C>, U: Factor<T>>(
+    v: &V,
     c: Coupling,
     x: &[T; NX],
     u: &[T; NU],
     unc: &Factors<U>,
     inertia: Inertia<U>,
 ) -> [T; NX] {
-    let f = truth_forces_by::<M, T, U>(v, c, x, u, unc);
-    let r = rigid_rates_by::<M, T, U>(v, inertia, x[ix::V], x[ix::GAMMA], x[ix::ALPHA], x[ix::Q], &f);
+    let f = truth_forces_by::<M, V, T, U>(v, c, x, u, unc);
+    let r = rigid_rates_by::<M, V, T, U>(v, inertia, x[ix::V], x[ix::GAMMA], x[ix::ALPHA], x[ix::Q], &f);
     assemble(v, x, u, &f, r)
 }
 
 /// The 13 rates from the rigid-body rates `r` and the forces' generalized forces.
 #[inline(always)]
-fn assemble<T: Scalar>(v: &Vehicle, x: &[T; NX], u: &[T; NU], f: &Forces<T>, r: [T; 5]) -> [T; NX] {
+fn assemble<V: PlantCoefficients, T: WithCoefficients<V::C>>(
+    v: &V,
+    x: &[T; NX],
+    u: &[T; NU],
+    f: &Forces<T>,
+    r: [T; 5],
+) -> [T; NX] {
+    let (damping, stiffness) = (v.mode_damping(), v.mode_stiffness());
     let mut dx = [T::cst(0.0); NX];
     dx[..5].copy_from_slice(&r);
     dx[ix::PHI] = x[ix::PHI_DOT];
@@ -370,7 +381,7 @@ fn assemble<T: Scalar>(v: &Vehicle, x: &[T; NX], u: &[T; NU], f: &Forces<T>, r: 
     for i in 0..3 {
         let (e, ed) = (x[ix::ETA[i]], x[ix::ETA_DOT[i]]);
         dx[ix::ETA[i]] = ed;
-        dx[ix::ETA_DOT[i]] = f.n[i] - ed * (2.0 * v.zeta[i] * v.omega[i]) - e * (v.omega[i] * v.omega[i]);
+        dx[ix::ETA_DOT[i]] = f.n[i] - ed * damping[i] - e * stiffness[i];
     }
     dx
 }

@@ -28,13 +28,13 @@ use super::hosm_lanes::{hosm_samples, HosmLanes, LaneInputs};
 use super::integrate::NA;
 use super::metrics::{LaneSample, MetricsLanes};
 use super::{simulate, Outcome, Scenario, Stepper};
+use crate::coefficients::LaneCoefficients;
 use crate::control::{build, Control, ControlOutput, Law, Measurement};
 use crate::error::{invalid, Result};
 use crate::iolin::{io_linearization_by, ElevatorLift, IoLinearization, DESIGN_STATES};
 use crate::num::lanes::{F64x4, Mask, LANES};
 use crate::num::{MulAdd, Unfused};
 use crate::plant::{derivatives_by, ix, Coupling, Factors, Inertia, NU, NX};
-use crate::vehicle::Vehicle;
 
 /// A built-in law whose linearization at the coming sample the batch evaluated.
 pub(super) struct LaneLaw {
@@ -133,8 +133,9 @@ struct Kept {
 }
 
 /// What the lanes share and what differs lane by lane in the truth plant's rate.
-struct Plant<'a> {
-    truth: &'a Vehicle,
+struct Plant {
+    /// The truth's coefficients (the same for every run of a batch), in lanes.
+    truth: LaneCoefficients,
     coupling: Coupling,
     unc: Factors<F64x4>,
     inertia: Inertia<F64x4>,
@@ -151,7 +152,7 @@ fn batch_loop<M: MulAdd>(scs: &[&Scenario], should_stop: &dyn Fn() -> bool) -> V
     let slot = |i: usize| scs[if i < scs.len() { i } else { 0 }];
     let per_lane = |f: &dyn Fn(&Scenario) -> f64| F64x4(std::array::from_fn(|i| f(slot(i))));
     let plant = Plant {
-        truth: &scs[0].truth,
+        truth: LaneCoefficients::of(&scs[0].truth),
         coupling: Coupling::of(&scs[0].truth),
         unc: Factors {
             cl: per_lane(&|s| s.uncertainty.cl),
@@ -377,7 +378,7 @@ fn rate<M: MulAdd>(
     out: &mut [F64x4; NA],
 ) {
     let x: &[F64x4; NX] = a[..NX].try_into().unwrap();
-    let dx = derivatives_by::<M, F64x4, F64x4>(p.truth, p.coupling, x, u, &p.unc, p.inertia);
+    let dx = derivatives_by::<M, _, F64x4, F64x4>(&p.truth, p.coupling, x, u, &p.unc, p.inertia);
     out[..NX].copy_from_slice(&dx);
     let (fv, fh): (&[F64x4; 4], &[F64x4; 4]) =
         (a[NX..NX + 4].try_into().unwrap(), a[NX + 4..NX + 8].try_into().unwrap());
