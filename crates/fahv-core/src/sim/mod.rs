@@ -72,17 +72,22 @@ pub fn simulate_many_lanes(
         Ok(w) => w,
         Err(e) => return scenarios.iter().map(|_| Err(e.clone())).collect(),
     };
-    let groups = batches(scenarios, width);
-    let run_group = |g: &Vec<usize>| simulate_batch(&g.iter().map(|&i| &scenarios[i]).collect::<Vec<_>>(), should_stop);
+    let groups = longest_first(batches(scenarios, width), scenarios);
+    let run_group = |g: &Vec<usize>| {
+        let outs = simulate_batch(&g.iter().map(|&i| &scenarios[i]).collect::<Vec<_>>(), should_stop);
+        g.iter().copied().zip(outs).collect::<Vec<_>>()
+    };
     // More threads than batches (or than any machine has cores) only costs memory and time.
     let threads = workers.clamp(1, groups.len().clamp(1, 512));
-    let results: Vec<Vec<Result<Outcome>>> = match rayon::ThreadPoolBuilder::new().num_threads(threads).build() {
-        Ok(pool) => pool.install(|| groups.par_iter().map(run_group).collect()),
+    // The workers take the batches one at a time in this order (`par_bridge`), so that the
+    // long ones start first and the short ones fill in at the end.
+    let results: Vec<Vec<(usize, Result<Outcome>)>> = match rayon::ThreadPoolBuilder::new().num_threads(threads).build()
+    {
+        Ok(pool) => pool.install(|| groups.iter().par_bridge().map(run_group).collect()),
         Err(_) => groups.iter().map(run_group).collect(),
     };
     // Every run is in one batch: back to input order.
-    let mut out: Vec<(usize, Result<Outcome>)> =
-        groups.iter().zip(results).flat_map(|(g, rs)| g.iter().copied().zip(rs)).collect();
+    let mut out: Vec<(usize, Result<Outcome>)> = results.into_iter().flatten().collect();
     out.sort_unstable_by_key(|(i, _)| *i);
     out.into_iter().map(|(_, r)| r).collect()
 }
@@ -112,6 +117,14 @@ fn batches(scenarios: &[Scenario], width: usize) -> Vec<Vec<usize>> {
         }
         groups.push(group);
     }
+    groups
+}
+
+/// The batches with the most steps first (then the fuller ones; otherwise in their order):
+/// a comparison at dt and dt/2 then starts its dt/2 runs, which take twice as long, first.
+fn longest_first(mut groups: Vec<Vec<usize>>, scenarios: &[Scenario]) -> Vec<Vec<usize>> {
+    let steps = |g: &Vec<usize>| g.iter().filter_map(|&i| scenarios[i].steps().ok()).max().unwrap_or(0);
+    groups.sort_by_key(|g| std::cmp::Reverse((steps(g), g.len())));
     groups
 }
 
@@ -155,5 +168,7 @@ mod tests {
         assert_eq!(batches(&runs, 4), vec![vec![0, 2, 4, 6], vec![1, 3, 5]]);
         assert_eq!(batches(&runs, 2), vec![vec![0, 2], vec![1, 3], vec![4, 6], vec![5]]);
         assert_eq!(batches(&runs, 1), (0..7).map(|i| vec![i]).collect::<Vec<_>>());
+        // The dt/2 runs take twice the steps: their batches go first, the fuller before.
+        assert_eq!(longest_first(batches(&runs, 2), &runs), vec![vec![1, 3], vec![5], vec![0, 2], vec![4, 6]]);
     }
 }
