@@ -2,7 +2,7 @@
 //! [`Vehicle`] for one run, or [`LaneCoefficients`], the same numbers already in lanes, for
 //! the batched loop (`sim::lanes`). In lanes a product with a coefficient is then one vector
 //! instruction reading memory, where an f64 coefficient needs a broadcast first
-//! (docs/performance.md, "Coefficients in lanes"). The derived constants (the modes'
+//! (docs/performance.md, "The per-run layer in lanes"). The derived constants (the modes'
 //! damping 2 zeta omega, ...) are computed by the same lines in both, so every lane has
 //! the bits of the scalar plant.
 
