@@ -601,7 +601,8 @@ impl HosmController {
 
     /// What the batched loop needs to take this law's samples in lanes
     /// (`sim::hosm_lanes`): lambda and the observer's gains (None without an observer), when
-    /// the chains come from the design model and the observer steps implicitly.
+    /// the chains come from the design model and the observer steps implicitly and has not
+    /// started (the batch starts it, in lanes, at the first sample).
     pub fn paper_sample(&self) -> Option<([f64; 2], Option<SmdoGains>)> {
         let implicit = self.observer_step == Discretization::Implicit;
         match (&self.chains, self.use_observer) {

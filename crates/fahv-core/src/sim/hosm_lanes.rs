@@ -31,7 +31,7 @@ use crate::smdo::{SmdoGains, SmdoLanes};
 /// lane by lane.
 pub(super) struct HosmLanes {
     step: Discretization,
-    pub(super) members: [bool; LANES],
+    members: [bool; LANES],
     v: HongLanes,
     h: HongLanes,
     memory: [HongStates; 2],

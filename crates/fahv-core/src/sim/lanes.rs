@@ -5,16 +5,16 @@
 //! changes per run: the uncertainty multipliers, the truth's mass and inertia, the initial
 //! trim and command, and the controller, law and gains (`batchable`). The paper's loop runs
 //! in the batch (step commands; no disturbance, actuator or sensor model: anything else runs
-//! alone, `lane_eligible`). Each lane is a [`Stepper`] (its sample's checks, metrics,
-//! record and outcome are the single-run loop's code); the batch evaluates, for all lanes at
+//! alone, `lane_eligible`). Each lane is a [`Stepper`] (its sample's checks, record and
+//! outcome are the single-run loop's code); the batch evaluates, for all lanes at
 //! once, the parts that have no data-dependent branch: the measurement, the four RK4 stages
 //! of the truth plant and the prefilters, the domain test, the design model's input-output
 //! linearization, and for the HOSM laws, Hong's law of the four runs' V and h chains and,
 //! for the paper's laws, the errors, chains and observers around it (`sim::hosm_lanes`).
-//! The states, the laws' memory and the observers stay in lanes from step to step; a run's
-//! `Stepper` gets its state back only where it stops. The input map, the other laws and
-//! each run's checks, metrics and record run lane by lane (docs/performance.md: what that
-//! costs).
+//! The states, the laws' memory, the observers and the metrics stay in lanes from step to
+//! step; a run's `Stepper` gets its state back only where it stops, and its metrics at the
+//! end. The input map, the other laws and each run's checks and record run lane by lane
+//! (docs/performance.md: what that costs).
 //!
 //! Every vector operation is the scalar one in each lane with the same rounding (see
 //! `num::lanes`), so a lane's result has the bits of the run alone on the same CPU loop,

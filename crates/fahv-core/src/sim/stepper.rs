@@ -209,10 +209,10 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
         self.sample_at(&m.x, m, out)
     }
 
-    /// [`Stepper::sample_from`] for the batch, but for the metrics: the plant's state `x`,
-    /// measured `m`, where the controller gave `out`. The single-run loop keeps its own copy
-    /// of these lines: calling this from `sample_from` made its step 2-4 % slower
-    /// (docs/performance.md, "Copies").
+    /// [`Stepper::sample_from`] for the batch, without the metrics (the batch keeps them in
+    /// lanes): the plant's state `x`, measured `m`, where the controller gave `out`. The
+    /// single-run loop keeps its own copy of these lines: calling this from `sample_from`
+    /// made its step 2-4 % slower (docs/performance.md, "Copies").
     #[inline(always)]
     fn sample_at(&mut self, x: &[f64; NX], m: &Measurement, out: Result<ControlOutput>) -> bool {
         let sc = self.sc.borrow();
