@@ -2,7 +2,7 @@
 //! bits of the run alone, whichever runs share its batch, in whatever order, with failing
 //! lanes, for every built-in law; runs that cannot share a batch run alone.
 
-use fahv_core::control::LiftTreatment;
+use fahv_core::control::{LiftTreatment, Limits};
 use fahv_core::schema::ScenarioSpec;
 use fahv_core::sim::{batchable, simulate, simulate_batch, simulate_many_lanes, Outcome, Scenario};
 use fahv_core::Vehicle;
@@ -130,6 +130,19 @@ fn hosm_laws_in_lanes_keep_their_bits() {
                 *s = run(i, "smc_sat", 4.0);
             }
         }),
+        // An explicit observer takes its sample lane by lane beside the paper's in lanes.
+        family(&|i, s| {
+            if i == 0 {
+                s.controller.observer_step = Explicit;
+            }
+        }),
+        // Each lane's own limits (some saturating) and frozen-lift time constant.
+        family(&|i, s| {
+            s.controller.lift = LiftTreatment::FilteredCommand { tau: 0.02 * (i + 1) as f64 };
+            if i % 2 == 1 {
+                s.controller.limits = Some(Limits { phi_c: [0.0, 0.12 + 0.01 * i as f64], delta_e: [-0.3, 0.3] });
+            }
+        }),
     ];
     for runs in &batches {
         let refs: Vec<&Scenario> = runs.iter().collect();
@@ -138,6 +151,8 @@ fn hosm_laws_in_lanes_keep_their_bits() {
             let o = o.unwrap();
             assert!(o.success, "{}", o.message);
             assert_eq!(bits(&o), alone(s), "{:?} p={}", s.controller.law_step, s.controller.p);
+            // The limited runs do saturate.
+            assert!(s.controller.limits.is_none() || o.metrics.saturation_events > 1000);
         }
     }
 }
