@@ -8,7 +8,7 @@ use crate::error::{check_positive, invalid, Error, Result};
 use crate::hosm::{explicit_controls, implicit_controls, HongLaw, HongState};
 use crate::iolin::{design_state, io_linearization_with, ElevatorLift, IoLinearization};
 use crate::measured::MeasuredChains;
-use crate::num::MulAdd;
+use crate::num::{MulAdd, Scalar};
 use crate::plant::{ix, NX};
 use crate::smdo::{Smdo, SmdoGains};
 use crate::vehicle::Vehicle;
@@ -136,17 +136,24 @@ pub struct ControlOutput {
 }
 
 /// Output errors and their derivatives from the design model: e, e', e'', e''' (h only).
-struct Errors {
-    v: [f64; 3],
-    h: [f64; 4],
+/// `T` is f64 for one run, or one number per lane for the batched loop (`sim::hosm_lanes`).
+pub(crate) struct Errors<T = f64> {
+    pub v: [T; 3],
+    pub h: [T; 4],
 }
 
 #[inline(always)]
 fn errors(m: &Measurement, io: &IoLinearization) -> Errors {
-    let x = &m.x;
+    errors_of(m.x[ix::V], m.x[ix::H], &m.ref_v, &m.ref_h, io)
+}
+
+/// The errors of the measured V and h against the references V_d, h_d and their
+/// derivatives, the derivatives of V and h taken from the design model's linearization.
+#[inline(always)]
+pub(crate) fn errors_of<T: Scalar>(v: T, h: T, ref_v: &[T; 5], ref_h: &[T; 5], io: &IoLinearization<T>) -> Errors<T> {
     Errors {
-        v: [x[ix::V] - m.ref_v[0], io.v_dot - m.ref_v[1], io.v_ddot - m.ref_v[2]],
-        h: [x[ix::H] - m.ref_h[0], io.h_dot - m.ref_h[1], io.h_ddot - m.ref_h[2], io.h_dddot - m.ref_h[3]],
+        v: [v - ref_v[0], io.v_dot - ref_v[1], io.v_ddot - ref_v[2]],
+        h: [h - ref_h[0], io.h_dot - ref_h[1], io.h_ddot - ref_h[2], io.h_dddot - ref_h[3]],
     }
 }
 
@@ -507,12 +514,20 @@ fn check_config(cfg: &ControllerConfig) -> Result<()> {
 
 /// Paper chains z_1 = (s1, s1', s1''), z_2 = (s2, .., s2''') from the errors (eqs 5-6, 12).
 #[inline(always)]
-fn paper_chains(e: &Errors, int_e: [f64; 2], lambda: [f64; 2]) -> ([f64; 3], [f64; 4]) {
+pub(crate) fn paper_chains<T: Scalar>(e: &Errors<T>, int_e: [T; 2], lambda: [T; 2]) -> ([T; 3], [T; 4]) {
     let (lv, lh) = (lambda[0], lambda[1]);
     (
         [e.v[0] + lv * int_e[0], e.v[1] + lv * e.v[0], e.v[2] + lv * e.v[1]],
         [e.h[0] + lh * int_e[1], e.h[1] + lh * e.h[0], e.h[2] + lh * e.h[1], e.h[3] + lh * e.h[2]],
     )
+}
+
+/// A_i of eq (10) without f (the input map adds f back): the references' top derivatives
+/// and the chains' lower terms.
+#[inline(always)]
+pub(crate) fn reference_drift<T: Scalar>(e: &Errors<T>, ref_v: &[T; 5], ref_h: &[T; 5], lambda: [T; 2]) -> [T; 2] {
+    let (lv, lh) = (lambda[0], lambda[1]);
+    [-ref_v[3] + lv * e.v[2], -ref_h[4] + lh * e.h[3]]
 }
 
 /// A HOSM sample up to Hong's law: the chains the law takes and what the input map and the
@@ -545,9 +560,7 @@ impl HosmController {
     pub fn before_law(&mut self, m: &Measurement, io: &IoLinearization, dt: f64) -> HosmSample {
         let (e, df) = self.chains.errors(&self.base, m, io, dt);
         let (zv, zh) = paper_chains(&e, m.int_e, self.lambda);
-        let (lv, lh) = (self.lambda[0], self.lambda[1]);
-        // A_i of eq (10) without f (f is added back by the input map).
-        let a_ref = [-m.ref_v[3] + lv * e.v[2], -m.ref_h[4] + lh * e.h[3]];
+        let a_ref = reference_drift(&e, &m.ref_v, &m.ref_h, self.lambda);
         // The drift with the measured accelerations: the observer takes only the rest.
         let a = match df {
             Some(df) => [io.f[0] + df[0] + a_ref[0], io.f[1] + df[1] + a_ref[1]],

@@ -14,7 +14,9 @@
 use super::integrate::NA;
 use super::lanes::Lane;
 use super::metrics::LaneSample;
-use crate::control::{ControlOutput, HosmController, HosmSample, Measurement};
+use crate::control::{
+    errors_of, paper_chains, reference_drift, ControlOutput, HosmController, HosmSample, Measurement,
+};
 use crate::discretization::Discretization;
 use crate::error::Result;
 use crate::hosm::{HongLanes, HongStates};
@@ -119,13 +121,9 @@ impl PaperLanes {
     #[inline(always)]
     fn before_law(&mut self, sampled: [bool; LANES], x: &LaneInputs, dt: f64) -> PaperSample {
         let (a, [rv, rh], io) = (x.a, x.refs, x.io);
-        let ev = [a[ix::V] - rv[0], io.v_dot - rv[1], io.v_ddot - rv[2]];
-        let eh = [a[ix::H] - rh[0], io.h_dot - rh[1], io.h_ddot - rh[2], io.h_dddot - rh[3]];
-        let [lv, lh] = self.lambda;
-        let int_e = [a[NX + 8], a[NX + 9]];
-        let zv = [ev[0] + lv * int_e[0], ev[1] + lv * ev[0], ev[2] + lv * ev[1]];
-        let zh = [eh[0] + lh * int_e[1], eh[1] + lh * eh[0], eh[2] + lh * eh[1], eh[3] + lh * eh[2]];
-        let a_ref = [-rv[3] + lv * ev[2], -rh[4] + lh * eh[3]];
+        let e = errors_of(a[ix::V], a[ix::H], rv, rh, io);
+        let (zv, zh) = paper_chains(&e, [a[NX + 8], a[NX + 9]], self.lambda);
+        let a_ref = reference_drift(&e, rv, rh, self.lambda);
         let a = [io.f[0] + a_ref[0], io.f[1] + a_ref[1]];
         let s = [zv[2], zh[3]];
         if let Some(first) = sampled.iter().position(|s| *s) {
@@ -208,7 +206,7 @@ pub(super) fn hosm_samples<M: MulAdd>(
     let sampled: [bool; LANES] = std::array::from_fn(|i| hosm.members[i] && ms[i].is_some());
     let mut done = [None; LANES];
     let Some(first) = sampled.iter().position(|s| *s) else { return (done, [false; LANES]) };
-    let paper: [bool; LANES] = std::array::from_fn(|i| sampled[i] && hosm.paper.paper[i]);
+    let paper: [bool; LANES] = std::array::from_fn(|i| hosm.in_lanes(i) && ms[i].is_some());
     let packed = paper.iter().any(|p| *p).then(|| hosm.paper.before_law(paper, x, dt));
     let (mut zv, mut zh) = ([F64x4::splat(0.0); 4], [F64x4::splat(0.0); 4]);
     if let Some(p) = &packed {

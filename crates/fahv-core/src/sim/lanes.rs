@@ -299,7 +299,7 @@ fn sample_lanes<M: MulAdd>(
     }
     let frozen = frozen[first].map(|_| F64x4(std::array::from_fn(|i| frozen[i].unwrap_or(0.0))));
     let Ok(st) = &lanes[first] else { return };
-    let io = io_linearization_by::<M, F64x4>(st.controller().law.design(), &xd, frozen);
+    let (t, io) = (st.time(), io_linearization_by::<M, F64x4>(st.controller().law.design(), &xd, frozen));
     for (i, lane) in lanes.iter_mut().enumerate() {
         if let (Some(_), Ok(st), false) = (&ms[i], lane, hosm.as_ref().is_some_and(|h| h.in_lanes(i))) {
             st.controller_mut().io = io.lane(i);
@@ -319,8 +319,7 @@ fn sample_lanes<M: MulAdd>(
         }
     }
     out.refs = [refs[0][0], refs[1][0]];
-    let Ok(st) = &lanes[first] else { return };
-    metrics.observe(st.time(), Mask::from_fn(|i| taken[i] == Some(true)), &a[..NX], out);
+    metrics.observe(t, Mask::from_fn(|i| taken[i] == Some(true)), &a[..NX], out);
 }
 
 /// The RK4 step's state and stage buffers, lane by lane: `a` holds the step's start, and

@@ -206,15 +206,15 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
             Some(out) => out,
             None => self.ctrl.control::<M>(self.time(), m, self.scenario().sim.dt),
         };
-        self.sample_at(&m.x, m, out)
+        self.sample_at(m, out)
     }
 
     /// [`Stepper::sample_from`] for the batch, without the metrics (the batch keeps them in
-    /// lanes): the plant's state `x`, measured `m`, where the controller gave `out`. The
+    /// lanes): the plant's state measured as `m`, where the controller gave `out`. The
     /// single-run loop keeps its own copy of these lines: calling this from `sample_from`
     /// made its step 2-4 % slower (docs/performance.md, "Copies").
     #[inline(always)]
-    fn sample_at(&mut self, x: &[f64; NX], m: &Measurement, out: Result<ControlOutput>) -> bool {
+    fn sample_at(&mut self, m: &Measurement, out: Result<ControlOutput>) -> bool {
         let sc = self.sc.borrow();
         let (cfg, t) = (&sc.sim, self.k as f64 * sc.sim.dt);
         let out = match out {
@@ -233,7 +233,7 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
         // Held from here on (written once, then read in place).
         let (m, out) = self.held.insert((*m, out));
         if self.k.is_multiple_of(cfg.record_every) || self.k == self.steps {
-            if let Err(e) = push_sample(&mut self.rec, sc, self.actuator.as_ref(), t, x, m, out) {
+            if let Err(e) = push_sample(&mut self.rec, sc, self.actuator.as_ref(), t, &m.x, m, out) {
                 // Only a run extended past its horizon can grow the record (fallibly). The
                 // sample stays held for the batch's metrics; the run takes no step from it.
                 self.stopped = Some(format!("recording failed at t = {t} s: {e}"));
