@@ -196,11 +196,11 @@ fn batch_loop<M: MulAdd>(scs: &[&Scenario], should_stop: &dyn Fn() -> bool) -> V
         rk4::<M>(&plant, &prefilter, dt, &mut buf);
         let inside = in_domain(&scs[0].truth.envelope, &buf.a);
         for (i, lane) in lanes.iter_mut().enumerate() {
-            if let (true, Ok(st)) = (stepping[i], lane) {
+            if let (true, Ok(st), Some(m)) = (stepping[i], lane, &ms[i]) {
                 if inside.lane(i) {
                     st.step_lane();
                 } else {
-                    st.leave_lane(|next| {
+                    st.leave_lane(m, |next| {
                         for (n, b) in next.iter_mut().zip(&buf.a) {
                             *n = b.0[i];
                         }

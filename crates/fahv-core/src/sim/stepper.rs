@@ -22,8 +22,12 @@ pub struct Stepper<S: Borrow<Scenario>, C: Control> {
     steps: usize,
     k_buf: [[f64; NA]; 4],
     next: [f64; NA],
-    /// The sample taken at step k: its measurement and the output held over the next step.
-    held: Option<(Measurement, ControlOutput)>,
+    /// The output of the sample taken at step k, held over the next step.
+    held: Option<ControlOutput>,
+    /// That sample's measurement, where `held` is Some. A batched run's measurement stays
+    /// in the batch (copying it here cost 4 % of the batched step) until the run leaves
+    /// its lane: `leave_lane`.
+    held_measurement: Measurement,
     rec: Record,
     metrics: MetricsAccumulator,
     /// Why the run stopped (failure or interruption), None while it can go on.
@@ -68,6 +72,7 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
             k_buf,
             next,
             held: None,
+            held_measurement: Measurement { x: [0.0; NX], ref_v: [0.0; 5], ref_h: [0.0; 5], int_e: [0.0; 2] },
             rec,
             metrics,
             stopped,
@@ -101,7 +106,7 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
     #[inline(always)]
     pub fn measurement(&self) -> Measurement {
         match self.held {
-            Some((m, _)) => m,
+            Some(_) => self.held_measurement,
             None => self.lp.measure(self.scenario(), self.time(), &self.a),
         }
     }
@@ -192,7 +197,7 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
                 return false;
             }
         }
-        self.held = Some((m, out));
+        (self.held, self.held_measurement) = (Some(out), m);
         true
     }
 
@@ -231,7 +236,7 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
             return false;
         }
         // Held from here on (written once, then read in place).
-        let (m, out) = self.held.insert((*m, out));
+        let out = self.held.insert(out);
         if self.k.is_multiple_of(cfg.record_every) || self.k == self.steps {
             if let Err(e) = push_sample(&mut self.rec, sc, self.actuator.as_ref(), t, &m.x, m, out) {
                 // Only a run extended past its horizon can grow the record (fallibly). The
@@ -250,7 +255,7 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
     /// Integrate over [t, t + dt] with the held output; false when the state left the domain.
     #[inline(always)]
     fn integrate<M: MulAdd>(&mut self) -> bool {
-        let Some((m, out)) = &self.held else { return false };
+        let (Some(out), m) = (&self.held, &self.held_measurement) else { return false };
         let sc = self.sc.borrow();
         let (dt, t) = (sc.sim.dt, self.k as f64 * sc.sim.dt);
         let y = self.sensor.as_ref().map(|_| &m.x);
@@ -274,7 +279,8 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
             self.stopped = Some(format!("left the model's domain at t = {:.3} s: {why}", t + dt));
             // Keep the last good sample in the record.
             if self.rec.time.last() != Some(&t) {
-                if let Some((m, out)) = &self.held {
+                if let Some(out) = &self.held {
+                    let m = &self.held_measurement;
                     let x: [f64; NX] = self.a[..NX].try_into().unwrap();
                     // A failed push only loses this last sample; the stop reason stays the domain's.
                     let _ = push_sample(&mut self.rec, sc, self.actuator.as_ref(), t, &x, m, out);
@@ -311,7 +317,7 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
     /// The output of the sample taken at step k (held over the coming step).
     #[inline(always)]
     pub(super) fn held(&self) -> Option<&ControlOutput> {
-        self.held.as_ref().map(|(_, o)| o)
+        self.held.as_ref()
     }
 
     /// For the batched loop: the run stops (interrupted, as `advance` does).
@@ -333,15 +339,17 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
         true
     }
 
-    /// For the batched loop: the step from the held sample ended at the state that `fill`
-    /// writes, outside the model's domain. The run stops as `advance` stops it, with its last
-    /// good sample recorded; false when it stopped.
+    /// For the batched loop: the step from the held sample, whose measurement was `m`, ended
+    /// at the state that `fill` writes, outside the model's domain. The run stops as
+    /// `advance` stops it, with its last good sample recorded; false when it stopped.
     #[cold]
-    pub(super) fn leave_lane(&mut self, fill: impl FnOnce(&mut [f64; NA])) -> bool {
-        let Some((m, _)) = &self.held else { return false };
+    pub(super) fn leave_lane(&mut self, m: &Measurement, fill: impl FnOnce(&mut [f64; NA])) -> bool {
+        if self.held.is_none() {
+            return false;
+        }
+        self.held_measurement = *m;
         // The state at the sample (the batch's runs have an ideal sensor).
-        let x = m.x;
-        self.a[..NX].copy_from_slice(&x);
+        self.a[..NX].copy_from_slice(&m.x);
         fill(&mut self.next);
         self.accept()
     }
