@@ -242,17 +242,7 @@ pub fn io_linearization_by<M: MulAdd, T: Real>(v: &Vehicle, x: &[T; ND], frozen:
     // Order 3: only h' = V sin(gamma) is needed, for h''''.
     sg[3] = sin_cos(&gam, &sg, &cg, 3).0;
     let h4 = mul(&vel, &sg, 3) / 4.0;
-    // B lane by lane (its dual numbers are written for one f64).
-    let mut b = [[zero; 2]; 2];
-    for i in 0..T::LANES {
-        let xi: [f64; ND] = std::array::from_fn(|j| x[j].lane(i));
-        let bi = decoupling_from(v, &xi, qb[0].lane(i), [sa[0].lane(i), ca[0].lane(i)], [sg[0].lane(i), cg[0].lane(i)]);
-        for (row, brow) in b.iter_mut().zip(bi) {
-            for (e, be) in row.iter_mut().zip(brow) {
-                e.set_lane(i, be);
-            }
-        }
-    }
+    let b = decoupling_from(v, x, qb[0], [sa[0], ca[0]], [sg[0], cg[0]]);
     IoLinearization {
         f: [(vdot2 / 3.0) * 6.0, h4 * 24.0],
         b,
@@ -264,11 +254,12 @@ pub fn io_linearization_by<M: MulAdd, T: Real>(v: &Vehicle, x: &[T; ND], frozen:
     }
 }
 
-/// [`decoupling_matrix`] from the dynamic pressure and the sines and cosines already known.
-/// The elevator's frozen lift and drag do not depend on alpha or phi, so B does not see them.
+/// [`decoupling_matrix`] from the dynamic pressure and the sines and cosines already known,
+/// for one run or for runs in lanes. The elevator's frozen lift and drag do not depend on
+/// alpha or phi, so B does not see them.
 #[inline(always)]
-fn decoupling_from(v: &Vehicle, x: &[f64; ND], qbar: f64, sca: [f64; 2], scg: [f64; 2]) -> [[f64; 2]; 2] {
-    let tpd = crate::plant::thrust_poly(v, Dual::<2>::var(x[2], 0), Dual::<2>::var(x[5], 1));
+fn decoupling_from<T: Real>(v: &Vehicle, x: &[T; ND], qbar: T, sca: [T; 2], scg: [T; 2]) -> [[T; 2]; 2] {
+    let tpd = crate::plant::thrust_poly(v, Dual::<2, T>::var(x[2], 0), Dual::<2, T>::var(x[5], 1));
     let (t, t_a, t_phi) = if v.thrust_scales_with_qbar {
         (qbar * tpd.v, qbar * tpd.d[0], qbar * tpd.d[1])
     } else {
@@ -285,7 +276,7 @@ fn decoupling_from(v: &Vehicle, x: &[f64; ND], qbar: f64, sca: [f64; 2], scg: [f
     let dv_da = (t_a * ca - t * sa - d_a) / m;
     let dh_dphid = sg * dv_dphid + cg * t_phi * sa / m;
     let dh_dq = sg * dv_da + cg * (l_a + t_a * sa + t * ca) / m;
-    [[g_phi * dv_dphid, g_q * dv_da], [g_phi * dh_dphid, g_q * dh_dq]]
+    [[dv_dphid * g_phi, dv_da * g_q], [dh_dphid * g_phi, dh_dq * g_q]]
 }
 
 /// B = [[L_g1 L_f^2 V, L_g2 L_f^2 V], [L_g1 L_f^3 h, L_g2 L_f^3 h]].
