@@ -196,6 +196,7 @@ fn batch_loop<M: MulAdd>(scs: &[&Scenario], should_stop: &dyn Fn() -> bool) -> V
         rk4::<M>(&plant, &prefilter, dt, &mut buf);
         let inside = in_domain(&scs[0].truth.envelope, &buf.a);
         for (i, lane) in lanes.iter_mut().enumerate() {
+            // A stepping lane took its sample this step: its measurement is in `ms`.
             if let (true, Ok(st), Some(m)) = (stepping[i], lane, &ms[i]) {
                 if inside.lane(i) {
                     st.step_lane();

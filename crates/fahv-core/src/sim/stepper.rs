@@ -25,8 +25,8 @@ pub struct Stepper<S: Borrow<Scenario>, C: Control> {
     /// The output of the sample taken at step k, held over the next step.
     held: Option<ControlOutput>,
     /// That sample's measurement, where `held` is Some. A batched run's measurement stays
-    /// in the batch (copying it here cost 4 % of the batched step) until the run leaves
-    /// its lane: `leave_lane`.
+    /// in the batch (copying it here was 4 % of the batched step's instructions) until the
+    /// run leaves its lane: `leave_lane`.
     held_measurement: Measurement,
     rec: Record,
     metrics: MetricsAccumulator,
