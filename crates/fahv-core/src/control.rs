@@ -110,7 +110,7 @@ impl Default for ControllerConfig {
 }
 
 /// What the controller sees at a sample.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 pub struct Measurement {
     pub x: [f64; NX],
     /// V_d and its derivatives up to order 4.

@@ -429,8 +429,7 @@ mod tests {
             let mut x = [F64x4::splat(0.0); NX];
             let mut p = LaneSample::default();
             let mut outs = [ControlOutput::default(); LANES];
-            let mut ms =
-                [(); LANES].map(|_| Measurement { x: [0.0; NX], ref_v: [0.0; 5], ref_h: [0.0; 5], int_e: [0.0; 2] });
+            let mut ms = [Measurement::default(); LANES];
             for i in 0..LANES {
                 let scale = (-(t + i as f64) / 3.0).exp();
                 for j in 0..NX {

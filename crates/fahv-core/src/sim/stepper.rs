@@ -72,7 +72,7 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
             k_buf,
             next,
             held: None,
-            held_measurement: Measurement { x: [0.0; NX], ref_v: [0.0; 5], ref_h: [0.0; 5], int_e: [0.0; 2] },
+            held_measurement: Measurement::default(),
             rec,
             metrics,
             stopped,
