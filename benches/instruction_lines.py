@@ -154,9 +154,10 @@ def main() -> None:
         run_steps = args.runs * args.secs * 1000.0
         scale, unit = 1.0 / run_steps, "instructions per run-step"
         print(f"lanes = {args.lanes}: {sum(costs.values()) * scale:.1f} {unit} in examples/{exe.name}")
-    by_line_title = "by line" if not args.callers else f"callers of {args.callers}"
-    for title, table in (("by file", by_file), (by_line_title if not args.phases else "by phase", by_line)):
-        if table and not (args.phases and title == "by file"):
+    line_title = "by phase" if args.phases else f"callers of {args.callers}" if args.callers else "by line"
+    tables = ([] if args.phases else [("by file", by_file)]) + [(line_title, by_line)]
+    for title, table in tables:
+        if table:
             print(f"\n{title} ({unit}):")
             for key, n in table.most_common(args.top):
                 print(f"{n * scale:8.1f}  {key}")
