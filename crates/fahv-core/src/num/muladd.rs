@@ -6,6 +6,8 @@
 /// is not in the x86-64 baseline, where `f64::mul_add` would be a slow library call, so the
 /// choice is made once per loop, at compile time, by this type parameter.
 pub trait MulAdd: Copy {
+    /// Whether this is `Fused`: the loops of the x86-64-v3 features (`sim::cpu`).
+    const FUSED: bool;
     fn mul_add(a: f64, b: f64, c: f64) -> f64;
 }
 
@@ -18,6 +20,7 @@ pub struct Fused;
 pub struct Unfused;
 
 impl MulAdd for Fused {
+    const FUSED: bool = true;
     #[inline(always)]
     fn mul_add(a: f64, b: f64, c: f64) -> f64 {
         a.mul_add(b, c)
@@ -25,6 +28,7 @@ impl MulAdd for Fused {
 }
 
 impl MulAdd for Unfused {
+    const FUSED: bool = false;
     #[inline(always)]
     fn mul_add(a: f64, b: f64, c: f64) -> f64 {
         a * b + c

@@ -6,7 +6,7 @@ use std::borrow::Borrow;
 use super::{simulate_loop, Outcome, Scenario, Stepper};
 use crate::control::{build, Control, ControlOutput, Measurement};
 use crate::error::Result;
-use crate::num::Unfused;
+use crate::num::{MulAdd, Unfused};
 
 /// Run one closed-loop simulation. `should_stop` is polled every few thousand steps (Ctrl-C).
 ///
@@ -79,6 +79,41 @@ unsafe fn advance_v3<S: Borrow<Scenario>, C: Control>(st: &mut Stepper<S, C>, u:
 #[target_feature(enable = "avx,avx2,bmi1,bmi2,fma,lzcnt,movbe,popcnt,f16c")]
 unsafe fn control_v3<C: Control>(c: &mut C, t: f64, m: &Measurement, dt: f64) -> Result<ControlOutput> {
     c.control::<crate::num::Fused>(t, m, dt)
+}
+
+/// A part of the step that the step evaluates several times (the plant's rate, four times
+/// per RK4 step), to be taken in a function of its own by [`out_of_line`]: its inputs, and
+/// the part itself as `run` (marked `#[inline(always)]`, so that it is compiled into that
+/// function with the function's features).
+pub(crate) trait OutOfLine {
+    type Output;
+    fn run<M: MulAdd>(self) -> Self::Output;
+}
+
+/// `part.run::<M>()` in one function for all its calls: inlined at every call, the plant
+/// made the loop's code too large for the processor's instruction cache (docs/performance.md,
+/// "Code size"). In the loops of `M = Fused` the function is compiled for x86-64-v3 like the
+/// loop around it, so the part keeps the loop's instructions and bits.
+#[inline(always)]
+pub(crate) fn out_of_line<M: MulAdd, P: OutOfLine>(part: P) -> P::Output {
+    #[cfg(target_arch = "x86_64")]
+    if M::FUSED && v3() {
+        // SAFETY: the processor has the features `out_of_line_v3` is compiled for.
+        return unsafe { out_of_line_v3(part) };
+    }
+    out_of_line_baseline::<M, P>(part)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx,avx2,bmi1,bmi2,fma,lzcnt,movbe,popcnt,f16c")]
+#[inline(never)]
+unsafe fn out_of_line_v3<P: OutOfLine>(part: P) -> P::Output {
+    part.run::<crate::num::Fused>()
+}
+
+#[inline(never)]
+fn out_of_line_baseline<M: MulAdd, P: OutOfLine>(part: P) -> P::Output {
+    part.run::<M>()
 }
 
 /// True when the x86-64-v3 loop runs: the processor has its features and `FAHV_CPU` is

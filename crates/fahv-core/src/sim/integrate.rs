@@ -1,7 +1,7 @@
 //! The augmented state the RK4 integrates (plant, reference filters, error integrals), its
 //! rate, one RK4 step, and the model-domain check of the step loop.
 
-use super::Scenario;
+use super::{out_of_line, OutOfLine, Scenario};
 use crate::control::Measurement;
 use crate::exogenous::{piecewise_linear, ReferenceSpec};
 use crate::num::MulAdd;
@@ -98,11 +98,9 @@ impl Loop {
     ) {
         let (x, fv, fh, _) = Self::split(a);
         let d = &sc.exogenous.disturbances;
-        let dx = if PAPER || d.is_empty() {
-            derivatives_with::<M, f64>(&sc.truth, self.coupling, x, u, &sc.uncertainty)
-        } else {
-            derivatives_disturbed::<M>(&sc.truth, self.coupling, x, u, &sc.uncertainty, &d.at(t))
-        };
+        // One copy of the plant for the four stages (`out_of_line`).
+        let disturbance = if PAPER || d.is_empty() { None } else { Some(d.at(t)) };
+        let dx = out_of_line::<M, _>(TruthRate { sc, coupling: self.coupling, x, u, disturbance });
         let p = &sc.prefilter;
         let r = if PAPER { sc.command } else { Self::commands(sc, t) };
         let (rv, rh) = (p.rate(&fv, r[0]), p.rate(&fh, r[1]));
@@ -223,4 +221,55 @@ fn sampled(v: &[f64], dt: f64, t: f64) -> [f64; 5] {
         *o = acc;
     }
     out
+}
+
+/// The truth plant's rate at `x` under the inputs `u` and the disturbance (`Loop::rate`).
+struct TruthRate<'a> {
+    sc: &'a Scenario,
+    coupling: Coupling,
+    x: &'a [f64; NX],
+    u: &'a [f64; NU],
+    disturbance: Option<[f64; 4]>,
+}
+
+impl OutOfLine for TruthRate<'_> {
+    type Output = [f64; NX];
+    #[inline(always)]
+    fn run<M: MulAdd>(self) -> [f64; NX] {
+        let TruthRate { sc, coupling, x, u, disturbance } = self;
+        match disturbance {
+            None => derivatives_with::<M, f64>(&sc.truth, coupling, x, u, &sc.uncertainty),
+            Some(d) => derivatives_disturbed::<M>(&sc.truth, coupling, x, u, &sc.uncertainty, &d),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::num::{Fused, Unfused};
+    use crate::Vehicle;
+
+    /// The plant taken out of line has the bits of the plant inlined, in both loops: the
+    /// x86-64-v3 function's fused multiply-adds round as the correctly rounded `f64::mul_add`
+    /// of the generic code, with and without a disturbance, around the trim.
+    #[test]
+    fn the_plant_out_of_line_has_the_bits_of_the_plant_inline() {
+        let text = include_str!("../../../../python/fahv/vehicles/parker2007-flex.toml");
+        let flexible = Vehicle::from_toml_str(text, "parker2007-flex.toml").unwrap();
+        let mut sc = Scenario::from_trim(flexible, 7710.0, 85000.0, 100.0, 2000.0).unwrap();
+        sc.uncertainty.cl = 1.07;
+        let coupling = Coupling::of(&sc.truth);
+        let mut unif = crate::test_rng::uniform_pm1(0x9e37_79b9_7f4a_7c15);
+        for n in 0..200 {
+            let x: [f64; NX] = std::array::from_fn(|j| sc.x0[j] * (1.0 + 0.05 * unif()) + 1e-3 * unif());
+            let u = [sc.u0[0] * (1.0 + 0.1 * unif()), sc.u0[1] + 0.02 * unif()];
+            let disturbance = (n % 2 == 1).then(|| std::array::from_fn(|j| 10.0 * unif() * (j + 1) as f64));
+            let part = || TruthRate { sc: &sc, coupling, x: &x, u: &u, disturbance };
+            let inline = (part().run::<Fused>(), part().run::<Unfused>());
+            let outlined = (out_of_line::<Fused, _>(part()), out_of_line::<Unfused, _>(part()));
+            assert_eq!(outlined.0.map(f64::to_bits), inline.0.map(f64::to_bits), "fused, sample {n}");
+            assert_eq!(outlined.1.map(f64::to_bits), inline.1.map(f64::to_bits), "unfused, sample {n}");
+        }
+    }
 }
