@@ -98,9 +98,13 @@ impl Loop {
     ) {
         let (x, fv, fh, _) = Self::split(a);
         let d = &sc.exogenous.disturbances;
-        // One copy of the plant for the four stages (`out_of_line`).
-        let disturbance = if PAPER || d.is_empty() { None } else { Some(d.at(t)) };
-        let dx = out_of_line::<M, _>(TruthRate { sc, coupling: self.coupling, x, u, disturbance });
+        // One copy of the plant for the four stages (`out_of_line`). The disturbed plant stays
+        // inline: both in one function took the paper's loop 5 % slower (docs/performance.md).
+        let dx = if PAPER || d.is_empty() {
+            out_of_line::<M, _>(TruthRate { sc, coupling: self.coupling, x, u })
+        } else {
+            derivatives_disturbed::<M>(&sc.truth, self.coupling, x, u, &sc.uncertainty, &d.at(t))
+        };
         let p = &sc.prefilter;
         let r = if PAPER { sc.command } else { Self::commands(sc, t) };
         let (rv, rh) = (p.rate(&fv, r[0]), p.rate(&fh, r[1]));
@@ -223,24 +227,20 @@ fn sampled(v: &[f64], dt: f64, t: f64) -> [f64; 5] {
     out
 }
 
-/// The truth plant's rate at `x` under the inputs `u` and the disturbance (`Loop::rate`).
+/// The truth plant's rate at `x` under the inputs `u` (`Loop::rate`).
 struct TruthRate<'a> {
     sc: &'a Scenario,
     coupling: Coupling,
     x: &'a [f64; NX],
     u: &'a [f64; NU],
-    disturbance: Option<[f64; 4]>,
 }
 
 impl OutOfLine for TruthRate<'_> {
     type Output = [f64; NX];
     #[inline(always)]
     fn run<M: MulAdd>(self) -> [f64; NX] {
-        let TruthRate { sc, coupling, x, u, disturbance } = self;
-        match disturbance {
-            None => derivatives_with::<M, f64>(&sc.truth, coupling, x, u, &sc.uncertainty),
-            Some(d) => derivatives_disturbed::<M>(&sc.truth, coupling, x, u, &sc.uncertainty, &d),
-        }
+        let TruthRate { sc, coupling, x, u } = self;
+        derivatives_with::<M, f64>(&sc.truth, coupling, x, u, &sc.uncertainty)
     }
 }
 
@@ -252,7 +252,7 @@ mod tests {
 
     /// The plant taken out of line has the bits of the plant inlined, in both loops: the
     /// x86-64-v3 function's fused multiply-adds round as the correctly rounded `f64::mul_add`
-    /// of the generic code, with and without a disturbance, around the trim.
+    /// of the generic code, around the trim.
     #[test]
     fn the_plant_out_of_line_has_the_bits_of_the_plant_inline() {
         let text = include_str!("../../../../python/fahv/vehicles/parker2007-flex.toml");
@@ -264,8 +264,7 @@ mod tests {
         for n in 0..200 {
             let x: [f64; NX] = std::array::from_fn(|j| sc.x0[j] * (1.0 + 0.05 * unif()) + 1e-3 * unif());
             let u = [sc.u0[0] * (1.0 + 0.1 * unif()), sc.u0[1] + 0.02 * unif()];
-            let disturbance = (n % 2 == 1).then(|| std::array::from_fn(|j| 10.0 * unif() * (j + 1) as f64));
-            let part = || TruthRate { sc: &sc, coupling, x: &x, u: &u, disturbance };
+            let part = || TruthRate { sc: &sc, coupling, x: &x, u: &u };
             let inline = (part().run::<Fused>(), part().run::<Unfused>());
             let outlined = (out_of_line::<Fused, _>(part()), out_of_line::<Unfused, _>(part()));
             assert_eq!(outlined.0.map(f64::to_bits), inline.0.map(f64::to_bits), "fused, sample {n}");
