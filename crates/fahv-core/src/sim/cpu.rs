@@ -90,10 +90,10 @@ pub(crate) trait OutOfLine {
     fn run<M: MulAdd>(self) -> Self::Output;
 }
 
-/// `part.run::<M>()` in one function for all its calls: inlined at every call, the plant
-/// made the loop's code too large for the processor's instruction cache (docs/performance.md,
-/// "Code size"). In the loops of `M = Fused` the function is compiled for x86-64-v3 like the
-/// loop around it, so the part keeps the loop's instructions and bits.
+/// `part.run::<M>()` in one function for all its calls: the single-run loop with one copy
+/// of the plant instead of four ran a few per cent faster (docs/performance.md, "Code size
+/// and caches"). In the loops of `M = Fused` the function is compiled for x86-64-v3 like
+/// the loop around it, so the part keeps the loop's instructions and bits.
 #[inline(always)]
 pub(crate) fn out_of_line<M: MulAdd, P: OutOfLine>(part: P) -> P::Output {
     #[cfg(target_arch = "x86_64")]
