@@ -99,7 +99,7 @@ impl Loop {
         let (x, fv, fh, _) = Self::split(a);
         let d = &sc.exogenous.disturbances;
         // One copy of the plant for the four stages (`out_of_line`). The disturbed plant stays
-        // inline: both in one function took the paper's loop 5 % slower (docs/performance.md).
+        // inline: both in one function made the paper's loop slower (docs/performance.md).
         let dx = if PAPER || d.is_empty() {
             out_of_line::<M, _>(TruthRate { sc, coupling: self.coupling, x, u })
         } else {
