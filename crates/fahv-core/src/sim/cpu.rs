@@ -8,6 +8,20 @@ use crate::control::{build, Control, ControlOutput, Measurement};
 use crate::error::Result;
 use crate::num::{MulAdd, Unfused};
 
+/// The items inside, compiled for x86-64-v3 (AVX2, FMA and the rest of the level), on
+/// x86-64 only: the one copy of the level's feature list for `#[target_feature]`. `v3()`
+/// detects the same features at run time. Callers check `v3()` before they call an item.
+macro_rules! compiled_for_v3 {
+    ($($item:item)*) => {
+        $(
+            #[cfg(target_arch = "x86_64")]
+            #[target_feature(enable = "avx,avx2,bmi1,bmi2,fma,lzcnt,movbe,popcnt,f16c")]
+            $item
+        )*
+    };
+}
+pub(super) use compiled_for_v3;
+
 /// Run one closed-loop simulation. `should_stop` is polled every few thousand steps (Ctrl-C).
 ///
 /// On x86-64 processors with AVX2 and FMA (x86-64-v3) the step loop runs as compiled for
@@ -63,22 +77,18 @@ pub fn cpu_path() -> &'static str {
     "baseline"
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx,avx2,bmi1,bmi2,fma,lzcnt,movbe,popcnt,f16c")]
-unsafe fn simulate_v3<C: Control>(sc: &Scenario, ctrl: C, should_stop: &dyn Fn() -> bool) -> Result<Outcome> {
-    simulate_loop::<crate::num::Fused, C>(sc, ctrl, should_stop)
-}
+compiled_for_v3! {
+    unsafe fn simulate_v3<C: Control>(sc: &Scenario, ctrl: C, should_stop: &dyn Fn() -> bool) -> Result<Outcome> {
+        simulate_loop::<crate::num::Fused, C>(sc, ctrl, should_stop)
+    }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx,avx2,bmi1,bmi2,fma,lzcnt,movbe,popcnt,f16c")]
-unsafe fn advance_v3<S: Borrow<Scenario>, C: Control>(st: &mut Stepper<S, C>, u: Option<[f64; 2]>) -> bool {
-    st.advance::<crate::num::Fused>(u, &|| false)
-}
+    unsafe fn advance_v3<S: Borrow<Scenario>, C: Control>(st: &mut Stepper<S, C>, u: Option<[f64; 2]>) -> bool {
+        st.advance::<crate::num::Fused>(u, &|| false)
+    }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx,avx2,bmi1,bmi2,fma,lzcnt,movbe,popcnt,f16c")]
-unsafe fn control_v3<C: Control>(c: &mut C, t: f64, m: &Measurement, dt: f64) -> Result<ControlOutput> {
-    c.control::<crate::num::Fused>(t, m, dt)
+    unsafe fn control_v3<C: Control>(c: &mut C, t: f64, m: &Measurement, dt: f64) -> Result<ControlOutput> {
+        c.control::<crate::num::Fused>(t, m, dt)
+    }
 }
 
 /// A part of the step that the step evaluates several times (the plant's rate, four times
@@ -104,11 +114,11 @@ pub(crate) fn out_of_line<M: MulAdd, P: OutOfLine>(part: P) -> P::Output {
     out_of_line_baseline::<M, P>(part)
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx,avx2,bmi1,bmi2,fma,lzcnt,movbe,popcnt,f16c")]
-#[inline(never)]
-unsafe fn out_of_line_v3<P: OutOfLine>(part: P) -> P::Output {
-    part.run::<crate::num::Fused>()
+compiled_for_v3! {
+    #[inline(never)]
+    unsafe fn out_of_line_v3<P: OutOfLine>(part: P) -> P::Output {
+        part.run::<crate::num::Fused>()
+    }
 }
 
 #[inline(never)]
@@ -123,7 +133,7 @@ pub fn v3() -> bool {
     use std::sync::OnceLock;
     static V3: OnceLock<bool> = OnceLock::new();
     *V3.get_or_init(|| {
-        // The features `simulate_v3` is compiled for.
+        // The features of `compiled_for_v3`.
         std::env::var("FAHV_CPU").map_or(true, |v| v != "baseline")
             && is_x86_feature_detected!("avx")
             && is_x86_feature_detected!("avx2")

@@ -108,10 +108,10 @@ pub fn simulate_batch(scs: &[&Scenario], should_stop: &dyn Fn() -> bool) -> Vec<
     batch_loop::<Unfused>(scs, should_stop)
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx,avx2,bmi1,bmi2,fma,lzcnt,movbe,popcnt,f16c")]
-unsafe fn batch_v3(scs: &[&Scenario], should_stop: &dyn Fn() -> bool) -> Vec<Result<Outcome>> {
-    batch_loop::<crate::num::Fused>(scs, should_stop)
+super::cpu::compiled_for_v3! {
+    unsafe fn batch_v3(scs: &[&Scenario], should_stop: &dyn Fn() -> bool) -> Vec<Result<Outcome>> {
+        batch_loop::<crate::num::Fused>(scs, should_stop)
+    }
 }
 
 pub(super) type Lane<'a> = Stepper<&'a Scenario, LaneLaw>;
