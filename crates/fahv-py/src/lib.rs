@@ -3,6 +3,7 @@
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{self, RecvTimeoutError};
 use std::time::Duration;
 
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1};
@@ -588,8 +589,10 @@ fn outcome_dict<'py>(py: Python<'py>, o: Outcome) -> PyResult<Bound<'py, PyDict>
 }
 
 /// Run scenarios on a worker thread pool with the GIL released; the calling thread polls for
-/// Ctrl-C and tells the workers to stop. Returns results in input order.
-/// `lanes` is the batch width of the batched loop (None: its default; 1: one run at a time).
+/// Ctrl-C every 20 ms and tells the workers to stop. It waits on a channel, not a sleep, so a
+/// call returns as soon as its runs finish (a sleep made every call last at least one tick).
+/// Returns results in input order. `lanes` is the batch width of the batched loop (None: its
+/// default; 1: one run at a time).
 fn run_detached(
     py: Python<'_>,
     scenarios: Vec<Scenario>,
@@ -599,20 +602,30 @@ fn run_detached(
     let stop = AtomicBool::new(false);
     let (results, signal) = py.detach(|| {
         std::thread::scope(|scope| {
-            let handle = scope.spawn(|| {
-                fahv_core::sim::simulate_many_lanes(&scenarios, workers, lanes, &|| stop.load(Ordering::Relaxed))
+            let (done, finished) = mpsc::channel();
+            let (runs, stop) = (&scenarios, &stop);
+            let handle = scope.spawn(move || {
+                let out = fahv_core::sim::simulate_many_lanes(runs, workers, lanes, &|| stop.load(Ordering::Relaxed));
+                // The receiver outlives the thread (it is joined below), so the send succeeds.
+                let _ = done.send(out);
             });
             let mut signal = None;
-            while !handle.is_finished() {
-                std::thread::sleep(Duration::from_millis(20));
-                if signal.is_none() {
-                    if let Err(e) = Python::attach(|py| py.check_signals()) {
-                        stop.store(true, Ordering::Relaxed);
-                        signal = Some(e);
+            let results = loop {
+                match finished.recv_timeout(Duration::from_millis(20)) {
+                    Ok(out) => break out,
+                    // The worker panicked: no results (reported below).
+                    Err(RecvTimeoutError::Disconnected) => break Vec::new(),
+                    Err(RecvTimeoutError::Timeout) if signal.is_none() => {
+                        if let Err(e) = Python::attach(|py| py.check_signals()) {
+                            stop.store(true, Ordering::Relaxed);
+                            signal = Some(e);
+                        }
                     }
+                    Err(RecvTimeoutError::Timeout) => {}
                 }
-            }
-            let results = handle.join().unwrap_or_else(|_| Vec::new());
+            };
+            // Joined here so that a panic is caught, not re-raised by the scope.
+            let _ = handle.join();
             (results, signal)
         })
     });
