@@ -75,7 +75,7 @@ def test_the_cli_stores_each_run_as_it_finishes_and_resumes(tmp_path, capsys, mo
             "--out", str(tmp_path)]
     monkeypatch.setattr(mc, "run_chunk", interrupted_in_the_second_chunk)
     assert cli.main(argv) == 130
-    # The first chunk (4 runs: 4 per worker) is stored.
+    # The first chunk (4 runs: one batch of the batched loop) is stored.
     assert run_files(tmp_path / "runs") == [f"run-{i:06d}.npz" for i in range(4)]
     assert (tmp_path / "runs" / MANIFEST).exists()
     monkeypatch.setattr(mc, "run_chunk", real)

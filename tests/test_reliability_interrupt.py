@@ -1,6 +1,8 @@
 """Ctrl-C: a long `fahv.simulate` or `fahv._core.simulate_many` in a child process ends with
-KeyboardInterrupt within a few seconds of SIGINT (the core polls for the signal), and so does
-a run with a compiled C controller (GIL released) where a C compiler is available."""
+KeyboardInterrupt within a few seconds of SIGINT (the core polls for the signal), and so do a
+run with a compiled C controller (GIL released) where a C compiler is available and a
+Monte-Carlo campaign on two threads (whose native calls cannot see the signal: they are
+cancelled)."""
 
 from __future__ import annotations
 
@@ -30,6 +32,16 @@ print("finished", flush=True)
 native = sc.native_args()
 print("ready", flush=True)
 fahv._core.simulate_many([native, native, native], 2)
+print("finished", flush=True)
+""",
+    # Two chunks of four runs, one on each of the campaign's threads.
+    "monte_carlo": PRELUDE + """
+print("ready", flush=True)
+try:
+    fahv.monte_carlo(sc, runs=8, workers=2, progress=False)
+except fahv.CampaignInterrupted as e:
+    print("runs kept:", len(e.campaign.summary), flush=True)
+    raise KeyboardInterrupt from None
 print("finished", flush=True)
 """,
     # A C law that holds the trim inputs and spends ~0.1 ms per call: 100000 steps at dt = 10 us

@@ -1,4 +1,5 @@
 # Type stubs of the native module built from crates/fahv-py (kept in sync by tests/test_stubs.py).
+import threading
 from collections.abc import Callable, Sequence
 from typing import Any, Optional
 
@@ -92,4 +93,4 @@ class BuiltinLaw:
     @property
     def surface(self) -> tuple[float, float]: ...
 def simulate_many(scenarios: list[tuple[dict[str, Any], Vehicle, Optional[Vehicle]]], workers: int,
-                  lanes: Optional[int] = None) -> list[Any]: ...
+                  lanes: Optional[int] = None, cancel: Optional[threading.Event] = None) -> list[Any]: ...

@@ -11,11 +11,13 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import itertools
 import math
 import os
+import threading
 import time
 from collections.abc import Sequence
-from concurrent.futures import Executor, as_completed
+from concurrent.futures import FIRST_COMPLETED, Executor, ThreadPoolExecutor, as_completed, wait
 from dataclasses import dataclass, field
 from typing import Any, Callable, Optional, Union
 
@@ -102,10 +104,11 @@ def _record(run: int, sc: Scenario, out: Any) -> dict:
 
 
 def run_chunk(scenario: Scenario, runs: Sequence[int], seed: int, bound: float, record_every: int,
-              threads: int = 1, lanes: Optional[int] = None) -> list[dict]:
+              threads: int = 1, lanes: Optional[int] = None, cancel: Optional[threading.Event] = None) -> list[dict]:
     """Run some of a campaign's runs; returns one plain record per run (picklable). A run
     whose draws the model rejects (a value out of its domain) is a failed run with the reason.
-    `lanes`: runs per batch of the core's batched loop (None: its default; the same bits)."""
+    `lanes`: runs per batch of the core's batched loop (None: its default; the same bits).
+    `cancel`: once set, the runs stop with KeyboardInterrupt (for a chunk on another thread)."""
     scs = [_run_scenario(scenario, seed, i, bound, record_every) for i in runs]
     _, truth, design = scenario.native_args()  # one vehicle load for the chunk
     outs: list = [None] * len(scs)
@@ -115,7 +118,7 @@ def run_chunk(scenario: Scenario, runs: Sequence[int], seed: int, bound: float, 
             batch.append((k, (s.to_spec(), truth, design)))
         except FahvError as e:
             outs[k] = e
-    results = _core.simulate_many([b for _, b in batch], max(1, int(threads)), lanes) if batch else []
+    results = _core.simulate_many([b for _, b in batch], max(1, int(threads)), lanes, cancel) if batch else []
     for (k, _), out in zip(batch, results):
         outs[k] = out
     return [_record(i, sc, out) for i, sc, out in zip(runs, scs, outs)]
@@ -325,16 +328,19 @@ def _check_arguments(scenario: Any, runs: Any, seed: Any, workers: Any, executor
     if not isinstance(repair, bool):
         raise InvalidInputError(f"repair: expected True or False, got {repair!r}", field="repair")
     workers = min(workers, MAX_WORKERS)
-    size = chunk_size or (4 * workers if executor is None else 4)
+    lanes = check_lanes(lanes)
+    size = chunk_size or _core.lane_width(lanes)  # a chunk is one batch of the batched loop
     return _Plan(copy.deepcopy(scenario), runs, seed, float(bound), record_every, workers, size, executor,
-                 None if out is None else as_path(out, "out"), repair, check_lanes(lanes))
+                 None if out is None else as_path(out, "out"), repair, lanes)
 
 
 def _check_memory(plan: _Plan, run_scenario: Scenario) -> None:
     """Refuse a campaign whose records would not fit the limit (`fahv.set_limits`)."""
     samples, run_bytes = _core.recorded_samples(*run_scenario.native_args())
     kept = plan.runs * ((1 + len(TRACE_SIGNALS)) * samples * 8 + RUN_OVERHEAD_BYTES)
-    total = kept + min(plan.chunk_size, plan.runs) * run_bytes  # plus the chunk in flight
+    # Plus the chunks in flight: one per thread and as many queued, or one from the executor.
+    in_flight = plan.chunk_size * (2 * plan.workers if plan.executor is None else 1)
+    total = kept + min(in_flight, plan.runs) * run_bytes
     limit = _core.max_record_bytes()
     if total > limit:
         sc = run_scenario
@@ -350,11 +356,48 @@ def _execute(plan: _Plan, todo: list, finish: Callable[[list], None]) -> None:
     size = plan.chunk_size
     chunks = [todo[i: i + size] for i in range(0, len(todo), size)]
     args = (plan.seed, plan.bound, plan.record_every)
-    if plan.executor is None:
+    if plan.executor is not None:
+        _on_executor(plan, chunks, finish)
+    elif plan.workers == 1:
         for chunk in chunks:
-            finish(run_chunk(plan.scenario, chunk, *args, plan.workers, plan.lanes))
-        return
-    futures = [plan.executor.submit(run_chunk, plan.scenario, c, *args, 1, plan.lanes) for c in chunks]
+            finish(run_chunk(plan.scenario, chunk, *args, 1, plan.lanes))
+    else:
+        _on_threads(plan, chunks, finish)
+
+
+def _on_threads(plan: _Plan, chunks: list, finish: Callable[[list], None]) -> None:
+    """Each of `plan.workers` threads takes the next chunk as soon as it is done with one, so
+    no thread waits for another's slowest batch (one native call on all the threads per chunk
+    left a core idle at every chunk's end). On Ctrl-C the running chunks are cancelled and the
+    ones already finished are kept."""
+    args = (plan.seed, plan.bound, plan.record_every, 1, plan.lanes)
+    cancel = threading.Event()
+    left = iter(chunks)
+    pending: set = set()
+    with ThreadPoolExecutor(plan.workers, thread_name_prefix="fahv-montecarlo") as pool:
+        try:
+            while True:
+                # Two chunks a thread queued: a thread never waits for the caller to hand it one.
+                for chunk in itertools.islice(left, 2 * plan.workers - len(pending)):
+                    pending.add(pool.submit(run_chunk, plan.scenario, chunk, *args, cancel=cancel))
+                if not pending:
+                    return
+                done, pending = wait(pending, return_when=FIRST_COMPLETED)
+                for fut in done:
+                    finish(fut.result())
+        except BaseException:
+            cancel.set()
+            for fut in pending:
+                fut.cancel()
+            for fut in wait(pending).done:
+                if not fut.cancelled() and fut.exception() is None:
+                    finish(fut.result())
+            raise
+
+
+def _on_executor(plan: _Plan, chunks: list, finish: Callable[[list], None]) -> None:
+    args = (plan.seed, plan.bound, plan.record_every, 1, plan.lanes)
+    futures = [plan.executor.submit(run_chunk, plan.scenario, c, *args) for c in chunks]
     try:
         for fut in as_completed(futures):
             finish(fut.result())
@@ -400,7 +443,8 @@ def monte_carlo(scenario: Scenario, runs: int = 200, seed: int = 0, workers: Opt
     bound : float
         Half-width of the multipliers' box (< 1).
     chunk_size : int, optional
-        Runs per unit of work.
+        Runs per unit of work (default: one batch of `lanes` runs). Each thread, or the
+        executor's worker, takes the next chunk as soon as it is done with one.
     repair : bool
         Discard damaged or foreign run files in `out` and run them again.
     lanes : int, optional

@@ -591,13 +591,16 @@ fn outcome_dict<'py>(py: Python<'py>, o: Outcome) -> PyResult<Bound<'py, PyDict>
 /// Run scenarios on a worker thread pool with the GIL released; the calling thread polls for
 /// Ctrl-C every 20 ms and tells the workers to stop. It waits on a channel, not a sleep, so a
 /// call returns as soon as its runs finish (a sleep made every call last at least one tick).
-/// Returns results in input order. `lanes` is the batch width of the batched loop (None: its
-/// default; 1: one run at a time).
+/// `cancel` (a `threading.Event`, polled with Ctrl-C) stops the runs too: signals reach only
+/// the main thread, and a caller on another thread is stopped through it; its runs come
+/// back interrupted. Returns results in input order. `lanes` is the batch width of the
+/// batched loop (None: its default; 1: one run at a time).
 fn run_detached(
     py: Python<'_>,
     scenarios: Vec<Scenario>,
     workers: usize,
     lanes: Option<i64>,
+    cancel: Option<&Py<PyAny>>,
 ) -> PyResult<Vec<fahv_core::Result<Outcome>>> {
     let stop = AtomicBool::new(false);
     let (results, signal) = py.detach(|| {
@@ -616,9 +619,13 @@ fn run_detached(
                     // The worker panicked: no results (reported below).
                     Err(RecvTimeoutError::Disconnected) => break Vec::new(),
                     Err(RecvTimeoutError::Timeout) if signal.is_none() => {
-                        if let Err(e) = Python::attach(|py| py.check_signals()) {
-                            stop.store(true, Ordering::Relaxed);
-                            signal = Some(e);
+                        match Python::attach(|py| cancelled(py, cancel)) {
+                            Err(e) => {
+                                stop.store(true, Ordering::Relaxed);
+                                signal = Some(e);
+                            }
+                            Ok(true) => stop.store(true, Ordering::Relaxed),
+                            Ok(false) => {}
                         }
                     }
                     Err(RecvTimeoutError::Timeout) => {}
@@ -636,6 +643,15 @@ fn run_detached(
         return Err(raise("InternalError", "a simulation thread panicked".into()));
     }
     Ok(results)
+}
+
+/// A pending Ctrl-C (as its error), else whether `cancel.is_set()`.
+fn cancelled(py: Python<'_>, cancel: Option<&Py<PyAny>>) -> PyResult<bool> {
+    py.check_signals()?;
+    match cancel {
+        Some(c) => c.bind(py).call_method0("is_set")?.is_truthy(),
+        None => Ok(false),
+    }
 }
 
 /// Run one scenario: `spec` from `fahv.Scenario.to_spec()`, the truth vehicle and the design
@@ -657,7 +673,7 @@ fn simulate<'py>(
                 Err(_) => simulate_python(py, &sc, c),
             };
         }
-        let mut out = run_detached(py, vec![sc], 1, Some(1))?;
+        let mut out = run_detached(py, vec![sc], 1, Some(1), None)?;
         let o = out.pop().expect("one result").map_err(to_py)?;
         if o.interrupted {
             return Err(PyKeyboardInterrupt::new_err("simulation interrupted"));
@@ -1023,15 +1039,19 @@ impl PyBuiltinLaw {
 /// instance where the scenario was rejected. Ctrl-C raises KeyboardInterrupt (results of the
 /// batch are lost; callers keep batches small). `lanes`: runs per batch of the batched loop
 /// (None: the core's default, 1: one run at a time; the results are the same bits).
+/// `cancel`: a `threading.Event`; once it is set the runs stop and KeyboardInterrupt is
+/// raised, as for Ctrl-C (how a caller stops calls on other threads).
 #[pyfunction]
-#[pyo3(signature = (scenarios, workers, lanes=None))]
+#[pyo3(signature = (scenarios, workers, lanes=None, cancel=None))]
 fn simulate_many<'py>(
     py: Python<'py>,
     scenarios: &Bound<'py, PyAny>,
     workers: &Bound<'py, PyAny>,
     lanes: Option<&Bound<'py, PyAny>>,
+    cancel: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyList>> {
     guard(|| {
+        let cancel = cancel.filter(|c| !c.is_none()).map(|c| c.clone().unbind());
         let workers: i64 = workers
             .extract()
             .map_err(|_| invalid("workers", format!("expected an integer, got {}", describe(workers))))?;
@@ -1075,7 +1095,7 @@ fn simulate_many<'py>(
         // More threads than scenarios only costs thread start-up.
         let workers = (workers.max(1) as usize).min(scs.len().max(1));
         let mut results: Vec<Option<fahv_core::Result<Outcome>>> =
-            run_detached(py, scs, workers, lanes)?.into_iter().map(Some).collect();
+            run_detached(py, scs, workers, lanes, cancel.as_ref())?.into_iter().map(Some).collect();
         let out = PyList::empty(py);
         for slot in slots {
             match slot.map(|k| results[k].take().expect("each result once")) {

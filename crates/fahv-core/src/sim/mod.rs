@@ -82,10 +82,11 @@ pub fn simulate_many_lanes(
     let threads = workers.clamp(1, groups.len().clamp(1, 512));
     // The workers take the batches one at a time in this order (`par_bridge`), so that the
     // long ones start first and the short ones fill in at the end.
-    let results: Vec<Vec<(usize, Result<Outcome>)>> = match rayon::ThreadPoolBuilder::new().num_threads(threads).build()
-    {
-        Ok(pool) => pool.install(|| groups.iter().par_bridge().map(run_group).collect()),
-        Err(_) => groups.iter().map(run_group).collect(),
+    // One thread: this one (a pool per call would start a thread for nothing).
+    let pool = (threads > 1).then(|| rayon::ThreadPoolBuilder::new().num_threads(threads).build().ok()).flatten();
+    let results: Vec<Vec<(usize, Result<Outcome>)>> = match pool {
+        Some(pool) => pool.install(|| groups.iter().par_bridge().map(run_group).collect()),
+        None => groups.iter().map(run_group).collect(),
     };
     // Every run is in one batch: back to input order.
     let mut out: Vec<(usize, Result<Outcome>)> = results.into_iter().flatten().collect();
