@@ -11,13 +11,13 @@ from __future__ import annotations
 
 import copy
 import dataclasses
-import itertools
+import functools
 import math
 import os
 import threading
 import time
 from collections.abc import Sequence
-from concurrent.futures import FIRST_COMPLETED, Executor, ThreadPoolExecutor, as_completed, wait
+from concurrent.futures import Executor
 from dataclasses import dataclass, field
 from typing import Any, Callable, Optional, Union
 
@@ -25,6 +25,7 @@ import numpy as np
 
 from . import _core
 from ._campaign_store import MANIFEST, RUN_KEYS, TRACE_SIGNALS, CampaignStore, fingerprint
+from ._chunks import run_chunks
 from ._files import as_path
 from ._lanes import check_lanes
 from ._progress import Progress, ProgressArg
@@ -355,56 +356,14 @@ def _execute(plan: _Plan, todo: list, finish: Callable[[list], None]) -> None:
     """Run the runs `todo` in chunks, in this process's threads or on the executor."""
     size = plan.chunk_size
     chunks = [todo[i: i + size] for i in range(0, len(todo), size)]
-    args = (plan.seed, plan.bound, plan.record_every)
-    if plan.executor is not None:
-        _on_executor(plan, chunks, finish)
-    elif plan.workers == 1:
-        for chunk in chunks:
-            finish(run_chunk(plan.scenario, chunk, *args, 1, plan.lanes))
-    else:
-        _on_threads(plan, chunks, finish)
+    work = functools.partial(_chunk_of, plan.scenario, plan.seed, plan.bound, plan.record_every, plan.lanes)
+    run_chunks(work, chunks, plan.workers, plan.executor, lambda _, records: finish(records))
 
 
-def _on_threads(plan: _Plan, chunks: list, finish: Callable[[list], None]) -> None:
-    """Each of `plan.workers` threads takes the next chunk as soon as it is done with one, so
-    no thread waits for another's slowest batch (one native call on all the threads per chunk
-    left a core idle at every chunk's end). On Ctrl-C the running chunks are cancelled and the
-    ones already finished are kept."""
-    args = (plan.seed, plan.bound, plan.record_every, 1, plan.lanes)
-    cancel = threading.Event()
-    left = iter(chunks)
-    pending: set = set()
-    with ThreadPoolExecutor(plan.workers, thread_name_prefix="fahv-montecarlo") as pool:
-        try:
-            while True:
-                # Two chunks a thread queued: a thread never waits for the caller to hand it one.
-                for chunk in itertools.islice(left, 2 * plan.workers - len(pending)):
-                    pending.add(pool.submit(run_chunk, plan.scenario, chunk, *args, cancel=cancel))
-                if not pending:
-                    return
-                done, pending = wait(pending, return_when=FIRST_COMPLETED)
-                for fut in done:
-                    finish(fut.result())
-        except BaseException:
-            cancel.set()
-            for fut in pending:
-                fut.cancel()
-            for fut in wait(pending).done:
-                if not fut.cancelled() and fut.exception() is None:
-                    finish(fut.result())
-            raise
-
-
-def _on_executor(plan: _Plan, chunks: list, finish: Callable[[list], None]) -> None:
-    args = (plan.seed, plan.bound, plan.record_every, 1, plan.lanes)
-    futures = [plan.executor.submit(run_chunk, plan.scenario, c, *args) for c in chunks]
-    try:
-        for fut in as_completed(futures):
-            finish(fut.result())
-    except BaseException:
-        for f in futures:
-            f.cancel()
-        raise
+def _chunk_of(scenario: Scenario, seed: int, bound: float, record_every: int, lanes: Optional[int],
+              runs: Sequence[int], threads: int = 1, cancel: Optional[threading.Event] = None) -> list[dict]:
+    """`run_chunk` with the chunk's runs last, as `run_chunks` calls it (picklable as a partial)."""
+    return run_chunk(scenario, runs, seed, bound, record_every, threads, lanes, cancel)
 
 
 def monte_carlo(scenario: Scenario, runs: int = 200, seed: int = 0, workers: Optional[int] = None,

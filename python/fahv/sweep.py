@@ -1,21 +1,25 @@
 """Parameter sweeps: one closed-loop run per combination of the swept values.
 
-Runs go through the same machinery as `monte_carlo`: `(spec, truth, design)` triples for the
-Rust core's `simulate_many` (native threads, GIL released), or picklable chunks of scenarios
-for any `concurrent.futures.Executor` (Dask's `client.get_executor()` included).
+Runs go through the same machinery as `monte_carlo` (`_chunks.run_chunks`): chunks of
+`(spec, truth, design)` triples for the Rust core's `simulate_many` (GIL released), one chunk
+per thread at a time, or picklable chunks of scenarios for any `concurrent.futures.Executor`
+(Dask's `client.get_executor()` included).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import itertools
 import os
+import threading
 import time
 from collections.abc import Mapping, Sequence
-from concurrent.futures import Executor, as_completed
+from concurrent.futures import Executor
 from typing import Any, Optional
 
 from . import _core
+from ._chunks import run_chunks
 from ._lanes import check_lanes
 from ._progress import Progress, ProgressArg
 from .errors import FahvError, InvalidInputError
@@ -107,10 +111,12 @@ def _grid(scenario: Scenario, fields: Mapping[str, Sequence]) -> tuple[list[str]
     return names, list(itertools.product(*values))
 
 
-def run_scenarios(scenarios: Sequence[Scenario], threads: int = 1, lanes: Optional[int] = None) -> list[dict]:
+def run_scenarios(scenarios: Sequence[Scenario], threads: int = 1, lanes: Optional[int] = None,
+                  cancel: Optional[threading.Event] = None) -> list[dict]:
     """Run scenarios in the core; one plain, picklable record per scenario (success,
     message, t_end and the metrics). A scenario the core rejects gives success=False.
-    `lanes`: runs per batch of the core's batched loop (None: its default; the same bits)."""
+    `lanes`: runs per batch of the core's batched loop (None: its default; the same bits).
+    `cancel`: once set, the runs stop with KeyboardInterrupt (for a chunk on another thread)."""
     records: list[Optional[dict]] = [None] * len(scenarios)
     triples, where = [], []
     for i, sc in enumerate(scenarios):
@@ -119,7 +125,7 @@ def run_scenarios(scenarios: Sequence[Scenario], threads: int = 1, lanes: Option
             where.append(i)
         except FahvError as e:
             records[i] = {"success": False, "message": f"rejected: {e}", "t_end": 0.0, "metrics": {}}
-    outs = _core.simulate_many(triples, max(1, int(threads)), lanes) if triples else []
+    outs = _core.simulate_many(triples, max(1, int(threads)), lanes, cancel) if triples else []
     for i, out in zip(where, outs):
         if isinstance(out, BaseException):
             records[i] = {"success": False, "message": f"rejected: {out}", "t_end": 0.0, "metrics": {}}
@@ -132,24 +138,20 @@ def run_scenarios(scenarios: Sequence[Scenario], threads: int = 1, lanes: Option
 def _run_all(scs: list[Scenario], workers: int, executor: Optional[Executor], size: int,
              bar: Progress, lanes: Optional[int] = None) -> list[dict]:
     records: list[Optional[dict]] = [None] * len(scs)
-    starts = list(range(0, len(scs), size))
-    if executor is None:
-        for s in starts:
-            records[s: s + size] = run_scenarios(scs[s: s + size], workers, lanes)
-            bar.update(len(scs[s: s + size]))
-        return records  # type: ignore[return-value]
-    futures = {executor.submit(run_scenarios, scs[s: s + size], 1, lanes): s for s in starts}
-    try:
-        for fut in as_completed(futures):
-            s = futures[fut]
-            got = fut.result()
-            records[s: s + len(got)] = got
-            bar.update(len(got))
-    except BaseException:
-        for f in futures:
-            f.cancel()
-        raise
+    chunks = [(s, scs[s: s + size]) for s in range(0, len(scs), size)]
+
+    def finish(chunk: tuple, got: list) -> None:
+        records[chunk[0]: chunk[0] + len(got)] = got
+        bar.update(len(got))
+
+    run_chunks(functools.partial(_chunk_of, lanes), chunks, workers, executor, finish)
     return records  # type: ignore[return-value]
+
+
+def _chunk_of(lanes: Optional[int], chunk: tuple, threads: int = 1,
+              cancel: Optional[threading.Event] = None) -> list[dict]:
+    """`run_scenarios` of a (start, scenarios) chunk, as `run_chunks` calls it."""
+    return run_scenarios(chunk[1], threads, lanes, cancel)
 
 
 def sweep(scenario: Scenario, fields: Mapping[str, Sequence], workers: Optional[int] = None,
@@ -173,7 +175,9 @@ def sweep(scenario: Scenario, fields: Mapping[str, Sequence], workers: Optional[
         As in `monte_carlo`: None (a tqdm bar when stderr is a terminal), True, False, or
         a callable ``progress(done, total)``.
     chunk_size : int, optional
-        Runs per unit of work.
+        Runs per unit of work (default: up to 4 per worker, and at least one chunk per
+        worker). Each thread, or the executor's worker, takes the next chunk as soon as it
+        is done with one.
     lanes : int, optional
         As in `monte_carlo`: runs advanced together where they differ only in what a
         campaign draws (uncertainty, mass, inertia, trim point) or in their controller's
@@ -219,7 +223,9 @@ def sweep(scenario: Scenario, fields: Mapping[str, Sequence], workers: Optional[
             sc = set_path(sc, name, value)
         scs.append(sc)
     t0 = time.perf_counter()
-    size = chunk_size or (4 * workers if executor is None else 1)
+    # On threads, a chunk per thread at least: each chunk runs on one thread, its batches
+    # drawn from its own runs.
+    size = chunk_size or (min(4 * workers, -(-len(scs) // workers)) if executor is None else 1)
     bar = Progress(len(scs), progress, "sweep")
     try:
         records = _run_all(scs, workers, executor, int(size), bar, lanes)
