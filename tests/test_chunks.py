@@ -33,19 +33,22 @@ def test_on_an_executor_every_chunk_is_finished_once():
 
 
 def test_a_thread_takes_the_next_chunk_without_waiting_for_the_others():
-    # One slow chunk; the other thread runs all the quick ones meanwhile.
-    release = threading.Event()
-    order = []
+    # One slow chunk holds its thread until the other thread has run every quick chunk; a
+    # scheduler that waited for the slow one before handing out more would time it out.
+    ran = []
+    quick_done = threading.Event()
 
     def work(chunk, threads=1, cancel=None):
         if chunk == "slow":
-            assert release.wait(5)
-        elif chunk == "last":
-            release.set()
-        return chunk
+            return quick_done.wait(5)
+        ran.append(chunk)
+        if len(ran) == 4:
+            quick_done.set()
+        return True
 
-    run_chunks(work, ["slow", "a", "b", "c", "last"], 2, None, lambda chunk, r: order.append(r))
-    assert order[-1] == "slow" and sorted(order[:-1]) == ["a", "b", "c", "last"]
+    results = {}
+    run_chunks(work, ["slow", "a", "b", "c", "d"], 2, None, results.__setitem__)
+    assert results == dict.fromkeys(["slow", "a", "b", "c", "d"], True)
 
 
 def test_an_error_cancels_the_running_chunks_and_keeps_the_finished_ones():
