@@ -72,13 +72,19 @@ print("finished", flush=True)
 }
 
 
+def _default_sigint():
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 @pytest.mark.parametrize("which", sorted(PROGRAMS))
 def test_sigint_raises_keyboard_interrupt_promptly(which):
     if which == "simulate_native" and shutil.which("cc") is None:
         pytest.skip("no C compiler")
     env = dict(os.environ, PYTHONUNBUFFERED="1")
+    # A shell without job control starts background jobs with SIGINT ignored, and Python then
+    # keeps it ignored; the child gets the default disposition a terminal gives it.
     p = subprocess.Popen([sys.executable, "-c", PROGRAMS[which]], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                         text=True, env=env)
+                         text=True, env=env, preexec_fn=_default_sigint)
     try:
         assert p.stdout.readline().strip() == "ready"
         time.sleep(1.0)  # well inside the run: 30000 s of simulated time take ~30 s
