@@ -8,6 +8,9 @@
 //! ```text
 //! cargo run --release -p fahv-core --example lanes -- [n] [secs] [reps] [only this width]
 //! ```
+//!
+//! `FAHV_LANES_LAWS=hosm_smdo,smc_sign` gives the runs these controllers in turn (default:
+//! every run the paper's `hosm_smdo`), to time batches of mixed laws as `fahv.compare` makes.
 
 use std::time::Instant;
 
@@ -27,9 +30,14 @@ fn family(n: usize, secs: f64) -> Vec<Scenario> {
         seed ^= seed << 17;
         (seed >> 11) as f64 / (1u64 << 53) as f64
     };
+    let laws = std::env::var("FAHV_LANES_LAWS").unwrap_or_default();
+    let laws: Vec<&str> = laws.split(',').filter(|l| !l.is_empty()).collect();
     (0..n)
-        .map(|_| {
+        .map(|i| {
             let mut spec = ScenarioSpec { duration: secs, record_every: 100, ..Default::default() };
+            if !laws.is_empty() {
+                spec.controller = laws[i % laws.len()].to_string();
+            }
             for c in [&mut spec.uncertainty.C_L, &mut spec.uncertainty.C_D, &mut spec.uncertainty.C_M] {
                 *c = 0.9 + 0.2 * unif();
             }

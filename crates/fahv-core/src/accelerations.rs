@@ -5,9 +5,9 @@
 //! estimate these accelerations.
 
 use crate::control::Measurement;
-use crate::iolin::{design_rhs, design_state, ElevatorLift, IoLinearization, ND};
+use crate::iolin::{design_rhs_with, design_state, ElevatorLift, IoLinearization, ND};
 use crate::num::Jet;
-use crate::plant::{ix, NX};
+use crate::plant::{ix, Coupling, NX};
 use crate::vehicle::Vehicle;
 
 /// The observers of the missing accelerations of V', gamma' and Q' and what they imply.
@@ -24,11 +24,14 @@ pub struct AccelerationChains {
     de: f64,
     /// The corrected drift (V''', h'''' at u = 0) less the design model's, at the last sample.
     df: [f64; 2],
+    /// `Coupling::of` the design model, found once (about 100 instructions a call).
+    coupling: Coupling,
 }
 
-/// The design model's V', gamma' and Q' with the elevator (lift, drag and moment) at `de`.
-fn design_rates(design: &Vehicle, x: &[f64; ND], de: f64) -> [f64; 3] {
-    let r = design_rhs::<f64>(design, x, [0.0, de], ElevatorLift::Frozen(de));
+/// The design model's V', gamma' and Q' with the elevator (lift, drag and moment) at `de`;
+/// `c` is `Coupling::of(design)`.
+fn design_rates(design: &Vehicle, c: Coupling, x: &[f64; ND], de: f64) -> [f64; 3] {
+    let r = design_rhs_with::<f64>(design, c, x, [0.0, de], ElevatorLift::Frozen(de));
     [r[0], r[1], r[3]]
 }
 
@@ -37,31 +40,60 @@ fn design_rates(design: &Vehicle, x: &[f64; ND], de: f64) -> [f64; 3] {
 /// alpha' = Q - gamma'): the Taylor passes of `iolin::taylor` over the augmented right side.
 /// `d` = (a_V, a_gamma, a_Q, b_V, b_gamma, b_Q).
 pub fn corrected_derivatives(design: &Vehicle, x: &[f64; ND], lift: ElevatorLift, d: [f64; 6]) -> [f64; 7] {
+    corrected_derivatives_with(design, Coupling::of(design), x, lift, d)
+}
+
+/// [`corrected_derivatives`] with the design model's term groups `cp` (`Coupling::of`).
+#[inline(always)]
+fn corrected_derivatives_with(
+    design: &Vehicle,
+    cp: Coupling,
+    x: &[f64; ND],
+    lift: ElevatorLift,
+    d: [f64; 6],
+) -> [f64; 7] {
     let mut c = [[0.0; 5]; ND];
     for i in 0..ND {
         c[i][0] = x[i];
     }
-    let acc = |i: usize| Jet { c: [d[i], d[i + 3], 0.0, 0.0] };
-    // Pass k knows coefficients 0..=k of x, which fix coefficient k of x' exactly.
-    for k in 0..4 {
-        let xj: [Jet<4>; ND] = std::array::from_fn(|i| Jet { c: [c[i][0], c[i][1], c[i][2], c[i][3]] });
-        let mut dx = design_rhs(design, &xj, [0.0, 0.0], lift);
-        dx[0] = dx[0] + acc(0);
-        dx[1] = dx[1] + acc(1);
-        dx[2] = dx[2] - acc(1);
-        dx[3] = dx[3] + acc(2);
-        for i in 0..ND {
-            c[i][k + 1] = dx[i].c[k] / (k + 1) as f64;
-        }
-    }
+    // Pass k knows coefficients 0..=k of x, which fix coefficient k of x' exactly. A jet's
+    // coefficient k depends only on its operands' coefficients 0..=k, so pass k runs on jets
+    // of k + 1 terms: the bits of 4-term passes at about half their arithmetic.
+    corrected_pass::<1>(design, cp, &mut c, lift, &d);
+    corrected_pass::<2>(design, cp, &mut c, lift, &d);
+    corrected_pass::<3>(design, cp, &mut c, lift, &d);
+    corrected_pass::<4>(design, cp, &mut c, lift, &d);
     [c[0][1], 2.0 * c[0][2], c[4][1], 2.0 * c[4][2], 6.0 * c[4][3], 6.0 * c[0][3], 24.0 * c[4][4]]
 }
 
+/// Pass N - 1 of `corrected_derivatives`: from coefficients 0..N of the series `c`, its
+/// coefficient N (coefficient N - 1 of the augmented right side, over N).
+#[inline(always)]
+fn corrected_pass<const N: usize>(
+    design: &Vehicle,
+    cp: Coupling,
+    c: &mut [[f64; 5]; ND],
+    lift: ElevatorLift,
+    d: &[f64; 6],
+) {
+    let xj: [Jet<N>; ND] = std::array::from_fn(|i| Jet { c: std::array::from_fn(|k| c[i][k]) });
+    let acc = |i: usize| Jet::<N> { c: std::array::from_fn(|k| [d[i], d[i + 3]].get(k).copied().unwrap_or(0.0)) };
+    let mut dx = design_rhs_with(design, cp, &xj, [0.0, 0.0], lift);
+    dx[0] = dx[0] + acc(0);
+    dx[1] = dx[1] + acc(1);
+    dx[2] = dx[2] - acc(1);
+    dx[3] = dx[3] + acc(2);
+    for i in 0..ND {
+        c[i][N] = dx[i].c[N - 1] / N as f64;
+    }
+}
+
 impl AccelerationChains {
-    /// Observers of bandwidths `omega` (V, gamma, Q) for a run starting at the trim's
-    /// elevator deflection `de0`.
-    pub fn new(omega: [f64; 3], de0: f64) -> Self {
-        AccelerationChains { omega, z: None, f_start: [0.0; 3], de: de0, df: [0.0; 2] }
+    /// Observers of bandwidths `omega` (V, gamma, Q) for a run of the design model `design`
+    /// starting at the trim's elevator deflection `de0`.
+    pub fn new(omega: [f64; 3], de0: f64, design: &Vehicle) -> Self {
+        let coupling = Coupling::of(design);
+        AccelerationChains { omega, z: None, f_start: [0.0; 3], de: de0, df: [0.0; 2], coupling }
     }
 
     /// Close the interval that ended at the sample `y` (V, gamma, Q). Over it y' = w + a,
@@ -93,10 +125,12 @@ impl AccelerationChains {
         lift: ElevatorLift,
         dt: f64,
     ) -> ([f64; 3], [f64; 4]) {
+        debug_assert_eq!(self.coupling, Coupling::of(design), "the chains' design model is `new`'s");
         let x = design_state(&m.x);
-        let f_end = design_rates(design, &x, self.de);
+        let f_end = design_rates(design, self.coupling, &x, self.de);
         let z = self.observe([m.x[ix::V], m.x[ix::GAMMA], m.x[ix::Q]], f_end, dt);
-        let y = corrected_derivatives(design, &x, lift, [z[0][1], z[1][1], z[2][1], z[0][2], z[1][2], z[2][2]]);
+        let d = [z[0][1], z[1][1], z[2][1], z[0][2], z[1][2], z[2][2]];
+        let y = corrected_derivatives_with(design, self.coupling, &x, lift, d);
         self.df = [y[5] - io.f[0], y[6] - io.f[1]];
         let (rv, rh) = (&m.ref_v, &m.ref_h);
         (
@@ -114,18 +148,56 @@ impl AccelerationChains {
     /// After the control: `de` is applied over the coming interval.
     pub fn hold(&mut self, design: &Vehicle, x: &[f64; NX], de: f64) {
         self.de = de;
-        self.f_start = design_rates(design, &design_state(x), de);
+        self.f_start = design_rates(design, self.coupling, &design_state(x), de);
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::iolin::io_linearization_generic;
     use crate::iolin::tests::test_state;
+    use crate::iolin::{design_rhs, io_linearization_generic};
 
     fn off_trim() -> (Vehicle, [f64; ND]) {
         (Vehicle::parker2007(), test_state())
+    }
+
+    /// The passes on jets of k + 1 terms give the bits of passes on 4-term jets: a jet's
+    /// coefficient k depends only on its operands' coefficients 0..=k.
+    #[test]
+    fn truncated_passes_keep_the_bits_of_full_ones() {
+        let full = |v: &Vehicle, x: &[f64; ND], lift: ElevatorLift, d: [f64; 6]| {
+            let mut c = [[0.0; 5]; ND];
+            for i in 0..ND {
+                c[i][0] = x[i];
+            }
+            let acc = |i: usize| Jet { c: [d[i], d[i + 3], 0.0, 0.0] };
+            for k in 0..4 {
+                let xj: [Jet<4>; ND] = std::array::from_fn(|i| Jet { c: [c[i][0], c[i][1], c[i][2], c[i][3]] });
+                let mut dx = design_rhs(v, &xj, [0.0, 0.0], lift);
+                (dx[0], dx[1], dx[2], dx[3]) = (dx[0] + acc(0), dx[1] + acc(1), dx[2] - acc(1), dx[3] + acc(2));
+                for i in 0..ND {
+                    c[i][k + 1] = dx[i].c[k] / (k + 1) as f64;
+                }
+            }
+            [c[0][1], 2.0 * c[0][2], c[4][1], 2.0 * c[4][2], 6.0 * c[4][3], 6.0 * c[0][3], 24.0 * c[4][4]]
+        };
+        let mut rng = crate::test_rng::uniform_pm1(7);
+        // The flexible vehicle as a design model: every term group of the forces is on.
+        let text = include_str!("../../../python/fahv/vehicles/parker2007-flex.toml");
+        for v in [Vehicle::parker2007(), Vehicle::from_toml_str(text, "parker2007-flex.toml").unwrap()] {
+            for _ in 0..200 {
+                let mut x = test_state();
+                for xi in x.iter_mut() {
+                    *xi *= 1.0 + 0.1 * rng();
+                }
+                let d: [f64; 6] = std::array::from_fn(|_| 0.5 * rng());
+                for lift in [ElevatorLift::Removed, ElevatorLift::Frozen(0.05 * rng())] {
+                    let (a, b) = (corrected_derivatives(&v, &x, lift, d), full(&v, &x, lift, d));
+                    assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits), "{a:?} vs {b:?} at {x:?}, {d:?}");
+                }
+            }
+        }
     }
 
     /// With no added acceleration the chain is the design model's (the controller's `io`).
@@ -173,7 +245,7 @@ mod tests {
     #[test]
     fn exact_on_the_polynomials_of_its_model() {
         let (dt, om) = (1e-3, 5.0);
-        let mut c = AccelerationChains::new([om; 3], 0.0);
+        let mut c = AccelerationChains::new([om; 3], 0.0, &Vehicle::parker2007());
         let w = |t: f64| 0.4 - 0.3 * t;
         let (a0, b) = (0.25, 0.05);
         let y = |t: f64| 2.0 + 0.4 * t - 0.15 * t * t + a0 * t + 0.5 * b * t * t;
@@ -201,7 +273,8 @@ mod tests {
             let [(ya, wa), (yb, wb)] = signal(t);
             [(ya, wa), (yb, wb), (ya + yb, wa + wb), (-ya, -wa)]
         };
-        let mut obs: [AccelerationChains; 4] = std::array::from_fn(|_| AccelerationChains::new(om, 0.0));
+        let mut obs: [AccelerationChains; 4] =
+            std::array::from_fn(|_| AccelerationChains::new(om, 0.0, &Vehicle::parker2007()));
         for k in 0..4000 {
             let t = k as f64 * dt;
             let z: [[[f64; 3]; 3]; 4] = std::array::from_fn(|j| {
@@ -223,7 +296,7 @@ mod tests {
     #[test]
     fn the_observer_follows_a_ramp_of_acceleration() {
         let (dt, om) = (1e-3, 5.0);
-        let mut c = AccelerationChains::new([om; 3], 0.0);
+        let mut c = AccelerationChains::new([om; 3], 0.0, &Vehicle::parker2007());
         let w = |t: f64| 0.5 * (2.0 * t).sin();
         let (a0, a1) = (0.3, -0.02);
         // y(t) = int w + a0 t + a1 t^2 / 2, y(0) = 1.

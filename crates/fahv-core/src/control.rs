@@ -450,7 +450,7 @@ pub fn build(cfg: &ControllerConfig, design: &Vehicle, de0: f64) -> Result<Law> 
                         Chains::Differentiators(Box::new(MeasuredChains::new(cfg.red_lipschitz, cfg.red_tau, de0)))
                     }
                     Some(RedChains::Accelerations) => {
-                        Chains::Accelerations(Box::new(AccelerationChains::new(cfg.red_omega, de0)))
+                        Chains::Accelerations(Box::new(AccelerationChains::new(cfg.red_omega, de0, design)))
                     }
                 },
             })

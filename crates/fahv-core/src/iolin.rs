@@ -78,10 +78,16 @@ pub const DESIGN_STATES: [usize; ND] = [ix::V, ix::GAMMA, ix::ALPHA, ix::Q, ix::
 /// Right-hand side of the design model with inputs (phi_c, delta_e).
 #[inline(always)]
 pub fn design_rhs<T: Scalar>(v: &Vehicle, x: &[T; ND], u: [f64; 2], lift: ElevatorLift) -> [T; ND] {
+    design_rhs_with(v, Coupling::of(v), x, u, lift)
+}
+
+/// [`design_rhs`] for a vehicle whose term groups `c` (`Coupling::of(v)`) the caller found.
+#[inline(always)]
+pub fn design_rhs_with<T: Scalar>(v: &Vehicle, c: Coupling, x: &[T; ND], u: [f64; 2], lift: ElevatorLift) -> [T; ND] {
     let z = T::cst(0.0);
     let f = forces::<Unfused, T>(
         v,
-        Coupling::of(v),
+        c,
         x[0],
         x[4],
         x[2],
