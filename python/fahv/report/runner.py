@@ -12,7 +12,7 @@ import numpy as np
 
 from .._json import jsonable
 from .._tables import CASE2_METRICS
-from ..compare import COMPARED
+from ..compare import COMPARED, Comparison
 from .claims import PAPER_TABLE1, claims
 from .stages import StageClock
 
@@ -113,11 +113,13 @@ def run(vehicle: str = "parker2007-flex", runs: int = 200, seed: int = 0, durati
         clock: Optional[StageClock] = None, on_case: Optional[Callable[[str, Any], None]] = None,
         controller: str = "hosm_smdo") -> Reproduction:
     """Run Case 1, the Case 3 comparison (5 controllers at dt and dt/2) and the Case 2
-    Monte-Carlo (`runs` runs), in that order: the long Monte-Carlo last, so that the figures
-    of the other two can be drawn meanwhile. `duration` shortens every case (for tests);
-    None keeps the paper's 300 s. `clock` times every stage; `on_case(name, result)` is
-    called as each of "case1", "case3" and "case2" finishes. `controller` flies Cases 1 and 2
-    (and Case 1's rigid-truth run): the paper's `hosm_smdo` by default."""
+    Monte-Carlo (`runs` runs): Case 1, Case 3 at dt, Case 2, then Case 3 at dt/2. The long
+    Monte-Carlo comes after the cases whose figures can be drawn meanwhile, and the runs at
+    dt/2 after it, while Fig 5 is drawn (the figures of Case 3 show dt only). `duration`
+    shortens every case (for tests); None keeps the paper's 300 s. `clock` times every
+    stage; `on_case(name, result)` is called for "case1", then "case3" with the comparison at
+    dt (all that its figures show), then "case2". `controller` flies Cases 1 and 2 (and
+    Case 1's rigid-truth run): the paper's `hosm_smdo` by default."""
     import fahv
 
     say = progress or (lambda msg: None)
@@ -148,15 +150,12 @@ def run(vehicle: str = "parker2007-flex", runs: int = 200, seed: int = 0, durati
             rigid = fahv.simulate(prepare(fahv.scenarios.case1(sc1.design_vehicle)))
 
     sc3 = prepare(fahv.scenarios.case3(vehicle), fly=False)
-    n3 = len(COMPARED)
-    name3 = f"case 3: {2 * n3} runs"
-    say(f"case 3: {n3} controllers at dt = {sc3.dt:g} and {sc3.dt / 2:g} s ...")
-    with clock.stage(name3):
-        comparison = fahv.compare(sc3, COMPARED)
-    failed = [f"{c} at dt = {dt:g}" for (c, dt), r in comparison.results.items() if not r.success]
-    say(f"case 3: {'all runs ok' if not failed else 'FAILED: ' + ', '.join(failed)} "
-        f"({clock.wall(name3):.1f} s)")
-    finished("case3", comparison)
+    n3, dts3 = len(COMPARED), (sc3.dt, sc3.dt / 2)
+    names3 = [f"case 3: {n3} runs at dt = {dt:g} s" for dt in dts3]
+    say(f"case 3: {n3} controllers at dt = {dts3[0]:g} s ...")
+    with clock.stage(names3[0]):
+        at_dt = fahv.compare(sc3, COMPARED, dts=dts3[:1])
+    finished("case3", at_dt)
 
     sc2 = prepare(fahv.scenarios.case2(vehicle))
     say(f"case 2: Monte-Carlo, {runs} runs of {sc2.duration:g} s (seed {seed}) ...")
@@ -166,5 +165,13 @@ def run(vehicle: str = "parker2007-flex", runs: int = 200, seed: int = 0, durati
         campaign = fahv.monte_carlo(sc2, runs=runs, seed=seed, workers=workers, progress=_throttled(say, runs, t0))
     say(f"case 2: {campaign.n_success}/{campaign.runs} runs succeeded ({clock.wall(name2):.1f} s)")
     finished("case2", campaign)
-    timings = {"case1": clock.wall("case 1: 1 run"), "case2": clock.wall(name2), "case3": clock.wall(name3)}
+
+    say(f"case 3: {n3} controllers at dt = {dts3[1]:g} s ...")
+    with clock.stage(names3[1]):
+        at_half = fahv.compare(sc3, COMPARED, dts=dts3[1:])
+    comparison = Comparison(at_dt.scenario, at_dt.controllers, dts3, {**at_dt.results, **at_half.results})
+    failed = [f"{c} at dt = {dt:g}" for (c, dt), r in comparison.results.items() if not r.success]
+    wall3 = sum(clock.wall(n) for n in names3)
+    say(f"case 3: {'all runs ok' if not failed else 'FAILED: ' + ', '.join(failed)} ({wall3:.1f} s)")
+    timings = {"case1": clock.wall("case 1: 1 run"), "case2": clock.wall(name2), "case3": wall3}
     return Reproduction(vehicle, runs, seed, case1, campaign, comparison, timings, trims, duration, started, rigid)
