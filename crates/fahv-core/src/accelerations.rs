@@ -24,7 +24,7 @@ pub struct AccelerationChains {
     de: f64,
     /// The corrected drift (V''', h'''' at u = 0) less the design model's, at the last sample.
     df: [f64; 2],
-    /// `Coupling::of` the design model, found once (about 100 instructions a call).
+    /// `Coupling::of` the design model, found once: it scans every coefficient group.
     coupling: Coupling,
 }
 
