@@ -168,7 +168,7 @@ def test_stage_timings_and_figures_drawn_during_the_runs(reproduced):
     first, second = (f"case 3: {len(COMPARED)} runs at dt = {d:g} s" for d in (dt, dt / 2))
     assert {"trims (Table 1)", "case 1: 1 run", first, second, f"case 2: {RUNS} runs", "report.md", "report.html",
             "metrics.json", "**total**"} <= set(rows)
-    # Case 3 at dt/2 runs after Case 2, while its figures are drawn.
+    # Case 3 at dt/2 runs after Case 2, while Fig 5 is drawn.
     starts = {line.split("|")[1].strip(): float(line.split("|")[3]) for line in _stderr(out).read_text().splitlines()
               if line.startswith("| ") and not line.startswith("| stage") and "total" not in line}
     assert starts[first] < starts[f"case 2: {RUNS} runs"] < starts[second]
