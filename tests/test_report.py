@@ -162,15 +162,15 @@ def test_stage_timings_and_figures_drawn_during_the_runs(reproduced):
     """`reproduce` draws each case's figures in a thread while the later cases run;
     --timings prints the stage table."""
     _, out = reproduced
-    rows = {line.split("|")[1].strip(): line.split("|")[2].strip() for line in _stderr(out).read_text().splitlines()
-            if line.startswith("| ") and not line.startswith("| stage")}
+    cells = [[c.strip() for c in line.split("|")[1:-1]] for line in _stderr(out).read_text().splitlines()
+             if line.startswith("| ") and not line.startswith("| stage")]
+    rows = {c[0]: c[1] for c in cells}
     dt = fahv.scenarios.case3().dt
     first, second = (f"case 3: {len(COMPARED)} runs at dt = {d:g} s" for d in (dt, dt / 2))
     assert {"trims (Table 1)", "case 1: 1 run", first, second, f"case 2: {RUNS} runs", "report.md", "report.html",
             "metrics.json", "**total**"} <= set(rows)
     # Case 3 at dt/2 runs after Case 2, while Fig 5 is drawn.
-    starts = {line.split("|")[1].strip(): float(line.split("|")[3]) for line in _stderr(out).read_text().splitlines()
-              if line.startswith("| ") and not line.startswith("| stage") and "total" not in line}
+    starts = {c[0]: float(c[2]) for c in cells if c[0] != "**total**"}
     assert starts[first] < starts[f"case 2: {RUNS} runs"] < starts[second]
     assert {rows[f"figure {k}"] for k in report.FIGURES} == {"fahv-figures_0"}
 
