@@ -44,10 +44,15 @@ BLOCK_END = "<!-- end of the generated part -->"
 
 
 def cpu_model() -> str:
+    """The model name, with the family and model numbers where the name alone does not tell
+    the processor generation ("AMD EPYC" in these virtual machines)."""
     try:
+        fields: dict[str, str] = {}
         for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
+            key, _, value = line.partition(":")
+            fields.setdefault(key.strip(), value.strip())
+        if "model name" in fields:
+            return f"{fields['model name']} (family {fields.get('cpu family', '?')}, model {fields.get('model', '?')})"
     except OSError:
         pass
     return platform.processor() or "unknown"
@@ -75,6 +80,7 @@ def machine() -> dict:
         "platform": platform.platform(),
         "load_average_at_start": os.getloadavg() if hasattr(os, "getloadavg") else None,
         "fahv_cpu_path": fahv._core.CPU_PATH,
+        "fahv_batch_path": fahv._core.BATCH_PATH,
     }
 
 
@@ -355,6 +361,9 @@ def _machine_section(r: dict) -> list[str]:
     if m.get("fahv_cpu_path"):
         L.append(f"- fahv's step loop: {m['fahv_cpu_path']} (chosen at run time; `FAHV_CPU=baseline` forces the "
                  "baseline loop, which reproduces it to 4e-10 without fused multiply-adds: docs/reliability.md)")
+    if m.get("fahv_batch_path"):
+        L.append(f"- fahv's batched loop (runs in lanes): {m['fahv_batch_path']} (x86-64-v4 where the processor "
+                 "has AVX-512, with the bits of the x86-64-v3 one; `FAHV_CPU=v3` forces that)")
     L.append(f"- Python {v['python']}, NumPy {v['numpy']}, Numba {v['numba']}, SciPy {v['scipy']}, "
              f"SymPy {v['sympy']}, fahv {v['fahv']}, {v['rustc']}")
     L.append(f"- Load average (1, 5, 15 min) at start: {_fmt_la(m.get('load_average_at_start'))}; "

@@ -84,9 +84,27 @@ import sys, numpy as np, fahv
 from fahv import _core
 from test_reliability_determinism import natives, ARRAYS
 outs = _core.simulate_many(natives() + [fahv.scenarios.case1().copy(duration=60.0, record_every=1).native_args()], 1)
-np.savez(sys.argv[1], path=_core.CPU_PATH, **{f"{i}_{k}": np.asarray(o[k]) for i, o in enumerate(outs) for k in ARRAYS},
+np.savez(sys.argv[1], path=_core.CPU_PATH, batch=_core.BATCH_PATH,
+         **{f"{i}_{k}": np.asarray(o[k]) for i, o in enumerate(outs) for k in ARRAYS},
          **{f"{i}_m": np.array([o["metrics"][k] for k in sorted(o["metrics"])]) for i, o in enumerate(outs)})
 """
+
+
+def _run_in_child(tmp_path, name: str, fahv_cpu):
+    """`_RUN_IN_CHILD` in a fresh process with FAHV_CPU set to `fahv_cpu` (None: unset)."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    here = Path(__file__).resolve().parent
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(here), os.environ.get("PYTHONPATH", "")]))
+    env.pop("FAHV_CPU", None)
+    if fahv_cpu is not None:
+        env["FAHV_CPU"] = fahv_cpu
+    out = tmp_path / f"{name}.npz"
+    subprocess.run([sys.executable, "-c", _RUN_IN_CHILD, str(out)], check=True, env=env, cwd=here)
+    return np.load(out)
 
 
 def test_baseline_and_vector_loops_reproduce_each_other(tmp_path):
@@ -98,29 +116,15 @@ def test_baseline_and_vector_loops_reproduce_each_other(tmp_path):
     They are not bitwise equal: the closed loop carries the saved roundings along. Each
     loop on its own is bitwise repeatable (the other tests here). Where the processor lacks
     AVX2 both runs take the baseline loop and the trajectories must be bitwise equal."""
-    import os
-    import subprocess
-    import sys
-    from pathlib import Path
-
-    here = Path(__file__).resolve().parent
-    files = {}
-    for path in ("default", "baseline"):
-        env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(here), os.environ.get("PYTHONPATH", "")]))
-        if path == "baseline":
-            env["FAHV_CPU"] = "baseline"
-        else:
-            env.pop("FAHV_CPU", None)
-        out = tmp_path / f"{path}.npz"
-        subprocess.run([sys.executable, "-c", _RUN_IN_CHILD, str(out)], check=True, env=env, cwd=here)
-        files[path] = np.load(out)
+    files = {path: _run_in_child(tmp_path, path, "baseline" if path == "baseline" else None)
+             for path in ("default", "baseline")}
     a, b = files["default"], files["baseline"]
     assert str(b["path"]) == "baseline"
     assert str(a["path"]) == _core.CPU_PATH
     assert sorted(a.files) == sorted(b.files)
     worst = {}
     for k in a.files:
-        if k == "path" or k.endswith("_m"):
+        if k in ("path", "batch") or k.endswith("_m"):
             continue
         if str(a["path"]) == "baseline":
             assert a[k].tobytes() == b[k].tobytes(), k
@@ -130,3 +134,31 @@ def test_baseline_and_vector_loops_reproduce_each_other(tmp_path):
             err = np.max(np.abs(ra - rb))
             worst[f"{k}[{i}]"] = err / scale if scale > 0 else (0.0 if err == 0 else np.inf)
     assert max(worst.values()) < 1e-6, sorted(worst.items(), key=lambda kv: -kv[1])[:5]
+
+
+def _has_avx512() -> bool:
+    """Whether the processor has the AVX-512 subsets of fahv's x86-64-v4 batch (Linux)."""
+    from pathlib import Path
+
+    try:
+        text = Path("/proc/cpuinfo").read_text()
+    except OSError:
+        return False
+    flags = next((line.split(":", 1)[1].split() for line in text.splitlines() if line.startswith("flags")), [])
+    return all(f in flags for f in ("avx512f", "avx512vl", "avx512dq", "avx512bw", "avx512cd"))
+
+
+def test_the_avx512_batch_gives_the_bits_of_the_avx2_one(tmp_path):
+    """The batched loop runs as compiled for x86-64-v4 where the processor has AVX-512, and
+    gives the bits of the x86-64-v3 copy that FAHV_CPU=v3 forces (the runs of
+    `_RUN_IN_CHILD` share a batch: `simulate_many` batches by default)."""
+    default, v3 = _run_in_child(tmp_path, "default", None), _run_in_child(tmp_path, "v3", "v3")
+    if str(default["path"]) == "x86-64-v3":
+        assert str(default["batch"]) == ("x86-64-v4" if _has_avx512() else "x86-64-v3")
+        assert str(v3["batch"]) == "x86-64-v3"
+    else:
+        assert str(default["batch"]) == str(v3["batch"]) == str(default["path"])
+    assert sorted(default.files) == sorted(v3.files)
+    for k in default.files:
+        if k not in ("path", "batch"):
+            assert default[k].tobytes() == v3[k].tobytes(), k

@@ -9,6 +9,9 @@ import numpy.typing as npt
 __version__: str
 # The simulator's step loop in this process: "x86-64-v3" or "baseline" (FAHV_CPU=baseline forces it).
 CPU_PATH: str
+# The batched loop's (runs in lanes): "x86-64-v4" where the processor has AVX-512, with the bits
+# of the x86-64-v3 loop (FAHV_CPU=v3 forces that one); else CPU_PATH.
+BATCH_PATH: str
 # The default of the bytes one run may record, and the channels a record has.
 DEFAULT_MAX_RECORD_BYTES: int
 RECORD_CHANNELS: int

@@ -15,7 +15,7 @@
 use std::time::Instant;
 
 use fahv_core::schema::ScenarioSpec;
-use fahv_core::sim::{cpu_path, simulate_many_lanes, Outcome, Scenario};
+use fahv_core::sim::{batch_path, cpu_path, simulate_many_lanes, Outcome, Scenario};
 use fahv_core::Vehicle;
 
 fn family(n: usize, secs: f64) -> Vec<Scenario> {
@@ -74,7 +74,7 @@ fn main() {
             && a.record.states.channel(0).iter().zip(b.record.states.channel(0)).all(|(x, y)| x == y)
     });
     let ok = results[0].iter().filter(|o| o.success).count();
-    println!("cpu_path: {}", cpu_path());
+    println!("cpu_path: {}, batch_path: {}", cpu_path(), batch_path());
     println!("{n} Case 2 runs of {secs} s, 1 worker, wall time min of {reps}:");
     println!("  lanes = 1: {:.3} s ({:.4} s per run)", best[0], best[0] / n as f64);
     println!("  lanes = 4: {:.3} s ({:.4} s per run)", best[1], best[1] / n as f64);

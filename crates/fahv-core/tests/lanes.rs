@@ -1,6 +1,8 @@
 //! The batched loop (`sim::simulate_batch`, `simulate_many_lanes`): every run's result has the
 //! bits of the run alone, whichever runs share its batch, in whatever order, with failing
-//! lanes, for every built-in law; runs that cannot share a batch run alone.
+//! lanes, for every built-in law; runs that cannot share a batch run alone. On a processor
+//! with AVX-512 the batches run the x86-64-v4 loop, so these tests also hold it to the
+//! x86-64-v3 single-run loop's bits.
 
 use fahv_core::control::{LiftTreatment, Limits};
 use fahv_core::schema::ScenarioSpec;

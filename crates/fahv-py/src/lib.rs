@@ -1122,6 +1122,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("METRIC_NAMES", Metrics::NAMES.to_vec())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("CPU_PATH", fahv_core::sim::cpu_path())?;
+    m.add("BATCH_PATH", fahv_core::sim::batch_path())?;
     m.add("DEFAULT_MAX_RECORD_BYTES", fahv_core::limits::DEFAULT_MAX_RECORD_BYTES)?;
     m.add("RECORD_CHANNELS", fahv_core::sim::Record::CHANNELS)?;
     m.add("EXOGENOUS_NAMES", fahv_core::sim::EXOGENOUS_NAMES.to_vec())?;

@@ -1,5 +1,6 @@
 //! Which step loop the processor runs: the baseline one, or the one compiled for x86-64-v3
-//! (AVX2 and FMA), chosen once per process.
+//! (AVX2 and FMA), chosen once per process; the batched loop also has a copy compiled for
+//! x86-64-v4 (AVX-512), with the bits of the x86-64-v3 one.
 
 use std::borrow::Borrow;
 
@@ -21,6 +22,23 @@ macro_rules! compiled_for_v3 {
     };
 }
 pub(super) use compiled_for_v3;
+
+/// The items inside, compiled for x86-64-v4 (x86-64-v3 and AVX-512 F, VL, DQ, BW, CD), on
+/// x86-64 only; `v4()` detects the same features. The batched loop's lanes stay four f64
+/// wide: what AVX-512 gives it is 32 vector registers instead of 16 and comparisons into
+/// mask registers (docs/performance.md, "AVX-512"). The operations and their rounding are
+/// those of the x86-64-v3 code, so the two loops give the same bits (tested).
+macro_rules! compiled_for_v4 {
+    ($($item:item)*) => {
+        $(
+            #[cfg(target_arch = "x86_64")]
+            #[target_feature(enable = "avx,avx2,bmi1,bmi2,fma,lzcnt,movbe,popcnt,f16c")]
+            #[target_feature(enable = "avx512f,avx512vl,avx512dq,avx512bw,avx512cd")]
+            $item
+        )*
+    };
+}
+pub(super) use compiled_for_v4;
 
 /// Run one closed-loop simulation. `should_stop` is polled every few thousand steps (Ctrl-C).
 ///
@@ -124,6 +142,33 @@ compiled_for_v3! {
 #[inline(never)]
 fn out_of_line_baseline<M: MulAdd, P: OutOfLine>(part: P) -> P::Output {
     part.run::<M>()
+}
+
+/// The batched loop this process runs (`sim::lanes`): "x86-64-v4", "x86-64-v3" or
+/// "baseline"; the first two give the same bits.
+pub fn batch_path() -> &'static str {
+    #[cfg(target_arch = "x86_64")]
+    if v4() {
+        return "x86-64-v4";
+    }
+    cpu_path()
+}
+
+/// True when the batched loop runs as compiled for x86-64-v4: the x86-64-v3 loop runs, the
+/// processor has AVX-512 F, VL, DQ, BW and CD, and `FAHV_CPU` is not `v3`.
+#[cfg(target_arch = "x86_64")]
+pub fn v4() -> bool {
+    use std::sync::OnceLock;
+    static V4: OnceLock<bool> = OnceLock::new();
+    *V4.get_or_init(|| {
+        // The features `compiled_for_v4` adds to `compiled_for_v3`'s.
+        v3() && std::env::var("FAHV_CPU").map_or(true, |v| v != "v3")
+            && is_x86_feature_detected!("avx512f")
+            && is_x86_feature_detected!("avx512vl")
+            && is_x86_feature_detected!("avx512dq")
+            && is_x86_feature_detected!("avx512bw")
+            && is_x86_feature_detected!("avx512cd")
+    })
 }
 
 /// True when the x86-64-v3 loop runs: the processor has its features and `FAHV_CPU` is

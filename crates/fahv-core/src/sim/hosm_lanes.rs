@@ -207,7 +207,9 @@ pub(super) fn hosm_samples<M: MulAdd>(
     let mut done = [None; LANES];
     let Some(first) = sampled.iter().position(|s| *s) else { return (done, [false; LANES]) };
     let paper: [bool; LANES] = std::array::from_fn(|i| hosm.in_lanes(i) && ms[i].is_some());
-    let packed = paper.iter().any(|p| *p).then(|| hosm.paper.before_law(paper, x, dt));
+    // Not `bool::then` with a closure: the closure was compiled apart from the loop, for the
+    // baseline processor (in the x86-64-v4 loop that cost 8 %: docs/performance.md).
+    let packed = if paper.iter().any(|p| *p) { Some(hosm.paper.before_law(paper, x, dt)) } else { None };
     let (mut zv, mut zh) = ([F64x4::splat(0.0); 4], [F64x4::splat(0.0); 4]);
     if let Some(p) = &packed {
         zv[..3].copy_from_slice(&p.zv);

@@ -101,11 +101,22 @@ pub fn simulate_batch(scs: &[&Scenario], should_stop: &dyn Fn() -> bool) -> Vec<
         return scs.iter().map(|s| simulate(s, should_stop)).collect();
     }
     #[cfg(target_arch = "x86_64")]
+    if super::cpu::v4() {
+        // SAFETY: the processor has the features `batch_v4` is compiled for.
+        return unsafe { batch_v4(scs, should_stop) };
+    }
+    #[cfg(target_arch = "x86_64")]
     if super::cpu::v3() {
         // SAFETY: the processor has the features `batch_v3` is compiled for.
         return unsafe { batch_v3(scs, should_stop) };
     }
     batch_loop::<Unfused>(scs, should_stop)
+}
+
+super::cpu::compiled_for_v4! {
+    unsafe fn batch_v4(scs: &[&Scenario], should_stop: &dyn Fn() -> bool) -> Vec<Result<Outcome>> {
+        batch_loop::<crate::num::Fused>(scs, should_stop)
+    }
 }
 
 super::cpu::compiled_for_v3! {
@@ -411,5 +422,43 @@ fn rk4<M: MulAdd>(p: &Plant, pf: &crate::reference::Prefilter, dt: f64, b: &mut 
     let (sixth, two) = (F64x4::splat(dt / 6.0), F64x4::splat(2.0));
     for i in 0..NA {
         a[i] = fma(sixth, fma(two, k2[i] + k3[i], k1[i]) + k4[i], a[i]);
+    }
+}
+
+#[cfg(all(test, target_arch = "x86_64"))]
+mod tests {
+    use super::*;
+    use crate::schema::ScenarioSpec;
+    use crate::vehicle::Vehicle;
+
+    /// The x86-64-v4 batch gives every run the bits of the x86-64-v3 batch: the paper's
+    /// setup with its own multipliers per run, the paper's law beside the other built-in
+    /// laws. (`Debug` prints every f64 so that it reads back to the same bits.)
+    #[test]
+    fn the_v4_batch_has_the_bits_of_the_v3_batch() {
+        if !(super::super::cpu::v3() && super::super::cpu::v4()) {
+            eprintln!("skipped: this processor (or FAHV_CPU) runs no x86-64-v4 batch");
+            return;
+        }
+        let flex = include_str!("../../../../python/fahv/vehicles/parker2007-flex.toml");
+        let truth = Vehicle::from_toml_str(flex, "parker2007-flex.toml").unwrap();
+        let laws = ["hosm_smdo", "hosm_smdo", "hosm_red", "smc_sign"];
+        let runs: Vec<Scenario> = (0..LANES)
+            .map(|i| {
+                let mut spec =
+                    ScenarioSpec { duration: 2.0, record_every: 1, controller: laws[i].into(), ..Default::default() };
+                spec.uncertainty.C_L = 0.9 + 0.05 * i as f64;
+                spec.uncertainty.C_D = 1.1 - 0.05 * i as f64;
+                spec.resolve(&truth, Some(&Vehicle::parker2007())).unwrap()
+            })
+            .collect();
+        let refs: Vec<&Scenario> = runs.iter().collect();
+        // SAFETY: the processor has the features of both loops (checked above).
+        let (v3, v4) = unsafe { (batch_v3(&refs, &|| false), batch_v4(&refs, &|| false)) };
+        for (i, (a, b)) in v3.iter().zip(&v4).enumerate() {
+            let (a, b) = (a.as_ref().unwrap(), b.as_ref().unwrap());
+            assert!(a.success, "run {i}: {}", a.message);
+            assert_eq!(format!("{a:?}"), format!("{b:?}"), "run {i} ({})", laws[i]);
+        }
     }
 }

@@ -12,7 +12,7 @@ mod scenario;
 mod stepper;
 mod trace;
 
-pub use cpu::{advance, control_once, cpu_path, simulate, simulate_with};
+pub use cpu::{advance, batch_path, control_once, cpu_path, simulate, simulate_with};
 pub(crate) use cpu::{out_of_line, OutOfLine};
 pub use lanes::{batchable, lane_eligible, lane_width, simulate_batch};
 pub use metrics::Metrics;
