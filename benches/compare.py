@@ -362,8 +362,8 @@ def _machine_section(r: dict) -> list[str]:
         L.append(f"- fahv's step loop: {m['fahv_cpu_path']} (chosen at run time; `FAHV_CPU=baseline` forces the "
                  "baseline loop, which reproduces it to 4e-10 without fused multiply-adds: docs/reliability.md)")
     if m.get("fahv_batch_path"):
-        L.append(f"- fahv's batched loop (runs in lanes): {m['fahv_batch_path']} (x86-64-v4 where the processor "
-                 "has AVX-512, with the bits of the x86-64-v3 one; `FAHV_CPU=v3` forces that)")
+        L.append(f"- fahv's batched loop (runs in lanes): {m['fahv_batch_path']} (chosen at run time: x86-64-v4 "
+                 "where the processor has AVX-512, with the bits of the x86-64-v3 copy, which `FAHV_CPU=v3` forces)")
     L.append(f"- Python {v['python']}, NumPy {v['numpy']}, Numba {v['numba']}, SciPy {v['scipy']}, "
              f"SymPy {v['sympy']}, fahv {v['fahv']}, {v['rustc']}")
     L.append(f"- Load average (1, 5, 15 min) at start: {_fmt_la(m.get('load_average_at_start'))}; "
