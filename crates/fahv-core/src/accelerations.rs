@@ -6,8 +6,9 @@
 
 use crate::control::Measurement;
 use crate::iolin::{design_rhs_with, design_state, ElevatorLift, IoLinearization, ND};
-use crate::num::Jet;
+use crate::num::{Jet, MulAdd};
 use crate::plant::{ix, Coupling, NX};
+use crate::sim::OutOfLine;
 use crate::vehicle::Vehicle;
 
 /// The observers of the missing accelerations of V', gamma' and Q' and what they imply.
@@ -30,6 +31,7 @@ pub struct AccelerationChains {
 
 /// The design model's V', gamma' and Q' with the elevator (lift, drag and moment) at `de`;
 /// `c` is `Coupling::of(design)`.
+#[inline(always)]
 fn design_rates(design: &Vehicle, c: Coupling, x: &[f64; ND], de: f64) -> [f64; 3] {
     let r = design_rhs_with::<f64>(design, c, x, [0.0, de], ElevatorLift::Frozen(de));
     [r[0], r[1], r[3]]
@@ -101,6 +103,7 @@ impl AccelerationChains {
     /// at the two ends (error O(dt^3) per step); the prediction is exact for that chain, and
     /// the innovation corrects with dt (3 omega, 3 omega^2, omega^3): the continuous gains of
     /// a triple pole at -omega, to first order in omega dt (0.01 at 1 ms).
+    #[inline(always)]
     fn observe(&mut self, y: [f64; 3], f_end: [f64; 3], dt: f64) -> [[f64; 3]; 3] {
         let Some(z) = self.z.as_mut() else {
             return *self.z.insert(std::array::from_fn(|i| [y[i], 0.0, 0.0]));
@@ -117,6 +120,9 @@ impl AccelerationChains {
     /// The output errors at a sample (e_V chain, e_h chain): V and h as measured, their
     /// derivatives from the design model at the measured state with the estimated
     /// accelerations added; `io` is the design model's linearization there with `lift`.
+    /// (Inlined into the caller, so that it is compiled with the caller's target features:
+    /// the step loops take it through `sim::out_of_line`.)
+    #[inline(always)]
     pub fn errors(
         &mut self,
         design: &Vehicle,
@@ -145,10 +151,50 @@ impl AccelerationChains {
         self.df
     }
 
-    /// After the control: `de` is applied over the coming interval.
+    /// After the control: `de` is applied over the coming interval (inlined for the reason
+    /// `errors` is).
+    #[inline(always)]
     pub fn hold(&mut self, design: &Vehicle, x: &[f64; NX], de: f64) {
         self.de = de;
         self.f_start = design_rates(design, self.coupling, &design_state(x), de);
+    }
+}
+
+/// [`AccelerationChains::errors`] as a part of the step, for `sim::out_of_line`: the step
+/// loops take it in a function compiled like themselves (as a function of its own it was
+/// compiled for the baseline processor). Its arithmetic is unfused in every loop, so its
+/// bits do not depend on where it is compiled (tested).
+pub(crate) struct ErrorsAt<'a> {
+    pub chains: &'a mut AccelerationChains,
+    pub design: &'a Vehicle,
+    pub m: &'a Measurement,
+    pub io: &'a IoLinearization,
+    pub lift: ElevatorLift,
+    pub dt: f64,
+}
+
+impl OutOfLine for ErrorsAt<'_> {
+    type Output = ([f64; 3], [f64; 4]);
+    #[inline(always)]
+    fn run<M: MulAdd>(self) -> Self::Output {
+        let ErrorsAt { chains, design, m, io, lift, dt } = self;
+        chains.errors(design, m, io, lift, dt)
+    }
+}
+
+/// [`AccelerationChains::hold`] as a part of the step, like [`ErrorsAt`].
+pub(crate) struct HoldAt<'a> {
+    pub chains: &'a mut AccelerationChains,
+    pub design: &'a Vehicle,
+    pub x: &'a [f64; NX],
+    pub de: f64,
+}
+
+impl OutOfLine for HoldAt<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn run<M: MulAdd>(self) {
+        self.chains.hold(self.design, self.x, self.de)
     }
 }
 
@@ -160,6 +206,45 @@ mod tests {
 
     fn off_trim() -> (Vehicle, [f64; ND]) {
         (Vehicle::parker2007(), test_state())
+    }
+
+    /// Taken out of line as the x86-64-v3 loop takes them (`sim::out_of_line` with fused
+    /// kernels) or as the baseline loop does, the errors and the hold give the bits of the
+    /// plain calls, sample after sample along a moving state.
+    #[test]
+    fn out_of_line_errors_and_hold_keep_their_bits() {
+        use crate::iolin::io_linearization;
+        use crate::num::{Fused, Unfused};
+        use crate::sim::out_of_line;
+        let design = Vehicle::parker2007();
+        let (lift, dt) = (ElevatorLift::Frozen(0.2), 1e-3);
+        let new = || AccelerationChains::new([20.0, 20.0, 40.0], 0.2, &design);
+        let mut chains = [new(), new(), new()];
+        for n in 0..200 {
+            let mut x = [0.0; NX];
+            for (j, v) in test_state().iter().enumerate() {
+                x[crate::iolin::DESIGN_STATES[j]] = v * (1.0 + 1e-3 * (n as f64 * 0.37 + j as f64).sin());
+            }
+            let m = Measurement {
+                x,
+                ref_v: [x[ix::V] + 1.0, 0.1, 0.0, 0.0, 0.0],
+                ref_h: [x[ix::H] - 3.0, 1.0, 0.0, 0.0, 0.0],
+                int_e: [0.0; 2],
+            };
+            let io = io_linearization(&design, &design_state(&x), lift);
+            let [a, b, c] = &mut chains;
+            let want = a.errors(&design, &m, &io, lift, dt);
+            let fused = out_of_line::<Fused, _>(ErrorsAt { chains: b, design: &design, m: &m, io: &io, lift, dt });
+            let unfused = out_of_line::<Unfused, _>(ErrorsAt { chains: c, design: &design, m: &m, io: &io, lift, dt });
+            assert_eq!(format!("{want:?}"), format!("{fused:?}"), "sample {n}");
+            assert_eq!(format!("{want:?}"), format!("{unfused:?}"), "sample {n}");
+            let de = 0.2 + 1e-3 * n as f64;
+            a.hold(&design, &x, de);
+            out_of_line::<Fused, _>(HoldAt { chains: b, design: &design, x: &x, de });
+            out_of_line::<Unfused, _>(HoldAt { chains: c, design: &design, x: &x, de });
+            assert_eq!(format!("{:?}", chains[0]), format!("{:?}", chains[1]), "sample {n}");
+            assert_eq!(format!("{:?}", chains[0]), format!("{:?}", chains[2]), "sample {n}");
+        }
     }
 
     /// The passes on jets of k + 1 terms give the bits of passes on 4-term jets: a jet's

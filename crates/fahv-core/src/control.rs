@@ -2,7 +2,7 @@
 //! the sliding-mode disturbance observer (and without it), and the traditional sliding-mode
 //! baselines with sign and saturation reaching laws. All share one design-model evaluation.
 
-use crate::accelerations::AccelerationChains;
+use crate::accelerations::{AccelerationChains, ErrorsAt, HoldAt};
 use crate::discretization::Discretization;
 use crate::error::{check_positive, invalid, Error, Result};
 use crate::hosm::{explicit_controls, implicit_controls, HongLaw, HongState};
@@ -10,6 +10,7 @@ use crate::iolin::{design_state, io_linearization_with, ElevatorLift, IoLineariz
 use crate::measured::MeasuredChains;
 use crate::num::{MulAdd, Scalar};
 use crate::plant::{ix, NX};
+use crate::sim::out_of_line;
 use crate::smdo::{Smdo, SmdoGains};
 use crate::vehicle::Vehicle;
 use serde::{Deserialize, Serialize};
@@ -240,7 +241,7 @@ impl Chains {
     /// The output errors at a sample and, with the accelerations, the part of each chain's
     /// drift they explain (the observer then estimates only the rest).
     #[inline(always)]
-    fn errors(
+    fn errors<M: MulAdd>(
         &mut self,
         base: &DesignLoop,
         m: &Measurement,
@@ -254,7 +255,9 @@ impl Chains {
                 (Errors { v, h }, None)
             }
             Chains::Accelerations(c) => {
-                let (v, h) = c.errors(&base.design, m, io, base.elevator_lift(), dt);
+                // In a function compiled like the loop (`ErrorsAt`).
+                let lift = base.elevator_lift();
+                let (v, h) = out_of_line::<M, _>(ErrorsAt { chains: c, design: &base.design, m, io, lift, dt });
                 (Errors { v, h }, Some(c.drift_correction()))
             }
         }
@@ -262,11 +265,13 @@ impl Chains {
 
     /// After the control `u` (design-model top input `bu`) was chosen.
     #[inline(always)]
-    fn hold(&mut self, base: &DesignLoop, m: &Measurement, io: &IoLinearization, u: [f64; 2], bu: [f64; 2]) {
+    fn hold<M: MulAdd>(&mut self, base: &DesignLoop, m: &Measurement, io: &IoLinearization, u: [f64; 2], bu: [f64; 2]) {
         match self {
             Chains::Design => {}
             Chains::Differentiators(c) => c.hold(&base.design, &m.x, io, u, bu),
-            Chains::Accelerations(c) => c.hold(&base.design, &m.x, u[1]),
+            Chains::Accelerations(c) => {
+                out_of_line::<M, _>(HoldAt { chains: c, design: &base.design, x: &m.x, de: u[1] })
+            }
         }
     }
 }
@@ -545,20 +550,20 @@ pub struct HosmSample {
 impl HosmController {
     #[inline(always)]
     fn update_from<M: MulAdd>(&mut self, m: &Measurement, io: &IoLinearization, dt: f64) -> Result<ControlOutput> {
-        let p = self.before_law(m, io, dt);
+        let p = self.before_law::<M>(m, io, dt);
         let (zv, zh) = (p.zv, p.zh);
         let [sv, sh] = &mut self.law_state;
         let w = match self.law_step {
             Discretization::Explicit => explicit_controls::<M, 2>([&self.law_v, &self.law_h], [sv, sh], [&zv, &zh]),
             Discretization::Implicit => implicit_controls::<M, 2>([&self.law_v, &self.law_h], [sv, sh], [&zv, &zh], dt),
         };
-        self.after_law(m, io, dt, &p, w)
+        self.after_law::<M>(m, io, dt, &p, w)
     }
 
     /// The sample up to the law: errors, chains, drift, and the observer's sample.
     #[inline(always)]
-    pub fn before_law(&mut self, m: &Measurement, io: &IoLinearization, dt: f64) -> HosmSample {
-        let (e, df) = self.chains.errors(&self.base, m, io, dt);
+    pub fn before_law<M: MulAdd>(&mut self, m: &Measurement, io: &IoLinearization, dt: f64) -> HosmSample {
+        let (e, df) = self.chains.errors::<M>(&self.base, m, io, dt);
         let (zv, zh) = paper_chains(&e, m.int_e, self.lambda);
         let a_ref = reference_drift(&e, &m.ref_v, &m.ref_h, self.lambda);
         // The drift with the measured accelerations: the observer takes only the rest.
@@ -591,7 +596,7 @@ impl HosmController {
 
     /// The sample after the law's controls `w` (V, h): the inputs and the observer's hold.
     #[inline(always)]
-    pub fn after_law(
+    pub fn after_law<M: MulAdd>(
         &mut self,
         m: &Measurement,
         io: &IoLinearization,
@@ -608,7 +613,7 @@ impl HosmController {
                 obs[i].hold(s[i], a[i], bu[i], dt);
             }
         }
-        self.chains.hold(&self.base, m, io, u, bu);
+        self.chains.hold::<M>(&self.base, m, io, u, bu);
         Ok(ControlOutput { u, chain_v: zv, chain_h: zh, d_hat, surface: s, saturated })
     }
 

@@ -96,14 +96,17 @@ impl<const N: usize> Mul<f64> for Jet<N> {
     }
 }
 impl<const N: usize> Scalar for Jet<N> {
+    #[inline(always)]
     fn cst(x: f64) -> Self {
         let mut c = [0.0; N];
         c[0] = x;
         Jet { c }
     }
+    #[inline(always)]
     fn value(&self) -> f64 {
         self.c[0]
     }
+    #[inline(always)]
     fn exp_with<M: MulAdd>(self) -> Self {
         // e' = a' e  =>  k e_k = sum_{j=1..k} j a_j e_{k-j}
         let mut e = [0.0; N];
@@ -117,6 +120,7 @@ impl<const N: usize> Scalar for Jet<N> {
         }
         Jet { c: e }
     }
+    #[inline(always)]
     fn sin_cos_with<M: MulAdd>(self) -> (Self, Self) {
         // s' = a' c, c' = -a' s
         let mut s = [0.0; N];

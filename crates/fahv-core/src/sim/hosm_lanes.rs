@@ -220,7 +220,7 @@ pub(super) fn hosm_samples<M: MulAdd>(
         if let (true, false, Some(m), Ok(st)) = (sampled[i], paper[i], &ms[i], lane) {
             let law = st.controller_mut();
             let Some(c) = law.law.hosm_mut() else { continue };
-            let p = c.before_law(m, &law.io, dt);
+            let p = c.before_law::<M>(m, &law.io, dt);
             for k in 0..3 {
                 zv[k].0[i] = p.zv[k];
             }
@@ -245,7 +245,7 @@ pub(super) fn hosm_samples<M: MulAdd>(
         let (Some(m), Some(p), Ok(st)) = (&ms[i], &before[i], lane) else { continue };
         let law = st.controller_mut();
         let Some(c) = law.law.hosm_mut() else { continue };
-        let out = c.after_law(m, &law.io, dt, p, [wv.0[i], wh.0[i]]);
+        let out = c.after_law::<M>(m, &law.io, dt, p, [wv.0[i], wh.0[i]]);
         done[i] = Some(st.sample_lane::<M>(m, Some(out)));
     }
     (done, paper)
