@@ -31,12 +31,13 @@ pub(super) use compiled_for_v3;
 /// (tested).
 macro_rules! compiled_for_v4 {
     ($($item:item)*) => {
-        $(
-            #[cfg(target_arch = "x86_64")]
-            #[target_feature(enable = "avx,avx2,bmi1,bmi2,fma,lzcnt,movbe,popcnt,f16c")]
-            #[target_feature(enable = "avx512f,avx512vl,avx512dq,avx512bw,avx512cd")]
-            $item
-        )*
+        // `compiled_for_v3`'s features (its one list) and AVX-512's.
+        $crate::sim::cpu::compiled_for_v3! {
+            $(
+                #[target_feature(enable = "avx512f,avx512vl,avx512dq,avx512bw,avx512cd")]
+                $item
+            )*
+        }
     };
 }
 pub(super) use compiled_for_v4;
