@@ -23,7 +23,8 @@ def test_monte_carlo_gives_the_same_runs_at_any_width():
     sc = short()
     base = fahv.monte_carlo(sc, runs=6, seed=3, workers=1, progress=False, lanes=1)
     assert base.n_success == 6
-    for kw in ({}, {"lanes": 4, "workers": 2}, {"lanes": 3, "chunk_size": 5}, {"lanes": 2, "workers": 2}):
+    for kw in ({}, {"lanes": 4, "workers": 2}, {"lanes": 3, "chunk_size": 5}, {"lanes": 2, "workers": 2},
+               {"lanes": 8}, {"lanes": 5, "chunk_size": 6}):
         got = fahv.monte_carlo(sc, runs=6, seed=3, progress=False, **{"workers": 1, **kw})
         for a, b in zip(base.summary, got.summary):
             assert a.keys() == b.keys()
@@ -40,7 +41,7 @@ def test_simulate_many_batches_bitwise_and_in_order():
     scs.insert(4, sc.copy(controller_options={"elevator_lift": "removed"}))  # another linearization: alone
     args = [s.native_args() for s in scs]
     alone = _core.simulate_many(args, 1, 1)
-    for lanes in (None, 4, 2):
+    for lanes in (None, 8, 4, 2):
         for out, want in zip(_core.simulate_many(args, 2, lanes), alone):
             assert out["metrics"].keys() == want["metrics"].keys()
             assert all(same(out["metrics"][k], want["metrics"][k]) for k in want["metrics"])
@@ -72,7 +73,13 @@ def test_comparison_in_lanes_is_the_single_run_one():
         assert np.array_equal(r.inputs, four.results[key].inputs), key
 
 
-@pytest.mark.parametrize("bad", [0, 5, -1, 1.5, "4", True])
+def test_the_default_width_is_the_batch_loops_vector():
+    """Eight lanes where the x86-64-v4 batch runs (one AVX-512 register), else four."""
+    assert _core.lane_width() == (8 if _core.BATCH_PATH == "x86-64-v4" else 4)
+    assert [_core.lane_width(n) for n in (1, 5, 8)] == [1, 5, 8]
+
+
+@pytest.mark.parametrize("bad", [0, 9, -1, 1.5, "4", True])
 def test_bad_lanes_are_invalid_inputs(bad):
     with pytest.raises(InvalidInputError) as e:
         fahv.monte_carlo(short(), runs=1, progress=False, lanes=bad)

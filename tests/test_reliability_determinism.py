@@ -83,7 +83,12 @@ _RUN_IN_CHILD = """
 import sys, numpy as np, fahv
 from fahv import _core
 from test_reliability_determinism import natives, ARRAYS
-outs = _core.simulate_many(natives() + [fahv.scenarios.case1().copy(duration=60.0, record_every=1).native_args()], 1)
+# Eight runs that share a batch (eight lanes with AVX-512, else two batches of four) and a
+# longer Case 1 alone.
+base = fahv.scenarios.case1().copy(duration=3.0, record_every=7)
+more = [base.copy(uncertainty={"C_L": 0.95 + 0.03 * i, "C_M": 1.05 - 0.02 * i}).native_args() for i in range(4)]
+long = fahv.scenarios.case1().copy(duration=60.0, record_every=1).native_args()
+outs = _core.simulate_many(natives() + more + [long], 1)
 np.savez(sys.argv[1], path=_core.CPU_PATH, batch=_core.BATCH_PATH,
          **{f"{i}_{k}": np.asarray(o[k]) for i, o in enumerate(outs) for k in ARRAYS},
          **{f"{i}_m": np.array([o["metrics"][k] for k in sorted(o["metrics"])]) for i, o in enumerate(outs)})
@@ -150,8 +155,9 @@ def _has_avx512() -> bool:
 
 def test_the_avx512_batch_gives_the_bits_of_the_avx2_one(tmp_path):
     """The batched loop runs as compiled for x86-64-v4 where the processor has AVX-512, and
-    gives the bits of the x86-64-v3 copy that FAHV_CPU=v3 forces (the runs of
-    `_RUN_IN_CHILD` share a batch: `simulate_many` batches by default)."""
+    gives the bits of the x86-64-v3 copy that FAHV_CPU=v3 forces (eight runs of
+    `_RUN_IN_CHILD` share a batch: `simulate_many` batches by default, eight lanes wide in
+    the x86-64-v4 copy and four in the x86-64-v3 one)."""
     default, v3 = _run_in_child(tmp_path, "default", None), _run_in_child(tmp_path, "v3", "v3")
     if str(default["path"]) == "x86-64-v3":
         assert str(default["batch"]) == ("x86-64-v4" if _has_avx512() else "x86-64-v3")

@@ -2,8 +2,9 @@
 //!
 //! Runs `n` Case 2 runs (the paper's flexible truth, the rigid design, multipliers drawn
 //! uniformly in [0.9, 1.1], `secs` s at 1 ms, recording every 100th sample) through
-//! `simulate_many_lanes` with lanes = 1 and lanes = 4, interleaved `reps` times, and prints
-//! the minimum process CPU time of each and whether the results agree bitwise.
+//! `simulate_many_lanes` with lanes = 1 and the default width (eight lanes with AVX-512,
+//! else four), interleaved `reps` times, and prints the minimum wall time of each and
+//! whether the results agree bitwise.
 //!
 //! ```text
 //! cargo run --release -p fahv-core --example lanes -- [n] [secs] [reps] [only this width]
@@ -15,7 +16,7 @@
 use std::time::Instant;
 
 use fahv_core::schema::ScenarioSpec;
-use fahv_core::sim::{batch_path, cpu_path, simulate_many_lanes, Outcome, Scenario};
+use fahv_core::sim::{batch_path, cpu_path, default_lanes, simulate_many_lanes, Outcome, Scenario};
 use fahv_core::Vehicle;
 
 fn family(n: usize, secs: f64) -> Vec<Scenario> {
@@ -61,9 +62,9 @@ fn main() {
     let mut best = [f64::INFINITY; 2];
     let mut results: [Vec<Outcome>; 2] = [Vec::new(), Vec::new()];
     for _ in 0..reps {
-        for (j, lanes) in [1, 4].into_iter().enumerate() {
+        for (j, lanes) in [Some(1), None].into_iter().enumerate() {
             let t0 = Instant::now();
-            let out = simulate_many_lanes(&runs, 1, Some(lanes), &|| false);
+            let out = simulate_many_lanes(&runs, 1, lanes, &|| false);
             best[j] = best[j].min(t0.elapsed().as_secs_f64());
             results[j] = out.into_iter().map(|o| o.unwrap()).collect();
         }
@@ -77,6 +78,6 @@ fn main() {
     println!("cpu_path: {}, batch_path: {}", cpu_path(), batch_path());
     println!("{n} Case 2 runs of {secs} s, 1 worker, wall time min of {reps}:");
     println!("  lanes = 1: {:.3} s ({:.4} s per run)", best[0], best[0] / n as f64);
-    println!("  lanes = 4: {:.3} s ({:.4} s per run)", best[1], best[1] / n as f64);
+    println!("  lanes = {}: {:.3} s ({:.4} s per run)", default_lanes(), best[1], best[1] / n as f64);
     println!("  throughput ratio: {:.2}x; {ok}/{n} succeeded; bitwise equal: {same}", best[0] / best[1]);
 }

@@ -8,7 +8,7 @@
 
 use std::ops::{Add, Mul};
 
-use crate::num::lanes::F64x4;
+use crate::num::lanes::F64xN;
 use crate::num::Scalar;
 use crate::vehicle::Vehicle;
 
@@ -59,22 +59,22 @@ macro_rules! plant_coefficients {
             $(#[inline(always)] fn $dt(&self) -> [f64; 3] { ($dte)(self) })*
         }
 
-        /// A vehicle's [`PlantCoefficients`] with every number in all four lanes.
+        /// A vehicle's [`PlantCoefficients`] with every number in all `W` lanes.
         #[derive(Clone, Debug)]
-        pub struct LaneCoefficients {
+        pub struct LaneCoefficients<const W: usize> {
             thrust_scales_with_qbar: bool,
             cbar: f64,
-            $($s: F64x4,)*
-            $($t: [F64x4; 3],)*
-            $($f: [F64x4; 4],)*
-            $($n: [[F64x4; 3]; 3],)*
-            $($ds: F64x4,)*
-            $($dt: [F64x4; 3],)*
+            $($s: F64xN<W>,)*
+            $($t: [F64xN<W>; 3],)*
+            $($f: [F64xN<W>; 4],)*
+            $($n: [[F64xN<W>; 3]; 3],)*
+            $($ds: F64xN<W>,)*
+            $($dt: [F64xN<W>; 3],)*
         }
 
-        impl LaneCoefficients {
+        impl<const W: usize> LaneCoefficients<W> {
             pub fn of(v: &Vehicle) -> Self {
-                let s = F64x4::splat;
+                let s = F64xN::splat;
                 LaneCoefficients {
                     thrust_scales_with_qbar: v.thrust_scales_with_qbar,
                     cbar: v.cbar,
@@ -88,8 +88,8 @@ macro_rules! plant_coefficients {
             }
         }
 
-        impl PlantCoefficients for LaneCoefficients {
-            type C = F64x4;
+        impl<const W: usize> PlantCoefficients for LaneCoefficients<W> {
+            type C = F64xN<W>;
             #[inline(always)]
             fn thrust_scales_with_qbar(&self) -> bool {
                 self.thrust_scales_with_qbar
@@ -98,12 +98,12 @@ macro_rules! plant_coefficients {
             fn cbar(&self) -> f64 {
                 self.cbar
             }
-            $(#[inline(always)] fn $s(&self) -> F64x4 { self.$s })*
-            $(#[inline(always)] fn $t(&self) -> [F64x4; 3] { self.$t })*
-            $(#[inline(always)] fn $f(&self) -> [F64x4; 4] { self.$f })*
-            $(#[inline(always)] fn $n(&self) -> [[F64x4; 3]; 3] { self.$n })*
-            $(#[inline(always)] fn $ds(&self) -> F64x4 { self.$ds })*
-            $(#[inline(always)] fn $dt(&self) -> [F64x4; 3] { self.$dt })*
+            $(#[inline(always)] fn $s(&self) -> F64xN<W> { self.$s })*
+            $(#[inline(always)] fn $t(&self) -> [F64xN<W>; 3] { self.$t })*
+            $(#[inline(always)] fn $f(&self) -> [F64xN<W>; 4] { self.$f })*
+            $(#[inline(always)] fn $n(&self) -> [[F64xN<W>; 3]; 3] { self.$n })*
+            $(#[inline(always)] fn $ds(&self) -> F64xN<W> { self.$ds })*
+            $(#[inline(always)] fn $dt(&self) -> [F64xN<W>; 3] { self.$dt })*
         }
     };
 }
@@ -141,8 +141,8 @@ mod tests {
     #[test]
     fn lanes_hold_the_vehicles_numbers() {
         let v = Vehicle::parker2007();
-        let l = LaneCoefficients::of(&v);
-        let same = |a: F64x4, b: f64| a.0.iter().all(|x| x.to_bits() == b.to_bits());
+        let l = LaneCoefficients::<4>::of(&v);
+        let same = |a: F64xN<4>, b: f64| a.0.iter().all(|x| x.to_bits() == b.to_bits());
         assert!(same(l.cl_alpha(), v.cl_alpha) && same(l.neg_inv_hs(), -1.0 / v.hs));
         for i in 0..3 {
             assert!(same(l.mode_damping()[i], 2.0 * v.zeta[i] * v.omega[i]));

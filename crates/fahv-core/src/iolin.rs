@@ -162,7 +162,7 @@ pub fn io_linearization_with<M: MulAdd>(v: &Vehicle, x: &[f64; ND], lift: Elevat
 }
 
 /// [`io_linearization_with`] for one run (`T = f64`) or for runs side by side
-/// (`T = num::lanes::F64x4`: every lane has the bits of its run alone), with the elevator's
+/// (`T = num::lanes::F64xN`: every lane has the bits of its run alone), with the elevator's
 /// lift and drag frozen at `frozen` (`None`: removed).
 #[allow(unused_assignments)] // the last pass skips what the output does not need
 #[inline(always)]

@@ -3,7 +3,7 @@
 //! all come from the same lines.
 
 use crate::coefficients::{PlantCoefficients, WithCoefficients};
-use crate::num::lanes::F64x4;
+use crate::num::lanes::F64xN;
 use crate::num::{MulAdd, Scalar, Unfused};
 use crate::vehicle::Vehicle;
 
@@ -152,14 +152,14 @@ impl<T: Scalar> Factor<T> for f64 {
     }
 }
 
-impl Factor<F64x4> for F64x4 {
+impl<const W: usize> Factor<F64xN<W>> for F64xN<W> {
     #[inline(always)]
-    fn scale(self, x: F64x4) -> F64x4 {
+    fn scale(self, x: F64xN<W>) -> F64xN<W> {
         x * self
     }
     #[inline(always)]
-    fn times(self, c: f64) -> F64x4 {
-        F64x4::splat(c) * self
+    fn times(self, c: f64) -> F64xN<W> {
+        F64xN::splat(c) * self
     }
 }
 

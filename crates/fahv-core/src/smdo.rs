@@ -5,7 +5,7 @@
 
 use crate::discretization::Discretization;
 use crate::hosm::spow;
-use crate::num::lanes::{F64x4, Mask, LANES};
+use crate::num::lanes::{F64xN, Mask};
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SmdoGains {
@@ -167,34 +167,34 @@ fn positive_cubic_root(a: f64, b: f64, c: f64) -> f64 {
     y
 }
 
-/// The implicit observers of one channel of four runs side by side (the batched loop,
+/// The implicit observers of one channel of `W` runs side by side (the batched loop,
 /// `sim::hosm_lanes`): each lane has the bits of an [`Smdo`] with the implicit method fed
 /// that lane's values, whatever the other lanes hold. Like the single-run law, the observers
 /// start at the first sample (zeta_0 = S) and step at each later one with the values held.
 #[derive(Clone, Copy, Debug)]
-pub struct SmdoLanes {
+pub struct SmdoLanes<const W: usize> {
     /// c0, c1, c2 of [`Smdo::step_implicit`], lane by lane.
-    c: [F64x4; 3],
-    pub z: [F64x4; 3],
+    c: [F64xN<W>; 3],
+    pub z: [F64xN<W>; 3],
     started: bool,
     /// (A, u~) held over the current interval.
-    held: Option<(F64x4, F64x4)>,
+    held: Option<(F64xN<W>, F64xN<W>)>,
 }
 
-impl SmdoLanes {
-    /// Four lanes' observers, not started.
-    pub fn new(gains: [SmdoGains; LANES]) -> Self {
+impl<const W: usize> SmdoLanes<W> {
+    /// The lanes' observers, not started.
+    pub fn new(gains: [SmdoGains; W]) -> Self {
         let one = gains.map(|g| Smdo::at(g, [0.0; 3]));
-        let per = |f: &dyn Fn(&Smdo) -> f64| F64x4(std::array::from_fn(|i| f(&one[i])));
+        let per = |f: &dyn Fn(&Smdo) -> f64| F64xN(std::array::from_fn(|i| f(&one[i])));
         let c = [per(&|o| o.k[0]), per(&|o| o.c1), per(&|o| o.k[2])];
-        SmdoLanes { c, z: [F64x4::splat(0.0); 3], started: false, held: None }
+        SmdoLanes { c, z: [F64xN::splat(0.0); 3], started: false, held: None }
     }
 
     /// [`Smdo::sample`] (or the start, at the first sample) in every lane.
     #[inline(always)]
-    pub fn sample(&mut self, s: F64x4, dt: f64) {
+    pub fn sample(&mut self, s: F64xN<W>, dt: f64) {
         if !self.started {
-            (self.z, self.started) = ([s, F64x4::splat(0.0), F64x4::splat(0.0)], true);
+            (self.z, self.started) = ([s, F64xN::splat(0.0), F64xN::splat(0.0)], true);
         } else if let Some((a, u)) = self.held.take() {
             self.step_implicit(s, a, u, dt);
         }
@@ -202,7 +202,7 @@ impl SmdoLanes {
 
     /// [`Smdo::hold`] of the implicit method in every lane.
     #[inline(always)]
-    pub fn hold(&mut self, a: F64x4, u: F64x4) {
+    pub fn hold(&mut self, a: F64xN<W>, u: F64xN<W>) {
         self.held = Some((a, u));
     }
 
@@ -220,12 +220,12 @@ impl SmdoLanes {
     /// [`Smdo::step_implicit`], the same operations in lanes.
     #[inline(always)]
     #[allow(clippy::neg_cmp_op_on_partial_ord)] // NaN > 0 is false, as in the scalar step
-    fn step_implicit(&mut self, s: F64x4, a: F64x4, u: F64x4, dt: f64) {
+    fn step_implicit(&mut self, s: F64xN<W>, a: F64xN<W>, u: F64xN<W>, dt: f64) {
         let [c0, c1, c2] = self.c;
         let [z0, z1, z2] = self.z;
-        let (dt1, dt2, zero) = (F64x4::splat(dt), F64x4::splat(dt * dt), F64x4::splat(0.0));
+        let (dt1, dt2, zero) = (F64xN::splat(dt), F64xN::splat(dt * dt), F64xN::splat(0.0));
         let r = z0 - s + dt1 * (z1 + a + u) + dt2 * z2;
-        let dead = F64x4::splat(dt * dt * dt) * c2;
+        let dead = F64xN::splat(dt * dt * dt) * c2;
         let inside = r.abs().test2(dead, |r, d| r <= d);
         let sgn_dead = (r / dead).select(dead.test(|d| !(d > 0.0)), zero);
         let mut y = zero;
@@ -244,17 +244,17 @@ impl SmdoLanes {
 /// iteration runs to the slowest lane and a lane's root has the scalar bits.
 #[inline(always)]
 #[allow(clippy::neg_cmp_op_on_partial_ord)] // a NaN stops the iteration too
-fn positive_cubic_roots(a: F64x4, b: F64x4, c: F64x4, mut active: Mask) -> F64x4 {
+fn positive_cubic_roots<const W: usize>(a: F64xN<W>, b: F64xN<W>, c: F64xN<W>, mut active: Mask<W>) -> F64xN<W> {
     let mut y = c;
-    for i in 0..LANES {
+    for i in 0..W {
         if active.lane(i) {
             y.0[i] = c.0[i].cbrt();
         }
     }
-    let positive = |v: F64x4| v.test(|v| v > 0.0);
+    let positive = |v: F64xN<W>| v.test(|v| v > 0.0);
     y = y.select(positive(a), y.min((c / a).sqrt()));
     y = y.select(positive(b), y.min(c / b));
-    let (two, three, zero) = (F64x4::splat(2.0), F64x4::splat(3.0), F64x4::splat(0.0));
+    let (two, three, zero) = (F64xN::splat(2.0), F64xN::splat(3.0), F64xN::splat(0.0));
     for _ in 0..100 {
         let f = ((y + a) * y + b) * y - c;
         let df = (three * y + two * a) * y + b;
@@ -395,19 +395,25 @@ mod tests {
     /// bits of each observer alone; a lane fed NaN goes NaN alone.
     #[test]
     fn lanes_have_the_bits_of_each_observer_alone() {
-        let gains = [SmdoGains::paper(), SmdoGains::levant(), SmdoGains { lipschitz: 0.5, lambda: [1.1, 1.5, 2.0] }, {
+        observers_alone::<4>();
+        observers_alone::<8>();
+    }
+
+    fn observers_alone<const W: usize>() {
+        let four = [SmdoGains::paper(), SmdoGains::levant(), SmdoGains { lipschitz: 0.5, lambda: [1.1, 1.5, 2.0] }, {
             SmdoGains { lipschitz: 40.0, lambda: [1.5, 1.3, 1.1] }
         }];
-        let mut alone: Option<[Smdo; LANES]> = None;
+        let gains: [SmdoGains; W] = std::array::from_fn(|i| four[i % 4]);
+        let mut alone: Option<[Smdo; W]> = None;
         let mut packed = SmdoLanes::new(gains);
         let mut unif = crate::test_rng::uniform_pm1(0x6a09_e667_f3bc_c909);
-        let (mut sv, mut dead_hits, mut out_hits) = ([0.0; LANES], 0, 0);
+        let (mut sv, mut dead_hits, mut out_hits) = ([0.0; W], 0, 0);
         for n in 0..20_000 {
             let t = n as f64 * 1e-3;
             let dt = if n % 5000 == 2500 { 0.2 } else { 1e-3 };
-            let inputs: [(f64, f64); LANES] =
+            let inputs: [(f64, f64); W] =
                 std::array::from_fn(|i| (0.3 * (0.2 * t + i as f64).cos(), -0.1 + 1e-8 * i as f64 * unif()));
-            for i in 0..LANES {
+            for i in 0..W {
                 let delta = 0.2 + 0.5 * (0.5 * t + i as f64).sin();
                 sv[i] += dt * (inputs[i].0 + inputs[i].1 + delta);
                 if (n + 311 * i) % 4000 == 0 {
@@ -417,12 +423,12 @@ mod tests {
                     sv[i] = f64::NAN;
                 }
             }
-            let s = F64x4(sv);
+            let s = F64xN(sv);
             packed.sample(s, dt);
             let obs = alone.get_or_insert_with(|| {
                 std::array::from_fn(|i| Smdo::new(gains[i], sv[i]).stepped(Discretization::Implicit))
             });
-            for i in 0..LANES {
+            for i in 0..W {
                 let before = obs[i].z;
                 obs[i].sample(sv[i], dt);
                 let r = before[0] - sv[i] + dt * (before[1] + inputs[i].0 + inputs[i].1) + dt * dt * before[2];
@@ -439,7 +445,7 @@ mod tests {
                 assert_eq!(packed.z[0].0[i].is_nan(), i == 3 && n > 15_000, "n={n} lane {i}");
                 obs[i].hold(sv[i], inputs[i].0, inputs[i].1, dt);
             }
-            packed.hold(F64x4(inputs.map(|p| p.0)), F64x4(inputs.map(|p| p.1)));
+            packed.hold(F64xN(inputs.map(|p| p.0)), F64xN(inputs.map(|p| p.1)));
         }
         assert!(dead_hits > 1000 && out_hits > 1000, "dead zone {dead_hits}, outside {out_hits}");
     }

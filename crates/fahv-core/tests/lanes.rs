@@ -51,7 +51,8 @@ fn alone(s: &Scenario) -> (bool, String, usize, u64, Vec<u64>) {
 
 #[test]
 fn a_batch_gives_every_run_its_bits_alone() {
-    let runs: Vec<Scenario> = (0..4).map(|i| run(i, "hosm_smdo", 1.5)).collect();
+    // Eight runs: one batch of eight lanes where AVX-512 runs it, else two of four.
+    let runs: Vec<Scenario> = (0..8).map(|i| run(i, "hosm_smdo", 1.5)).collect();
     assert!(runs.iter().all(|s| batchable(&runs[0], s)));
     let refs: Vec<&Scenario> = runs.iter().collect();
     let got = simulate_batch(&refs, &|| false);
@@ -65,8 +66,10 @@ fn a_batch_gives_every_run_its_bits_alone() {
     for (s, o) in rev.iter().zip(simulate_batch(&rev, &|| false)) {
         assert_eq!(bits(&o.unwrap()), alone(s));
     }
-    for (s, o) in refs[1..].iter().zip(simulate_batch(&refs[1..], &|| false)) {
-        assert_eq!(bits(&o.unwrap()), alone(s));
+    for part in [&refs[1..], &refs[3..], &refs[..4], &refs[5..]] {
+        for (s, o) in part.iter().zip(simulate_batch(part, &|| false)) {
+            assert_eq!(bits(&o.unwrap()), alone(s));
+        }
     }
 }
 
@@ -91,9 +94,11 @@ fn different_laws_and_gains_share_a_batch_bitwise() {
     runs[3].controller.lambda = [0.7, 0.4];
     let mut tau = runs[1].clone(); // the lift frozen with another time constant
     tau.controller.lift = LiftTreatment::FilteredCommand { tau: 0.5 };
-    for batch in [[&runs[0], &runs[1], &runs[2], &runs[3]], [&runs[2], &tau, &runs[0], &runs[3]]] {
+    let [r0, r1, r2, r3] = [&runs[0], &runs[1], &runs[2], &runs[3]];
+    let batches: [&[&Scenario]; 3] = [&[r0, r1, r2, r3], &[r2, &tau, r0, r3], &[r3, r0, &tau, r1, r2, r0, r1, r3]];
+    for batch in batches {
         assert!(batch.iter().all(|s| batchable(batch[0], s)));
-        for (s, o) in batch.iter().zip(simulate_batch(&batch, &|| false)) {
+        for (s, o) in batch.iter().zip(simulate_batch(batch, &|| false)) {
             let o = o.unwrap();
             assert!(o.success, "{}", o.message);
             assert_eq!(bits(&o), alone(s), "{:?}", s.controller.kind);
@@ -113,9 +118,9 @@ fn different_laws_and_gains_share_a_batch_bitwise() {
 fn hosm_laws_in_lanes_keep_their_bits() {
     use fahv_core::discretization::Discretization::{Explicit, Implicit};
     let family = |f: &dyn Fn(usize, &mut Scenario)| -> Vec<Scenario> {
-        (0..4)
+        (0..8)
             .map(|i| {
-                let mut s = run(i, if i == 2 { "hosm" } else { "hosm_smdo" }, 4.0);
+                let mut s = run(i, if i % 4 == 2 { "hosm" } else { "hosm_smdo" }, 4.0);
                 f(i, &mut s);
                 s
             })
@@ -169,9 +174,11 @@ fn failing_lanes_are_masked() {
     leaves.x0[3] = 0.05;
     let mut outside = good[1].clone();
     outside.x0[0] = outside.truth.envelope.v_max + 1.0;
-    for batch in [[&good[0], &leaves, &good[1], &outside], [&leaves, &outside, &good[1], &good[0]]] {
+    let (a, b, l, o) = (&good[0], &good[1], &leaves, &outside);
+    let batches: [&[&Scenario]; 3] = [&[a, l, b, o], &[l, o, b, a], &[a, b, a, l, b, a, o, b]];
+    for batch in batches {
         assert!(batch.iter().all(|s| batchable(batch[0], s)));
-        let got = simulate_batch(&batch, &|| false);
+        let got = simulate_batch(batch, &|| false);
         for (s, o) in batch.iter().zip(got) {
             assert_eq!(bits(&o.unwrap()), alone(s));
         }
@@ -191,7 +198,8 @@ fn many_runs_in_lanes_keep_their_order_and_bits() {
     runs[3].controller.lift = LiftTreatment::Removed; // not batchable with the others
     assert!(!batchable(&runs[2], &runs[3]) && !batchable(&runs[3], &runs[4]));
     let want: Vec<_> = runs.iter().map(alone).collect();
-    for (workers, lanes) in [(1, None), (2, Some(4)), (2, Some(3)), (1, Some(1)), (2, Some(2))] {
+    let widths = [(1, None), (2, Some(4)), (2, Some(3)), (1, Some(1)), (2, Some(2)), (1, Some(8)), (2, Some(5))];
+    for (workers, lanes) in widths {
         let got = simulate_many_lanes(&runs, workers, lanes, &|| false);
         let got: Vec<_> = got.into_iter().map(|o| bits(&o.unwrap())).collect();
         assert_eq!(got, want, "workers {workers} lanes {lanes:?}");
@@ -208,12 +216,12 @@ fn many_runs_in_lanes_keep_their_order_and_bits() {
         })
         .collect();
     let want: Vec<_> = mixed.iter().map(alone).collect();
-    for lanes in [None, Some(2), Some(3)] {
+    for lanes in [None, Some(2), Some(3), Some(8)] {
         let got: Vec<_> =
             simulate_many_lanes(&mixed, 2, lanes, &|| false).into_iter().map(|o| bits(&o.unwrap())).collect();
         assert_eq!(got, want, "lanes {lanes:?}");
     }
-    for bad in [0, 5, -1] {
+    for bad in [0, 9, -1] {
         let got = simulate_many_lanes(&runs, 1, Some(bad), &|| false);
         assert!(got.iter().all(|o| matches!(o, Err(e) if e.field() == Some("lanes"))));
     }

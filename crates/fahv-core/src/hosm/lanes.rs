@@ -1,6 +1,6 @@
 //! Hong's law for four runs at once (the batched loop, `sim::lanes`): one chain of each of
 //! four runs, each lane with its own gains, exponents and memory ([`HongState`]), evaluated
-//! in [`F64x4`] lanes. Each lane's control has the bits [`implicit_controls`] (or
+//! in [`F64xN<W>`] lanes. Each lane's control has the bits [`implicit_controls`] (or
 //! [`explicit_controls`]) gives that run alone.
 //!
 //! The law's branches are taken so that the common case is straight-line vector code:
@@ -25,7 +25,7 @@
 use super::implicit::HongState;
 use super::law::HongLaw;
 use super::powers::{in_series, pow_slope, series_minus_one, spow_exact, Binomial, PowerNear, SERIES};
-use crate::num::lanes::{F64x4, Mask, LANES};
+use crate::num::lanes::{F64xN, Mask};
 use crate::num::MulAdd;
 
 /// How the top level takes a power whose exponent may be 1 or 2 (or 1 or 1/2): the scalar
@@ -65,35 +65,35 @@ impl Kinds {
 /// A binomial series with each lane's coefficients (and each lane's scalar series, for the
 /// lanes the scalar code redoes).
 #[derive(Clone, Copy, Debug)]
-struct Series {
-    coef: [F64x4; SERIES],
-    valid: Mask,
-    scalar: [Binomial; LANES],
+struct Series<const W: usize> {
+    coef: [F64xN<W>; SERIES],
+    valid: Mask<W>,
+    scalar: [Binomial; W],
 }
 
-impl Series {
-    fn new(b: [&Binomial; LANES]) -> Self {
+impl<const W: usize> Series<W> {
+    fn new(b: [&Binomial; W]) -> Self {
         Series {
-            coef: std::array::from_fn(|k| F64x4(std::array::from_fn(|i| b[i].coef[k]))),
+            coef: std::array::from_fn(|k| F64xN(std::array::from_fn(|i| b[i].coef[k]))),
             valid: Mask::from_fn(|i| b[i].valid),
             scalar: b.map(|s| *s),
         }
     }
 
     #[inline(always)]
-    fn minus_one<M: MulAdd>(&self, t: F64x4) -> F64x4 {
-        series_minus_one::<M, F64x4>(&self.coef, t)
+    fn minus_one<M: MulAdd>(&self, t: F64xN<W>) -> F64xN<W> {
+        series_minus_one::<M, F64xN<W>>(&self.coef, t)
     }
 }
 
 /// Four lanes' [`PowerNear`].
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct PowersNear {
-    inv_base: F64x4,
-    pow: F64x4,
+pub struct PowersNear<const W: usize> {
+    inv_base: F64xN<W>,
+    pow: F64xN<W>,
 }
 
-impl PowersNear {
+impl<const W: usize> PowersNear<W> {
     fn lane(&self, i: usize) -> PowerNear {
         PowerNear { inv_base: self.inv_base.0[i], pow: self.pow.0[i] }
     }
@@ -103,19 +103,19 @@ impl PowersNear {
     }
 
     #[inline(always)]
-    fn tau<M: MulAdd>(&self, x: F64x4) -> F64x4 {
-        F64x4::mul_add::<M>(-x, self.inv_base, F64x4::splat(1.0))
+    fn tau<M: MulAdd>(&self, x: F64xN<W>) -> F64xN<W> {
+        F64xN::mul_add::<M>(-x, self.inv_base, F64xN::splat(1.0))
     }
 
     #[inline(always)]
-    fn at<M: MulAdd>(&self, tau: F64x4, s: &Series) -> F64x4 {
-        F64x4::mul_add::<M>(self.pow, s.minus_one::<M>(tau), self.pow)
+    fn at<M: MulAdd>(&self, tau: F64xN<W>, s: &Series<W>) -> F64xN<W> {
+        F64xN::mul_add::<M>(self.pow, s.minus_one::<M>(tau), self.pow)
     }
 
     /// `PowerNear::get` in every lane: the series where |tau| <= SERIES_T in all four, else
     /// the scalar `get` (exact power and new base) in the lanes outside the range.
     #[inline(always)]
-    fn get<M: MulAdd>(&mut self, x: F64x4, s: &Series, exact: &dyn Fn(usize, f64) -> f64) -> F64x4 {
+    fn get<M: MulAdd>(&mut self, x: F64xN<W>, s: &Series<W>, exact: &dyn Fn(usize, f64) -> f64) -> F64xN<W> {
         let tau = self.tau::<M>(x);
         let r = self.at::<M>(tau, s);
         if tau.all(in_series) {
@@ -128,14 +128,14 @@ impl PowersNear {
     #[inline(never)]
     fn get_outside(
         &mut self,
-        x: F64x4,
-        tau: F64x4,
-        mut r: F64x4,
-        s: &Series,
+        x: F64xN<W>,
+        tau: F64xN<W>,
+        mut r: F64xN<W>,
+        s: &Series<W>,
         exact: &dyn Fn(usize, f64) -> f64,
-    ) -> F64x4 {
+    ) -> F64xN<W> {
         // The scalar `get` of these lanes takes its exact branch (its tau is this tau).
-        for i in 0..LANES {
+        for i in 0..W {
             if !in_series(tau.0[i]) {
                 let mut p = self.lane(i);
                 r.0[i] = p.retake(x.0[i], &s.scalar[i], |v| exact(i, v));
@@ -148,15 +148,15 @@ impl PowersNear {
 
 /// Four lanes' [`HongState`], kept by the batch between samples.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct HongStates {
-    z: [PowersNear; 4],
-    d: [PowersNear; 4],
-    outer: PowersNear,
-    top: PowersNear,
-    roots: [F64x4; 2],
+pub struct HongStates<const W: usize> {
+    z: [PowersNear<W>; 4],
+    d: [PowersNear<W>; 4],
+    outer: PowersNear<W>,
+    top: PowersNear<W>,
+    roots: [F64xN<W>; 2],
 }
 
-impl HongStates {
+impl<const W: usize> HongStates<W> {
     /// Lane `i` as the single-run state.
     pub fn lane(&self, i: usize) -> HongState {
         HongState {
@@ -170,30 +170,30 @@ impl HongStates {
 }
 
 /// Four lanes' laws for one chain (the same length and [`Kinds`] in every lane).
-pub struct HongLanes {
-    laws: [HongLaw; LANES],
+pub struct HongLanes<const W: usize> {
+    laws: [HongLaw; W],
     r: usize,
     kinds: Kinds,
-    gains: [F64x4; 4],
-    beta: [F64x4; 4],
-    outer: [F64x4; 4],
-    d_gain: [F64x4; 4],
-    z_series: [Series; 4],
-    d_series: [Series; 4],
-    top_outer: Series,
-    top_beta: Series,
-    top_inv_outer: Series,
+    gains: [F64xN<W>; 4],
+    beta: [F64xN<W>; 4],
+    outer: [F64xN<W>; 4],
+    d_gain: [F64xN<W>; 4],
+    z_series: [Series<W>; 4],
+    d_series: [Series<W>; 4],
+    top_outer: Series<W>,
+    top_beta: Series<W>,
+    top_inv_outer: Series<W>,
 }
 
-impl HongLanes {
+impl<const W: usize> HongLanes<W> {
     /// The four lanes' laws, or None where they cannot share the vector code (different
     /// chain lengths or top-level branches).
-    pub fn new(laws: [&HongLaw; LANES]) -> Option<Self> {
+    pub fn new(laws: [&HongLaw; W]) -> Option<Self> {
         let (r, kinds) = (laws[0].r, Kinds::of(laws[0]));
         if laws.iter().any(|l| l.r != r || Kinds::of(l) != kinds) {
             return None;
         }
-        let per = |f: &dyn Fn(&HongLaw) -> f64| F64x4(std::array::from_fn(|i| f(laws[i])));
+        let per = |f: &dyn Fn(&HongLaw) -> f64| F64xN(std::array::from_fn(|i| f(laws[i])));
         let series = |f: &dyn Fn(&HongLaw) -> &Binomial| Series::new(std::array::from_fn(|i| f(laws[i])));
         Some(HongLanes {
             laws: laws.map(|l| *l),
@@ -214,7 +214,7 @@ impl HongLanes {
     /// [`super::implicit_controls`] of the four lanes (`z[k]`: the chain's level k in every
     /// lane). A lane's result and memory depend on that lane's inputs and memory alone.
     #[inline(always)]
-    pub fn implicit<M: MulAdd>(&self, st: &mut HongStates, z: &[F64x4; 4], dt: f64) -> F64x4 {
+    pub fn implicit<M: MulAdd>(&self, st: &mut HongStates<W>, z: &[F64xN<W>; 4], dt: f64) -> F64xN<W> {
         let (explicit, zb, c) = self.explicit_tops::<M>(st, z);
         let mut top = TopLanes::new(self, st, z[self.r - 1], explicit, zb, c, dt);
         for _ in 0..60 {
@@ -225,25 +225,25 @@ impl HongLanes {
         }
         st.top = top.cache;
         let keep = top.trivial;
-        st.roots = [top.u.select(keep, F64x4::splat(0.0)), st.roots[0].select(keep, F64x4::splat(0.0))];
+        st.roots = [top.u.select(keep, F64xN::splat(0.0)), st.roots[0].select(keep, F64xN::splat(0.0))];
         (-self.gains[self.r - 1] * top.u).select(keep, top.explicit)
     }
 
     /// [`super::explicit_controls`] of the four lanes.
     #[inline(always)]
-    pub fn explicit<M: MulAdd>(&self, st: &mut HongStates, z: &[F64x4; 4]) -> F64x4 {
+    pub fn explicit<M: MulAdd>(&self, st: &mut HongStates<W>, z: &[F64xN<W>; 4]) -> F64xN<W> {
         self.explicit_tops::<M>(st, z).0
     }
 
     /// `explicit_tops` of `implicit.rs` in every lane.
     #[inline(always)]
-    fn explicit_tops<M: MulAdd>(&self, st: &mut HongStates, z: &[F64x4; 4]) -> (F64x4, F64x4, F64x4) {
+    fn explicit_tops<M: MulAdd>(&self, st: &mut HongStates<W>, z: &[F64xN<W>; 4]) -> (F64xN<W>, F64xN<W>, F64xN<W>) {
         let laws = &self.laws;
-        let mut zb = [F64x4::splat(0.0); 4];
+        let mut zb = [F64xN::splat(0.0); 4];
         for k in 0..self.r {
             zb[k] = st.z[k].get::<M>(z[k], &self.z_series[k], &|i, x| spow_exact(x, laws[i].beta[k]));
         }
-        let mut wb = F64x4::splat(0.0);
+        let mut wb = F64xN::splat(0.0);
         for k in 0..self.r - 1 {
             let d = zb[k] - wb;
             let pow = st.d[k + 1]
@@ -271,13 +271,13 @@ impl HongLanes {
     #[inline(never)]
     fn exact_tops(
         &self,
-        z: &[F64x4; 4],
-        mut explicit: F64x4,
-        mut zbt: F64x4,
-        mut c: F64x4,
-        finite: Mask,
-    ) -> (F64x4, F64x4, F64x4) {
-        for i in 0..LANES {
+        z: &[F64xN<W>; 4],
+        mut explicit: F64xN<W>,
+        mut zbt: F64xN<W>,
+        mut c: F64xN<W>,
+        finite: Mask<W>,
+    ) -> (F64xN<W>, F64xN<W>, F64xN<W>) {
+        for i in 0..W {
             let zi: [f64; 4] = std::array::from_fn(|k| z[k].0[i]);
             if !finite.lane(i) && zi[..self.r].iter().all(|v| !v.is_nan()) {
                 (explicit.0[i], zbt.0[i], c.0[i]) = self.laws[i].exact_top_inputs(&zi[..self.r]);
@@ -288,35 +288,43 @@ impl HongLanes {
 }
 
 /// `TopSolve` of `implicit.rs` in every lane.
-struct TopLanes<'l> {
-    lanes: &'l HongLanes,
-    explicit: F64x4,
-    trivial: Mask,
-    zr: F64x4,
-    zb: F64x4,
-    c: F64x4,
-    d_e: F64x4,
-    k_t: F64x4,
+struct TopLanes<'l, const W: usize> {
+    lanes: &'l HongLanes<W>,
+    explicit: F64xN<W>,
+    trivial: Mask<W>,
+    zr: F64xN<W>,
+    zb: F64xN<W>,
+    c: F64xN<W>,
+    d_e: F64xN<W>,
+    k_t: F64xN<W>,
     dt: f64,
-    series_ok: Mask,
-    near_explicit: PowersNear,
-    cache: PowersNear,
-    u: F64x4,
-    lo: F64x4,
-    hi: F64x4,
-    done: Mask,
+    series_ok: Mask<W>,
+    near_explicit: PowersNear<W>,
+    cache: PowersNear<W>,
+    u: F64xN<W>,
+    lo: F64xN<W>,
+    hi: F64xN<W>,
+    done: Mask<W>,
 }
 
-impl<'l> TopLanes<'l> {
+impl<'l, const W: usize> TopLanes<'l, W> {
     #[inline(always)]
-    fn new(lanes: &'l HongLanes, st: &HongStates, zr: F64x4, explicit: F64x4, zb: F64x4, c: F64x4, dt: f64) -> Self {
+    fn new(
+        lanes: &'l HongLanes<W>,
+        st: &HongStates<W>,
+        zr: F64xN<W>,
+        explicit: F64xN<W>,
+        zb: F64xN<W>,
+        c: F64xN<W>,
+        dt: f64,
+    ) -> Self {
         let (cache, roots) = (st.top, st.roots);
         let top = lanes.r - 1;
         let (b, e, g) = (lanes.beta[top], lanes.outer[top], lanes.gains[top]);
-        let zero = F64x4::splat(0.0);
+        let zero = F64xN::splat(0.0);
         let u_e = -explicit / g;
         let d_e = zb - c;
-        let k_t = F64x4::splat(dt) * g / zr;
+        let k_t = F64xN::splat(dt) * g / zr;
         let series_ok = lanes.top_beta.valid.and(zr.test(|v| v != 0.0)).and(d_e.test(f64::is_finite));
         let positive = u_e.test(|v| v > 0.0);
         let (lo, hi) = (u_e.select(positive, zero), zero.select(positive, u_e));
@@ -353,15 +361,15 @@ impl<'l> TopLanes<'l> {
 
     /// `TopSolve::phi` in every lane (the cache of [u]^(1/e) changes only in `active` lanes).
     #[inline(always)]
-    fn phi<M: MulAdd>(&mut self, u: F64x4, active: Mask) -> (F64x4, F64x4, F64x4, F64x4) {
+    fn phi<M: MulAdd>(&mut self, u: F64xN<W>, active: Mask<W>) -> (F64xN<W>, F64xN<W>, F64xN<W>, F64xN<W>) {
         let l = self.lanes;
         let top = l.r - 1;
         let (b, e) = (l.beta[top], l.outer[top]);
         let (zb, k_t) = (self.zb, self.k_t);
-        let one = F64x4::splat(1.0);
+        let one = F64xN::splat(1.0);
         let inv_e = one / e;
         let t = k_t * u;
-        let inv_u = (one / u).select(u.test(|v| v == 0.0), F64x4::splat(0.0));
+        let inv_u = (one / u).select(u.test(|v| v == 0.0), F64xN::splat(0.0));
         let inv_omt = one / (one - t);
         let (ue, due) = match l.kinds.inverse {
             Kind::One => (u, one),
@@ -376,7 +384,7 @@ impl<'l> TopLanes<'l> {
         let d2u = due * (inv_e - 1.0) * inv_u;
         let s1 = l.top_beta.minus_one::<M>(t);
         let slope = zb * b * k_t * (s1 + 1.0) * inv_omt;
-        let mut f = F64x4::mul_add::<M>(-zb, s1, ue - self.d_e);
+        let mut f = F64xN::mul_add::<M>(-zb, s1, ue - self.d_e);
         let mut floor = (ue.abs() + self.d_e.abs() + (zb * s1).abs()) * (4.0 * f64::EPSILON);
         let mut xb_slope = slope;
         let series = self.series_ok.and(t.test(in_series));
@@ -390,9 +398,9 @@ impl<'l> TopLanes<'l> {
     /// [u]^(1/e) in the lanes where u is far from the explicit value: the cache, exact in
     /// the active lanes that left its range.
     #[inline(always)]
-    fn inverse_outside<M: MulAdd>(&mut self, u: F64x4, tau: F64x4, mut v: F64x4, active: Mask) -> F64x4 {
+    fn inverse_outside<M: MulAdd>(&mut self, u: F64xN<W>, tau: F64xN<W>, mut v: F64xN<W>, active: Mask<W>) -> F64xN<W> {
         let l = self.lanes;
-        for i in 0..LANES {
+        for i in 0..W {
             if in_series(tau.0[i]) {
                 continue;
             }
@@ -410,9 +418,17 @@ impl<'l> TopLanes<'l> {
     /// The direct form of the top equation in the lanes where the series does not serve.
     #[cold]
     #[inline(never)]
-    fn direct(&self, u: F64x4, ue: F64x4, series: Mask, f: &mut F64x4, floor: &mut F64x4, slope: &mut F64x4) {
+    fn direct(
+        &self,
+        u: F64xN<W>,
+        ue: F64xN<W>,
+        series: Mask<W>,
+        f: &mut F64xN<W>,
+        floor: &mut F64xN<W>,
+        slope: &mut F64xN<W>,
+    ) {
         let l = self.lanes;
-        for i in 0..LANES {
+        for i in 0..W {
             if series.lane(i) {
                 continue;
             }
@@ -438,7 +454,7 @@ impl<'l> TopLanes<'l> {
         let positive = f.test(|v| v > 0.0);
         self.hi = self.hi.select(moving.and(positive), u);
         self.lo = self.lo.select(moving.and(!positive), u);
-        let halley = f * 2.0 * df / F64x4::mul_add::<M>(df * 2.0, df, -(f * d2f));
+        let halley = f * 2.0 * df / F64xN::mul_add::<M>(df * 2.0, df, -(f * d2f));
         let use_halley = halley.test(f64::is_finite).and((halley * f * df).test(|v| v > 0.0));
         let step = (f / df).select(use_halley, halley);
         let small = step.test2(u, |s, u| s.abs() <= 1e-6 * u.abs());
@@ -459,27 +475,30 @@ mod tests {
     use crate::hosm::{explicit_controls, implicit_controls};
     use crate::num::{Fused, Unfused};
 
-    /// Four lanes with their own laws along trajectories that cross zero, jump, overflow
-    /// and stall give, sample by sample, the bits of each law evaluated alone, with the
-    /// same memory afterwards.
+    /// Four (and eight) lanes with their own laws along trajectories that cross zero, jump,
+    /// overflow and stall give, sample by sample, the bits of each law evaluated alone, with
+    /// the same memory afterwards.
     #[test]
     fn lanes_have_the_bits_of_each_law_alone() {
-        check::<Unfused>(true);
-        check::<Fused>(true);
-        check::<Fused>(false);
+        check::<Unfused, 4>(true);
+        check::<Fused, 4>(true);
+        check::<Fused, 4>(false);
+        check::<Fused, 8>(true);
     }
 
-    fn check<M: MulAdd>(implicit: bool) {
-        let gains = [[0.2, 0.3, 0.5, 7.0], [0.25, 0.3, 0.6, 6.0], [0.2, 0.35, 0.5, 9.0], [0.1, 0.3, 0.5, 7.5]];
+    fn check<M: MulAdd, const W: usize>(implicit: bool) {
+        let four = [[0.2, 0.3, 0.5, 7.0], [0.25, 0.3, 0.6, 6.0], [0.2, 0.35, 0.5, 9.0], [0.1, 0.3, 0.5, 7.5]];
+        // Lanes 4..8 take the first four laws' gains, scaled, so that no two lanes agree.
+        let gains: [[f64; 4]; W] = std::array::from_fn(|i| four[i % 4].map(|g| g * (1.0 + 0.1 * (i / 4) as f64)));
         for (r, p) in [(4, -0.1), (3, -0.1), (3, -0.05), (4, -0.12)] {
-            let laws: [HongLaw; LANES] = std::array::from_fn(|i| HongLaw::new(&gains[i][..r], p).unwrap());
+            let laws: [HongLaw; W] = std::array::from_fn(|i| HongLaw::new(&gains[i][..r], p).unwrap());
             let Some(lanes) = HongLanes::new(std::array::from_fn(|i| &laws[i])) else { panic!("r={r} p={p}") };
-            let mut alone = [HongState::default(); LANES];
-            let mut packed = HongStates::default();
+            let mut alone = [HongState::default(); W];
+            let mut packed = HongStates::<W>::default();
             let mut unif = crate::test_rng::uniform_pm1(0x5851_f42d_4c95_7f2d + r as u64);
             for n in 0..6000 {
                 let t = n as f64 * 1e-3;
-                let z: [[f64; 4]; LANES] = std::array::from_fn(|i| {
+                let z: [[f64; 4]; W] = std::array::from_fn(|i| {
                     std::array::from_fn(|k| {
                         let base = 0.3 * (-(0.2 + 0.1 * k as f64) * t).exp() * (1.3 * t + (k + i) as f64).cos();
                         match (n + 97 * i) % 1500 {
@@ -491,14 +510,14 @@ mod tests {
                         }
                     })
                 });
-                let zl: [F64x4; 4] = std::array::from_fn(|k| F64x4(std::array::from_fn(|i| z[i][k])));
+                let zl: [F64xN<W>; 4] = std::array::from_fn(|k| F64xN(std::array::from_fn(|i| z[i][k])));
                 let dt = if n % 1000 == 500 { 0.5 } else { 1e-3 };
                 let w = if implicit {
                     lanes.implicit::<M>(&mut packed, &zl, dt)
                 } else {
                     lanes.explicit::<M>(&mut packed, &zl)
                 };
-                for i in 0..LANES {
+                for i in 0..W {
                     let want = if implicit {
                         implicit_controls::<M, 1>([&laws[i]], [&mut alone[i]], [&z[i][..r]], dt)[0]
                     } else {

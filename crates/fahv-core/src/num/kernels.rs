@@ -1,7 +1,7 @@
 //! Short-range polynomial kernels for sin, cos and exp that replace the libm calls on the
 //! hot path, with libm outside their ranges.
 
-use super::lanes::{F64x4, Real};
+use super::lanes::{F64xN, Real};
 use super::{MulAdd, Unfused};
 
 /// (sin x, cos x). The flight-path angle and the angle of attack stay small, and there a
@@ -49,8 +49,8 @@ fn sin_cos_series<M: MulAdd, T: Real>(x: T) -> (T, T) {
 /// [`sin_cos_series`] in every lane, with sin(+-0) = +-0 (the lanes outside the range are
 /// the caller's).
 #[inline(always)]
-pub(super) fn sin_cos_series_lanes<M: MulAdd>(x: F64x4) -> (F64x4, F64x4) {
-    let (s, c) = sin_cos_series::<M, F64x4>(x);
+pub(super) fn sin_cos_series_lanes<M: MulAdd, const W: usize>(x: F64xN<W>) -> (F64xN<W>, F64xN<W>) {
+    let (s, c) = sin_cos_series::<M, F64xN<W>>(x);
     (s.select(x.test(|v| v == 0.0), x), c)
 }
 
@@ -89,8 +89,8 @@ pub(super) fn exp_series_range(x: f64) -> bool {
 
 /// The series of [`exp_with`] in every lane (the lanes outside the range are the caller's).
 #[inline(always)]
-pub(super) fn exp_series_lanes<M: MulAdd>(x: F64x4) -> F64x4 {
-    exp_series::<M, F64x4>(x)
+pub(super) fn exp_series_lanes<M: MulAdd, const W: usize>(x: F64xN<W>) -> F64xN<W> {
+    exp_series::<M, F64xN<W>>(x)
 }
 
 /// The series of [`exp_with`], for one number or lane by lane.

@@ -5,7 +5,7 @@
 //! - `kernels.rs`: the short-range [`sin_cos`] and [`exp`] polynomials that replace libm;
 //! - `scalar.rs`: the [`Scalar`] trait the vehicle equations are generic over, for `f64`;
 //! - `dual.rs`: [`Dual`], forward-mode derivatives (Jacobians);
-//! - [`lanes`]: [`F64x4`](lanes::F64x4), four runs' numbers side by side (the batched loop);
+//! - [`lanes`]: [`F64xN`](lanes::F64xN), several runs' numbers side by side (the batched loop);
 //! - `jet.rs`: [`Jet`], truncated Taylor series (Lie derivatives);
 //! - [`series`]: the same Taylor arithmetic order by order on plain arrays.
 

@@ -1,4 +1,4 @@
-//! The HOSM laws of a batch (`sim::lanes`) in lanes: Hong's law of the four runs' V and h
+//! The HOSM laws of a batch (`sim::lanes`) in lanes: Hong's law of the runs' V and h
 //! chains (`hosm::HongLanes`) and, for the paper's laws (chains from the design model, the
 //! observer stepped implicitly), the whole sample around it: the errors and chains from
 //! the measured state and the linearization in lanes, the observers (`smdo::SmdoLanes`)
@@ -21,54 +21,54 @@ use crate::discretization::Discretization;
 use crate::error::Result;
 use crate::hosm::{HongLanes, HongStates};
 use crate::iolin::IoLinearization;
-use crate::num::lanes::{F64x4, Mask, LANES};
+use crate::num::lanes::{F64xN, Mask};
 use crate::num::MulAdd;
 use crate::plant::{ix, NX};
 use crate::smdo::{SmdoGains, SmdoLanes};
 
-/// The HOSM laws of a batch: Hong's law of each chain for the four slots and its memory,
+/// The HOSM laws of a batch: Hong's law of each chain for the batch's slots and its memory,
 /// kept here between samples, and for the paper's laws their observers. The members are the
 /// HOSM runs with the first one's discretization; a slot without a member repeats the first
 /// member's law, and the other runs (the SMC laws, another discretization) run their law
 /// lane by lane.
-pub(super) struct HosmLanes {
+pub(super) struct HosmLanes<const W: usize> {
     step: Discretization,
-    members: [bool; LANES],
-    v: HongLanes,
-    h: HongLanes,
-    memory: [HongStates; 2],
-    paper: PaperLanes,
+    members: [bool; W],
+    v: HongLanes<W>,
+    h: HongLanes<W>,
+    memory: [HongStates<W>; 2],
+    paper: PaperLanes<W>,
 }
 
 /// The paper's sample in lanes, for the members whose law allows it (`paper`).
-struct PaperLanes {
-    paper: [bool; LANES],
-    lambda: [F64x4; 2],
+struct PaperLanes<const W: usize> {
+    paper: [bool; W],
+    lambda: [F64xN<W>; 2],
     /// The lanes whose law has an observer (the others' estimate is zero).
-    observed: Mask,
-    observers: [SmdoLanes; 2],
+    observed: Mask<W>,
+    observers: [SmdoLanes<W>; 2],
 }
 
-/// The paper's sample of four lanes up to Hong's law (`HosmSample` in lanes).
-struct PaperSample {
-    zv: [F64x4; 3],
-    zh: [F64x4; 4],
-    a_ref: [F64x4; 2],
-    a: [F64x4; 2],
-    s: [F64x4; 2],
-    d_hat: [F64x4; 2],
+/// The paper's sample of the lanes up to Hong's law (`HosmSample` in lanes).
+struct PaperSample<const W: usize> {
+    zv: [F64xN<W>; 3],
+    zh: [F64xN<W>; 4],
+    a_ref: [F64xN<W>; 2],
+    a: [F64xN<W>; 2],
+    s: [F64xN<W>; 2],
+    d_hat: [F64xN<W>; 2],
 }
 
 /// What the batch measured at a sample, in lanes: the augmented states (plant, prefilters,
 /// error integrals), the references (V_d, h_d and their derivatives) and the design
 /// model's linearization.
-pub(super) struct LaneInputs<'a> {
-    pub a: &'a [F64x4; NA],
-    pub refs: &'a [[F64x4; 5]; 2],
-    pub io: &'a IoLinearization<F64x4>,
+pub(super) struct LaneInputs<'a, const W: usize> {
+    pub a: &'a [F64xN<W>; NA],
+    pub refs: &'a [[F64xN<W>; 5]; 2],
+    pub io: &'a IoLinearization<F64xN<W>>,
 }
 
-impl HosmLanes {
+impl<const W: usize> HosmLanes<W> {
     /// Whether slot `i`'s run takes its whole sample in lanes (the paper's laws): its law
     /// needs no linearization of its own.
     #[inline(always)]
@@ -78,8 +78,8 @@ impl HosmLanes {
 
     /// The packed laws of the batch's HOSM runs, when there is one and their laws can share
     /// the vector code. Runs that never started are not members.
-    pub(super) fn of(lanes: &[Result<Lane>]) -> Option<HosmLanes> {
-        let mut hosm: [Option<&HosmController>; LANES] =
+    pub(super) fn of(lanes: &[Result<Lane>]) -> Option<HosmLanes<W>> {
+        let mut hosm: [Option<&HosmController>; W] =
             std::array::from_fn(|i| lanes.get(i)?.as_ref().ok()?.controller().law.hosm());
         let first = hosm.iter().flatten().next().copied()?;
         let step = first.law_step();
@@ -92,9 +92,9 @@ impl HosmLanes {
         Some(HosmLanes { step, members: hosm.map(|c| c.is_some()), v, h, memory: Default::default(), paper })
     }
 
-    /// The V and h controls of the four slots for the chains `zv`, `zh`.
+    /// The V and h controls of the slots for the chains `zv`, `zh`.
     #[inline(always)]
-    fn controls<M: MulAdd>(&mut self, zv: &[F64x4; 4], zh: &[F64x4; 4], dt: f64) -> [F64x4; 2] {
+    fn controls<M: MulAdd>(&mut self, zv: &[F64xN<W>; 4], zh: &[F64xN<W>; 4], dt: f64) -> [F64xN<W>; 2] {
         let [mv, mh] = &mut self.memory;
         match self.step {
             Discretization::Explicit => [self.v.explicit::<M>(mv, zv), self.h.explicit::<M>(mh, zh)],
@@ -103,10 +103,10 @@ impl HosmLanes {
     }
 }
 
-impl PaperLanes {
+impl<const W: usize> PaperLanes<W> {
     /// From each slot's `HosmController::paper_sample` (None: not taken in lanes).
-    fn of(sample: [Option<([f64; 2], Option<SmdoGains>)>; LANES]) -> Self {
-        let lambda = |k: usize| F64x4(sample.map(|p| p.map_or(1.0, |(l, _)| l[k])));
+    fn of(sample: [Option<([f64; 2], Option<SmdoGains>)>; W]) -> Self {
+        let lambda = |k: usize| F64xN(sample.map(|p| p.map_or(1.0, |(l, _)| l[k])));
         let gains = sample.map(|p| p.and_then(|(_, g)| g).unwrap_or(SmdoGains::paper()));
         PaperLanes {
             paper: sample.map(|p| p.is_some()),
@@ -119,7 +119,7 @@ impl PaperLanes {
     /// `HosmController::before_law` of the design-model chains in every lane; `sampled`
     /// are the lanes whose runs take this sample (the others' observers copy one of them).
     #[inline(always)]
-    fn before_law(&mut self, sampled: [bool; LANES], x: &LaneInputs, dt: f64) -> PaperSample {
+    fn before_law(&mut self, sampled: [bool; W], x: &LaneInputs<W>, dt: f64) -> PaperSample<W> {
         let (a, [rv, rh], io) = (x.a, x.refs, x.io);
         let e = errors_of(a[ix::V], a[ix::H], rv, rh, io);
         let (zv, zh) = paper_chains(&e, [a[NX + 8], a[NX + 9]], self.lambda);
@@ -127,13 +127,13 @@ impl PaperLanes {
         let a = [io.f[0] + a_ref[0], io.f[1] + a_ref[1]];
         let s = [zv[2], zh[3]];
         if let Some(first) = sampled.iter().position(|s| *s) {
-            for i in (0..LANES).filter(|i| !sampled[*i]) {
+            for i in (0..W).filter(|i| !sampled[*i]) {
                 for o in &mut self.observers {
                     o.copy_lane(first, i);
                 }
             }
         }
-        let zero = F64x4::splat(0.0);
+        let zero = F64xN::splat(0.0);
         let mut d_hat = [zero; 2];
         for k in 0..2 {
             self.observers[k].sample(s[k], dt);
@@ -151,26 +151,26 @@ impl PaperLanes {
     fn after_law<M: MulAdd>(
         &mut self,
         lanes: &mut [Result<Lane>],
-        ms: &[Option<Measurement>; LANES],
-        sampled: [bool; LANES],
-        p: &PaperSample,
-        io: &IoLinearization<F64x4>,
-        w: [F64x4; 2],
+        ms: &[Option<Measurement>; W],
+        sampled: [bool; W],
+        p: &PaperSample<W>,
+        io: &IoLinearization<F64xN<W>>,
+        w: [F64xN<W>; 2],
         dt: f64,
-        lane_out: &mut LaneSample,
-    ) -> [Option<bool>; LANES] {
+        lane_out: &mut LaneSample<W>,
+    ) -> [Option<bool>; W] {
         let nu = [w[0] - p.d_hat[0] - p.a_ref[0], w[1] - p.d_hat[1] - p.a_ref[1]];
         (lane_out.chain_v, lane_out.chain_h) = (p.zv, p.zh);
-        let mut bu = [F64x4::splat(0.0); 2];
-        let mut done = [None; LANES];
+        let mut bu = [F64xN::splat(0.0); 2];
+        let mut done = [None; W];
         for (i, lane) in lanes.iter_mut().enumerate() {
             let (true, Some(m), Ok(st)) = (sampled[i], &ms[i], lane) else { continue };
             let Some(c) = st.controller_mut().law.hosm_mut() else { continue };
             let out = c.input_map(&io.lane(i), [nu[0].0[i], nu[1].0[i]], dt).map(|(u, b, saturated)| {
                 (bu[0].0[i], bu[1].0[i]) = (b[0], b[1]);
                 (lane_out.u[0].0[i], lane_out.u[1].0[i]) = (u[0], u[1]);
-                lane_out.saturated.0[i] = Mask::splat(saturated).0[i];
-                let lane = |v: &F64x4| v.0[i];
+                lane_out.saturated.set_lane(i, saturated);
+                let lane = |v: &F64xN<W>| v.0[i];
                 ControlOutput {
                     u,
                     chain_v: p.zv.each_ref().map(lane),
@@ -191,31 +191,31 @@ impl PaperLanes {
 
 /// The samples of the packed laws' members with a measurement in `ms`: the paper's laws in
 /// lanes around Hong's law, the other members up to Hong's law and after it lane by lane,
-/// Hong's law of the four in lanes. Returns, for the lanes it sampled, whether the sample
+/// Hong's law of them all in lanes. Returns, for the lanes it sampled, whether the sample
 /// passed its checks (the caller samples the others with their own law), and the lanes
 /// whose outputs it wrote into `out` (the paper's).
 #[inline(always)]
-pub(super) fn hosm_samples<M: MulAdd>(
+pub(super) fn hosm_samples<M: MulAdd, const W: usize>(
     lanes: &mut [Result<Lane>],
-    ms: &[Option<Measurement>; LANES],
-    x: &LaneInputs,
-    hosm: &mut HosmLanes,
+    ms: &[Option<Measurement>; W],
+    x: &LaneInputs<W>,
+    hosm: &mut HosmLanes<W>,
     dt: f64,
-    out: &mut LaneSample,
-) -> ([Option<bool>; LANES], [bool; LANES]) {
-    let sampled: [bool; LANES] = std::array::from_fn(|i| hosm.members[i] && ms[i].is_some());
-    let mut done = [None; LANES];
-    let Some(first) = sampled.iter().position(|s| *s) else { return (done, [false; LANES]) };
-    let paper: [bool; LANES] = std::array::from_fn(|i| hosm.in_lanes(i) && ms[i].is_some());
+    out: &mut LaneSample<W>,
+) -> ([Option<bool>; W], [bool; W]) {
+    let sampled: [bool; W] = std::array::from_fn(|i| hosm.members[i] && ms[i].is_some());
+    let mut done = [None; W];
+    let Some(first) = sampled.iter().position(|s| *s) else { return (done, [false; W]) };
+    let paper: [bool; W] = std::array::from_fn(|i| hosm.in_lanes(i) && ms[i].is_some());
     // Not `bool::then` with a closure: the closure was compiled apart from the loop, for the
     // baseline processor (in the x86-64-v4 loop that cost 8 %: docs/performance.md).
     let packed = if paper.iter().any(|p| *p) { Some(hosm.paper.before_law(paper, x, dt)) } else { None };
-    let (mut zv, mut zh) = ([F64x4::splat(0.0); 4], [F64x4::splat(0.0); 4]);
+    let (mut zv, mut zh) = ([F64xN::splat(0.0); 4], [F64xN::splat(0.0); 4]);
     if let Some(p) = &packed {
         zv[..3].copy_from_slice(&p.zv);
         zh.copy_from_slice(&p.zh);
     }
-    let mut before: [Option<HosmSample>; LANES] = [None; LANES];
+    let mut before: [Option<HosmSample>; W] = [None; W];
     for (i, lane) in lanes.iter_mut().enumerate() {
         if let (true, false, Some(m), Ok(st)) = (sampled[i], paper[i], &ms[i], lane) {
             let law = st.controller_mut();
@@ -230,7 +230,7 @@ pub(super) fn hosm_samples<M: MulAdd>(
             before[i] = Some(p);
         }
     }
-    for i in 0..LANES {
+    for i in 0..W {
         if !sampled[i] {
             for z in zv.iter_mut().chain(zh.iter_mut()) {
                 z.0[i] = z.0[first];
@@ -285,6 +285,6 @@ mod tests {
         assert_eq!(packed.paper.observed, Mask::from_fn(|i| i == 2));
         let smc_runs = [with("smc_sign", imp), with("smc_sat", imp)];
         let smc: Vec<Result<Lane>> = smc_runs.iter().map(start_lane).collect();
-        assert!(HosmLanes::of(&smc).is_none());
+        assert!(HosmLanes::<4>::of(&smc).is_none());
     }
 }

@@ -1,5 +1,5 @@
 //! The batched step loop: up to four runs of one scenario family advanced together, their
-//! numbers side by side in [`F64x4`] lanes, for Monte-Carlo campaigns and sweeps.
+//! numbers side by side in [`F64xN<W>`] lanes, for Monte-Carlo campaigns and sweeps.
 //!
 //! Runs share a batch when they differ only in what a campaign, a gain sweep or a comparison
 //! changes per run: the uncertainty multipliers, the truth's mass and inertia, the initial
@@ -32,7 +32,7 @@ use crate::coefficients::LaneCoefficients;
 use crate::control::{build, Control, ControlOutput, Law, Measurement};
 use crate::error::{invalid, Result};
 use crate::iolin::{io_linearization_by, ElevatorLift, IoLinearization, DESIGN_STATES};
-use crate::num::lanes::{F64x4, Mask, LANES};
+use crate::num::lanes::{F64xN, Mask, MAX_LANES};
 use crate::num::{MulAdd, Unfused};
 use crate::plant::{derivatives_by, ix, Coupling, Factors, Inertia, NU, NX};
 
@@ -84,44 +84,66 @@ pub fn batchable(a: &Scenario, b: &Scenario) -> bool {
         && same_truth()
 }
 
-/// The batch width `lanes` asks for (None: the default, four lanes), checked.
+/// The batch width `lanes` asks for, checked: 1 to [`MAX_LANES`], or None for the default,
+/// [`default_lanes`].
 pub fn lane_width(lanes: Option<i64>) -> Result<usize> {
     match lanes {
-        None => Ok(LANES),
-        Some(n) if (1..=LANES as i64).contains(&n) => Ok(n as usize),
-        Some(n) => Err(invalid("lanes", format!("must be 1 to {LANES} (1: one run at a time), got {n}"))),
+        None => Ok(default_lanes()),
+        Some(n) if (1..=MAX_LANES as i64).contains(&n) => Ok(n as usize),
+        Some(n) => Err(invalid("lanes", format!("must be 1 to {MAX_LANES} (1: one run at a time), got {n}"))),
     }
 }
 
-/// Run up to four batchable runs together; each result has the bits of `simulate` for that
-/// run. Runs that are not batchable with the first run alone.
+/// The default batch width: eight lanes where the x86-64-v4 loop runs (one AVX-512
+/// register), else four (one AVX2 register).
+pub fn default_lanes() -> usize {
+    #[cfg(target_arch = "x86_64")]
+    if super::cpu::v4() {
+        return 8;
+    }
+    4
+}
+
+/// Run up to [`MAX_LANES`] batchable runs together; each result has the bits of `simulate`
+/// for that run. Runs that are not batchable with the first run alone. More than four runs
+/// share one batch of eight lanes in the x86-64-v4 loop; the other loops, whose vectors are
+/// four lanes wide (eight ran slower there: docs/performance.md), take them four at a time.
 pub fn simulate_batch(scs: &[&Scenario], should_stop: &dyn Fn() -> bool) -> Vec<Result<Outcome>> {
-    let together = (2..=LANES).contains(&scs.len()) && scs.iter().all(|s| batchable(scs[0], s));
+    let together = (2..=MAX_LANES).contains(&scs.len()) && scs.iter().all(|s| batchable(scs[0], s));
     if !together {
         return scs.iter().map(|s| simulate(s, should_stop)).collect();
     }
     #[cfg(target_arch = "x86_64")]
     if super::cpu::v4() {
         // SAFETY: the processor has the features `batch_v4` is compiled for.
-        return unsafe { batch_v4(scs, should_stop) };
+        return unsafe {
+            if scs.len() > 4 {
+                batch_v4::<8>(scs, should_stop)
+            } else {
+                batch_v4::<4>(scs, should_stop)
+            }
+        };
+    }
+    if scs.len() > 4 {
+        return scs.chunks(4).flat_map(|c| simulate_batch(c, should_stop)).collect();
     }
     #[cfg(target_arch = "x86_64")]
     if super::cpu::v3() {
         // SAFETY: the processor has the features `batch_v3` is compiled for.
         return unsafe { batch_v3(scs, should_stop) };
     }
-    batch_loop::<Unfused>(scs, should_stop)
+    batch_loop::<Unfused, 4>(scs, should_stop)
 }
 
 super::cpu::compiled_for_v4! {
-    unsafe fn batch_v4(scs: &[&Scenario], should_stop: &dyn Fn() -> bool) -> Vec<Result<Outcome>> {
-        batch_loop::<crate::num::Fused>(scs, should_stop)
+    unsafe fn batch_v4<const W: usize>(scs: &[&Scenario], should_stop: &dyn Fn() -> bool) -> Vec<Result<Outcome>> {
+        batch_loop::<crate::num::Fused, W>(scs, should_stop)
     }
 }
 
 super::cpu::compiled_for_v3! {
     unsafe fn batch_v3(scs: &[&Scenario], should_stop: &dyn Fn() -> bool) -> Vec<Result<Outcome>> {
-        batch_loop::<crate::num::Fused>(scs, should_stop)
+        batch_loop::<crate::num::Fused, 4>(scs, should_stop)
     }
 }
 
@@ -137,31 +159,31 @@ pub(super) fn start_lane(sc: &Scenario) -> Result<Lane<'_>> {
 /// What the batch keeps in lanes from sample to sample: the packed HOSM laws, the runs'
 /// metrics (a batch's runs share their SimConfig; each gets its own back at the end) and the
 /// last sample's outputs (for the metrics, and the inputs of the step).
-struct Kept {
-    hosm: Option<HosmLanes>,
-    metrics: MetricsLanes,
-    outs: LaneSample,
+struct Kept<const W: usize> {
+    hosm: Option<HosmLanes<W>>,
+    metrics: MetricsLanes<W>,
+    outs: LaneSample<W>,
 }
 
 /// What the lanes share and what differs lane by lane in the truth plant's rate.
-struct Plant {
+struct Plant<const W: usize> {
     /// The truth's coefficients (the same for every run of a batch), in lanes.
-    truth: LaneCoefficients,
+    truth: LaneCoefficients<W>,
     coupling: Coupling,
-    unc: Factors<F64x4>,
-    inertia: Inertia<F64x4>,
+    unc: Factors<F64xN<W>>,
+    inertia: Inertia<F64xN<W>>,
     /// The commanded V and h.
-    command: [F64x4; 2],
+    command: [F64xN<W>; 2],
 }
 
 #[inline(always)]
-fn batch_loop<M: MulAdd>(scs: &[&Scenario], should_stop: &dyn Fn() -> bool) -> Vec<Result<Outcome>> {
+fn batch_loop<M: MulAdd, const W: usize>(scs: &[&Scenario], should_stop: &dyn Fn() -> bool) -> Vec<Result<Outcome>> {
     let mut lanes: Vec<Result<Lane>> = scs.iter().map(|s| start_lane(s)).collect();
     // Lanes that never started are not slots of the law: the hosm check skips them.
     let hosm = HosmLanes::of(&lanes);
     // The slot of a missing lane repeats the first run's values.
     let slot = |i: usize| scs[if i < scs.len() { i } else { 0 }];
-    let per_lane = |f: &dyn Fn(&Scenario) -> f64| F64x4(std::array::from_fn(|i| f(slot(i))));
+    let per_lane = |f: &dyn Fn(&Scenario) -> f64| F64xN(std::array::from_fn(|i| f(slot(i))));
     let plant = Plant {
         truth: LaneCoefficients::of(&scs[0].truth),
         coupling: Coupling::of(&scs[0].truth),
@@ -177,7 +199,7 @@ fn batch_loop<M: MulAdd>(scs: &[&Scenario], should_stop: &dyn Fn() -> bool) -> V
     let (dt, prefilter) = (scs[0].sim.dt, scs[0].prefilter);
     // The runs' states live in `buf.a` from here on; a run gets its own back where it stops.
     let mut buf = Buffers::starting(&lanes);
-    let mut ms = [None; LANES];
+    let mut ms = [None; W];
     let Some(Ok(st)) = lanes.iter_mut().find(|l| l.is_ok()) else {
         return lanes.into_iter().map(|l| l.map(Stepper::finish)).collect();
     };
@@ -188,7 +210,7 @@ fn batch_loop<M: MulAdd>(scs: &[&Scenario], should_stop: &dyn Fn() -> bool) -> V
             break;
         }
         let refs = measurements(sampling, &plant, &prefilter, &buf.a, &mut ms);
-        sample_lanes::<M>(&mut lanes, &ms, &buf.a, &refs, &mut kept, dt);
+        sample_lanes::<M, W>(&mut lanes, &ms, &buf.a, &refs, &mut kept, dt);
         let stepping = lanes_where(&lanes, |st| st.awaiting_step());
         let Some(k) =
             stepping.iter().zip(&lanes).find_map(|(s, l)| l.as_ref().ok().filter(|_| *s)).map(|st| st.steps().0)
@@ -204,7 +226,7 @@ fn batch_loop<M: MulAdd>(scs: &[&Scenario], should_stop: &dyn Fn() -> bool) -> V
             break;
         }
         gather(stepping, &kept.outs.u, &mut buf);
-        rk4::<M>(&plant, &prefilter, dt, &mut buf);
+        rk4::<M, W>(&plant, &prefilter, dt, &mut buf);
         let inside = in_domain(&scs[0].truth.envelope, &buf.a);
         for (i, lane) in lanes.iter_mut().enumerate() {
             // A stepping lane took its sample this step: its measurement is in `ms`.
@@ -231,10 +253,10 @@ fn batch_loop<M: MulAdd>(scs: &[&Scenario], should_stop: &dyn Fn() -> bool) -> V
 
 /// `Loop::in_domain` in lanes: the plant's state finite, and V, h and alpha in range.
 #[inline(always)]
-fn in_domain(e: &crate::vehicle::Envelope, a: &[F64x4; NA]) -> Mask {
-    let inf = F64x4::splat(f64::INFINITY);
+fn in_domain<const W: usize>(e: &crate::vehicle::Envelope, a: &[F64xN<W>; NA]) -> Mask<W> {
+    let inf = F64xN::splat(f64::INFINITY);
     let finite = a[..NX].iter().fold(Mask::splat(true), |m, x| m.and(x.abs().test2(inf, |v, i| v < i)));
-    let range = |x: F64x4, lo: f64, hi: f64| x.test(|v| v > lo && v < hi);
+    let range = |x: F64xN<W>, lo: f64, hi: f64| x.test(|v| v > lo && v < hi);
     finite.and(range(a[ix::V], e.v_min, e.v_max)).and(range(a[ix::H], e.h_min, e.h_max)).and(range(
         a[ix::ALPHA],
         e.alpha_min,
@@ -243,7 +265,7 @@ fn in_domain(e: &crate::vehicle::Envelope, a: &[F64x4; NA]) -> Mask {
 }
 
 /// Which lanes (of the four slots) hold a run for which `f` holds.
-fn lanes_where(lanes: &[Result<Lane>], f: impl Fn(&Lane) -> bool) -> [bool; LANES] {
+fn lanes_where<const W: usize>(lanes: &[Result<Lane>], f: impl Fn(&Lane) -> bool) -> [bool; W] {
     std::array::from_fn(|i| matches!(lanes.get(i), Some(Ok(st)) if f(st)))
 }
 
@@ -251,13 +273,13 @@ fn lanes_where(lanes: &[Result<Lane>], f: impl Fn(&Lane) -> bool) -> [bool; LANE
 /// the states `a` in lanes (the references in lanes, as `Loop::measure` takes them for a
 /// step command).
 #[inline(always)]
-fn measurements(
-    live: [bool; LANES],
-    p: &Plant,
+fn measurements<const W: usize>(
+    live: [bool; W],
+    p: &Plant<W>,
     pf: &crate::reference::Prefilter,
-    a: &[F64x4; NA],
-    ms: &mut [Option<Measurement>; LANES],
-) -> [[F64x4; 5]; 2] {
+    a: &[F64xN<W>; NA],
+    ms: &mut [Option<Measurement>; W],
+) -> [[F64xN<W>; 5]; 2] {
     let (fv, fh) = ([a[NX], a[NX + 1], a[NX + 2], a[NX + 3]], [a[NX + 4], a[NX + 5], a[NX + 6], a[NX + 7]]);
     let (rv, rh) = (pf.output_by(&fv, p.command[0]), pf.output_by(&fh, p.command[1]));
     // Written in place: `array::from_fn`, `map` and a returned array copied every measurement,
@@ -282,18 +304,18 @@ fn measurements(
 /// together from the states `a`, then each lane's law (the HOSM laws' Hong's law together)
 /// and record (a lane whose law fails stops there), then the metrics of the lanes together.
 #[inline(always)]
-fn sample_lanes<M: MulAdd>(
+fn sample_lanes<M: MulAdd, const W: usize>(
     lanes: &mut [Result<Lane>],
-    ms: &[Option<Measurement>; LANES],
-    a: &[F64x4; NA],
-    refs: &[[F64x4; 5]; 2],
-    kept: &mut Kept,
+    ms: &[Option<Measurement>; W],
+    a: &[F64xN<W>; NA],
+    refs: &[[F64xN<W>; 5]; 2],
+    kept: &mut Kept<W>,
     dt: f64,
 ) {
     let Kept { hosm, metrics, outs: out } = kept;
     let Some(first) = ms.iter().position(|m| m.is_some()) else { return };
     let mut xd = DESIGN_STATES.map(|j| a[j]);
-    let mut frozen = [None::<f64>; LANES];
+    let mut frozen = [None::<f64>; W];
     for (i, lane) in lanes.iter().enumerate() {
         if let (Some(_), Ok(st)) = (&ms[i], lane) {
             frozen[i] = match st.controller().law.elevator_lift() {
@@ -302,7 +324,7 @@ fn sample_lanes<M: MulAdd>(
             };
         }
     }
-    for i in 0..LANES {
+    for i in 0..W {
         if ms[i].is_none() {
             for x in xd.iter_mut() {
                 x.0[i] = x.0[first];
@@ -310,17 +332,17 @@ fn sample_lanes<M: MulAdd>(
             frozen[i] = frozen[first];
         }
     }
-    let frozen = frozen[first].map(|_| F64x4(std::array::from_fn(|i| frozen[i].unwrap_or(0.0))));
+    let frozen = frozen[first].map(|_| F64xN(std::array::from_fn(|i| frozen[i].unwrap_or(0.0))));
     let Ok(st) = &lanes[first] else { return };
-    let (t, io) = (st.time(), io_linearization_by::<M, F64x4>(st.controller().law.design(), &xd, frozen));
+    let (t, io) = (st.time(), io_linearization_by::<M, F64xN<W>>(st.controller().law.design(), &xd, frozen));
     for (i, lane) in lanes.iter_mut().enumerate() {
         if let (Some(_), Ok(st), false) = (&ms[i], lane, hosm.as_ref().is_some_and(|h| h.in_lanes(i))) {
             st.controller_mut().io = io.lane(i);
         }
     }
-    let (mut taken, mut filled) = ([None; LANES], [false; LANES]);
+    let (mut taken, mut filled) = ([None; W], [false; W]);
     if let Some(hosm) = hosm.as_mut() {
-        (taken, filled) = hosm_samples::<M>(lanes, ms, &LaneInputs { a, refs, io: &io }, hosm, dt, out);
+        (taken, filled) = hosm_samples::<M, W>(lanes, ms, &LaneInputs { a, refs, io: &io }, hosm, dt, out);
     }
     for (i, lane) in lanes.iter_mut().enumerate() {
         let (Some(m), Ok(st)) = (&ms[i], lane) else { continue };
@@ -337,22 +359,22 @@ fn sample_lanes<M: MulAdd>(
 
 /// The RK4 step's state and stage buffers, lane by lane: `a` holds the step's start, and
 /// its end once `rk4` returns (the next step starts there).
-struct Buffers {
-    a: [F64x4; NA],
-    u: [F64x4; NU],
-    k: [[F64x4; NA]; 4],
-    stage: [F64x4; NA],
+struct Buffers<const W: usize> {
+    a: [F64xN<W>; NA],
+    u: [F64xN<W>; NU],
+    k: [[F64xN<W>; NA]; 4],
+    stage: [F64xN<W>; NA],
 }
 
-impl Buffers {
+impl<const W: usize> Buffers<W> {
     /// The buffers at the runs' start: the started runs' states in their lanes, the other
     /// slots a copy of the first started run's.
     fn starting(lanes: &[Result<Lane>]) -> Self {
-        let z = F64x4::splat(0.0);
+        let z = F64xN::splat(0.0);
         let mut buf = Buffers { a: [z; NA], u: [z; NU], k: [[z; NA]; 4], stage: [z; NA] };
-        let started: [bool; LANES] = lanes_where(lanes, |_| true);
+        let started: [bool; W] = lanes_where(lanes, |_| true);
         let first = started.iter().position(|s| *s).unwrap_or(0);
-        for i in 0..LANES {
+        for i in 0..W {
             let from = if started[i] { i } else { first };
             if let Some(Ok(st)) = lanes.get(from) {
                 for (b, x) in buf.a.iter_mut().zip(st.augmented_state()) {
@@ -367,10 +389,10 @@ impl Buffers {
 /// The live lanes' inputs `u` (their last sample's) into the buffers (their states are
 /// there from the last step); the other slots copy a live one's inputs and state.
 #[inline(always)]
-fn gather(live: [bool; LANES], u: &[F64x4; NU], buf: &mut Buffers) {
+fn gather<const W: usize>(live: [bool; W], u: &[F64xN<W>; NU], buf: &mut Buffers<W>) {
     let first = live.iter().position(|l| *l).unwrap_or(0);
     buf.u = *u;
-    for i in 0..LANES {
+    for i in 0..W {
         if !live[i] {
             for x in buf.a.iter_mut().chain(buf.u.iter_mut()) {
                 x.0[i] = x.0[first];
@@ -382,17 +404,17 @@ fn gather(live: [bool; LANES], u: &[F64x4; NU], buf: &mut Buffers) {
 /// The augmented state's rate, lane by lane: `Loop::rate` for a step command without
 /// disturbances or sensor model.
 #[inline(always)]
-fn rate<M: MulAdd>(
-    p: &Plant,
+fn rate<M: MulAdd, const W: usize>(
+    p: &Plant<W>,
     pf: &crate::reference::Prefilter,
-    a: &[F64x4; NA],
-    u: &[F64x4; NU],
-    out: &mut [F64x4; NA],
+    a: &[F64xN<W>; NA],
+    u: &[F64xN<W>; NU],
+    out: &mut [F64xN<W>; NA],
 ) {
-    let x: &[F64x4; NX] = a[..NX].try_into().unwrap();
-    let dx = derivatives_by::<M, _, F64x4, F64x4>(&p.truth, p.coupling, x, u, &p.unc, p.inertia);
+    let x: &[F64xN<W>; NX] = a[..NX].try_into().unwrap();
+    let dx = derivatives_by::<M, _, F64xN<W>, F64xN<W>>(&p.truth, p.coupling, x, u, &p.unc, p.inertia);
     out[..NX].copy_from_slice(&dx);
-    let (fv, fh): (&[F64x4; 4], &[F64x4; 4]) =
+    let (fv, fh): (&[F64xN<W>; 4], &[F64xN<W>; 4]) =
         (a[NX..NX + 4].try_into().unwrap(), a[NX + 4..NX + 8].try_into().unwrap());
     out[NX..NX + 4].copy_from_slice(&pf.rate_by(fv, p.command[0]));
     out[NX + 4..NX + 8].copy_from_slice(&pf.rate_by(fh, p.command[1]));
@@ -403,23 +425,23 @@ fn rate<M: MulAdd>(
 /// `Loop::rk4` lane by lane (the inputs are held over the step: no actuator model), from
 /// `b.a` into `b.a`.
 #[inline(always)]
-fn rk4<M: MulAdd>(p: &Plant, pf: &crate::reference::Prefilter, dt: f64, b: &mut Buffers) {
+fn rk4<M: MulAdd, const W: usize>(p: &Plant<W>, pf: &crate::reference::Prefilter, dt: f64, b: &mut Buffers<W>) {
     let Buffers { a, u, k, stage: next } = b;
     let [k1, k2, k3, k4] = k;
-    let fma = F64x4::mul_add::<M>;
-    let stage = |s: &mut [F64x4; NA], h: f64, k: &[F64x4; NA]| {
+    let fma = F64xN::mul_add::<M>;
+    let stage = |s: &mut [F64xN<W>; NA], h: f64, k: &[F64xN<W>; NA]| {
         for i in 0..NA {
-            s[i] = fma(F64x4::splat(h), k[i], a[i]);
+            s[i] = fma(F64xN::splat(h), k[i], a[i]);
         }
     };
-    rate::<M>(p, pf, a, u, k1);
+    rate::<M, W>(p, pf, a, u, k1);
     stage(next, 0.5 * dt, k1);
-    rate::<M>(p, pf, next, u, k2);
+    rate::<M, W>(p, pf, next, u, k2);
     stage(next, 0.5 * dt, k2);
-    rate::<M>(p, pf, next, u, k3);
+    rate::<M, W>(p, pf, next, u, k3);
     stage(next, dt, k3);
-    rate::<M>(p, pf, next, u, k4);
-    let (sixth, two) = (F64x4::splat(dt / 6.0), F64x4::splat(2.0));
+    rate::<M, W>(p, pf, next, u, k4);
+    let (sixth, two) = (F64xN::splat(dt / 6.0), F64xN::splat(2.0));
     for i in 0..NA {
         a[i] = fma(sixth, fma(two, k2[i] + k3[i], k1[i]) + k4[i], a[i]);
     }
@@ -431,9 +453,10 @@ mod tests {
     use crate::schema::ScenarioSpec;
     use crate::vehicle::Vehicle;
 
-    /// The x86-64-v4 batch gives every run the bits of the x86-64-v3 batch: the paper's
-    /// setup with its own multipliers per run, the paper's law beside the other built-in
-    /// laws. (`Debug` prints every f64 so that it reads back to the same bits.)
+    /// The x86-64-v4 batches, of four lanes and of eight, give every run the bits of the
+    /// x86-64-v3 batch of four: the paper's setup with its own multipliers per run, the
+    /// paper's law beside the other built-in laws. (`Debug` prints every f64 so that it
+    /// reads back to the same bits.)
     #[test]
     fn the_v4_batch_has_the_bits_of_the_v3_batch() {
         if !(super::super::cpu::v3() && super::super::cpu::v4()) {
@@ -442,23 +465,28 @@ mod tests {
         }
         let flex = include_str!("../../../../python/fahv/vehicles/parker2007-flex.toml");
         let truth = Vehicle::from_toml_str(flex, "parker2007-flex.toml").unwrap();
-        let laws = ["hosm_smdo", "hosm_smdo", "hosm_red", "smc_sign"];
-        let runs: Vec<Scenario> = (0..LANES)
+        let laws = ["hosm_smdo", "hosm_smdo", "hosm_red", "smc_sign", "hosm_smdo", "smc_sat", "hosm_smdo", "hosm"];
+        let runs: Vec<Scenario> = (0..MAX_LANES)
             .map(|i| {
                 let mut spec =
                     ScenarioSpec { duration: 2.0, record_every: 1, controller: laws[i].into(), ..Default::default() };
-                spec.uncertainty.C_L = 0.9 + 0.05 * i as f64;
-                spec.uncertainty.C_D = 1.1 - 0.05 * i as f64;
+                spec.uncertainty.C_L = 0.9 + 0.025 * i as f64;
+                spec.uncertainty.C_D = 1.1 - 0.025 * i as f64;
                 spec.resolve(&truth, Some(&Vehicle::parker2007())).unwrap()
             })
             .collect();
         let refs: Vec<&Scenario> = runs.iter().collect();
         // SAFETY: the processor has the features of both loops (checked above).
-        let (v3, v4) = unsafe { (batch_v3(&refs, &|| false), batch_v4(&refs, &|| false)) };
-        for (i, (a, b)) in v3.iter().zip(&v4).enumerate() {
-            let (a, b) = (a.as_ref().unwrap(), b.as_ref().unwrap());
+        let (v3, v4, v4_8) = unsafe {
+            let v3: Vec<_> = refs.chunks(4).flat_map(|c| batch_v3(c, &|| false)).collect();
+            let v4: Vec<_> = refs.chunks(4).flat_map(|c| batch_v4::<4>(c, &|| false)).collect();
+            (v3, v4, batch_v4::<8>(&refs, &|| false))
+        };
+        for (i, ((a, b), c)) in v3.iter().zip(&v4).zip(&v4_8).enumerate() {
+            let (a, b, c) = (a.as_ref().unwrap(), b.as_ref().unwrap(), c.as_ref().unwrap());
             assert!(a.success, "run {i}: {}", a.message);
-            assert_eq!(format!("{a:?}"), format!("{b:?}"), "run {i} ({})", laws[i]);
+            assert_eq!(format!("{a:?}"), format!("{b:?}"), "run {i} ({}), four lanes", laws[i]);
+            assert_eq!(format!("{a:?}"), format!("{c:?}"), "run {i} ({}), eight lanes", laws[i]);
         }
     }
 }

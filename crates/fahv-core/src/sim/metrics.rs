@@ -2,7 +2,7 @@
 
 use super::SimConfig;
 use crate::control::{ControlOutput, Measurement};
-use crate::num::lanes::{F64x4, Mask};
+use crate::num::lanes::{F64xN, Mask};
 use crate::plant::{ix, NX};
 
 /// Streaming metrics, computed at every step (not from the decimated record). A windowed
@@ -232,19 +232,19 @@ impl MetricsAccumulator {
     }
 }
 
-/// The outputs of one sample of four lanes, as [`MetricsAccumulator::observe`] takes them
+/// The outputs of one sample of `W` lanes, as [`MetricsAccumulator::observe`] takes them
 /// with the plant's state: the references V_d and h_d, and the outputs' inputs, chains and
 /// saturation.
 #[derive(Clone, Copy, Debug, Default)]
-pub(super) struct LaneSample {
-    pub refs: [F64x4; 2],
-    pub u: [F64x4; 2],
-    pub chain_v: [F64x4; 3],
-    pub chain_h: [F64x4; 4],
-    pub saturated: Mask,
+pub(super) struct LaneSample<const W: usize> {
+    pub refs: [F64xN<W>; 2],
+    pub u: [F64xN<W>; 2],
+    pub chain_v: [F64xN<W>; 3],
+    pub chain_h: [F64xN<W>; 4],
+    pub saturated: Mask<W>,
 }
 
-impl LaneSample {
+impl<const W: usize> LaneSample<W> {
     /// Lane `i` from its run's output.
     #[inline(always)]
     pub(super) fn set_lane(&mut self, i: usize, o: &ControlOutput) {
@@ -257,45 +257,45 @@ impl LaneSample {
         for k in 0..4 {
             self.chain_h[k].0[i] = o.chain_h[k];
         }
-        self.saturated.0[i] = Mask::splat(o.saturated).0[i];
+        self.saturated.set_lane(i, o.saturated);
     }
 }
 
-/// [`MetricsAccumulator`] of the four lanes of a batch (the runs share their `SimConfig`):
+/// [`MetricsAccumulator`] of the `W` lanes of a batch (the runs share their `SimConfig`):
 /// each lane's extremes, sums and counts have the bits of that run's own accumulator fed
 /// the same samples, and go back to it at the end ([`MetricsLanes::hand_to_run`]). The counts
 /// are exact integers in f64.
 #[derive(Clone)]
-pub(super) struct MetricsLanes {
+pub(super) struct MetricsLanes<const W: usize> {
     cfg: SimConfig,
     dt: f64,
     t_final0: f64,
     hp_a: f64,
-    max_err: [F64x4; 2],
-    max_err_after: [F64x4; 2],
-    final_err: [F64x4; 2],
-    sum_sq: [F64x4; 2],
-    n_err: F64x4,
-    settle: [F64x4; 2],
-    unsettled: [Mask; 2],
-    max_abs_u: [F64x4; 2],
-    max_abs_alpha: F64x4,
-    saturation_events: F64x4,
-    has_prev: Mask,
-    u_prev: [F64x4; 2],
-    hp: [F64x4; 2],
-    hp_sum: [F64x4; 2],
-    tv: [F64x4; 2],
-    max_step: [F64x4; 2],
-    n_hp: F64x4,
-    t_tv0: F64x4,
+    max_err: [F64xN<W>; 2],
+    max_err_after: [F64xN<W>; 2],
+    final_err: [F64xN<W>; 2],
+    sum_sq: [F64xN<W>; 2],
+    n_err: F64xN<W>,
+    settle: [F64xN<W>; 2],
+    unsettled: [Mask<W>; 2],
+    max_abs_u: [F64xN<W>; 2],
+    max_abs_alpha: F64xN<W>,
+    saturation_events: F64xN<W>,
+    has_prev: Mask<W>,
+    u_prev: [F64xN<W>; 2],
+    hp: [F64xN<W>; 2],
+    hp_sum: [F64xN<W>; 2],
+    tv: [F64xN<W>; 2],
+    max_step: [F64xN<W>; 2],
+    n_hp: F64xN<W>,
+    t_tv0: F64xN<W>,
 }
 
 #[allow(clippy::needless_range_loop)] // k is the channel: it indexes every per-channel array
-impl MetricsLanes {
-    /// Four lanes of the runs' (equal) accumulator before any sample.
+impl<const W: usize> MetricsLanes<W> {
+    /// The lanes of the runs' (equal) accumulator before any sample.
     pub(super) fn new(acc: &MetricsAccumulator) -> Self {
-        let (mt, s) = (&acc.mt, F64x4::splat);
+        let (mt, s) = (&acc.mt, F64xN::splat);
         MetricsLanes {
             cfg: acc.cfg,
             dt: acc.dt,
@@ -324,10 +324,10 @@ impl MetricsLanes {
 
     /// [`MetricsAccumulator::observe`] in the lanes `on` (the others keep their values).
     #[inline(always)]
-    pub(super) fn observe(&mut self, t: f64, on: Mask, x: &[F64x4], p: &LaneSample) {
+    pub(super) fn observe(&mut self, t: f64, on: Mask<W>, x: &[F64xN<W>], p: &LaneSample<W>) {
         let cfg = self.cfg;
         let e = [(x[ix::V] - p.refs[0]).abs(), (x[ix::H] - p.refs[1]).abs()];
-        let one = F64x4::splat(1.0);
+        let one = F64xN::splat(1.0);
         for k in 0..2 {
             self.max_err[k] = self.max_err[k].select(on, self.max_err[k].max(e[k]));
             if t >= cfg.tracking_from {
@@ -340,14 +340,14 @@ impl MetricsLanes {
             self.max_abs_u[k] = self.max_abs_u[k].select(on, self.max_abs_u[k].max(p.u[k].abs()));
         }
         self.n_err = self.n_err.select(on, self.n_err + one);
-        let outside = |z: &[F64x4]| {
+        let outside = |z: &[F64xN<W>]| {
             let eps = cfg.settle_eps;
             z.iter().fold(Mask::splat(false), |m, z| m.or(z.abs().test(|v| v > eps)))
         };
         let unsettled = [outside(&p.chain_v), outside(&p.chain_h)];
         for k in 0..2 {
             self.unsettled[k] = unsettled[k].and(on).or(self.unsettled[k].and(!on));
-            self.settle[k] = self.settle[k].select(on.and(unsettled[k]), F64x4::splat(t));
+            self.settle[k] = self.settle[k].select(on.and(unsettled[k]), F64xN::splat(t));
         }
         self.max_abs_alpha = self.max_abs_alpha.select(on, self.max_abs_alpha.max(x[ix::ALPHA].abs()));
         self.saturation_events = self.saturation_events.select(on.and(p.saturated), self.saturation_events + one);
@@ -356,11 +356,11 @@ impl MetricsLanes {
 
     /// `MetricsAccumulator::observe_inputs` in the lanes `on`.
     #[inline(always)]
-    fn observe_inputs(&mut self, t: f64, on: Mask, u: &[F64x4; 2]) {
+    fn observe_inputs(&mut self, t: f64, on: Mask<W>, u: &[F64xN<W>; 2]) {
         let (on_prev, chatter) = (on.and(self.has_prev), t >= self.cfg.chatter_from);
         for k in 0..2 {
             let du = u[k] - self.u_prev[k];
-            self.hp[k] = self.hp[k].select(on_prev, F64x4::splat(self.hp_a) * (self.hp[k] + du));
+            self.hp[k] = self.hp[k].select(on_prev, F64xN::splat(self.hp_a) * (self.hp[k] + du));
             if chatter {
                 self.tv[k] = self.tv[k].select(on_prev, self.tv[k] + du.abs());
                 self.hp_sum[k] = self.hp_sum[k].select(on_prev, self.hp_sum[k] + self.hp[k] * self.hp[k]);
@@ -368,9 +368,9 @@ impl MetricsLanes {
             }
         }
         if chatter {
-            self.n_hp = self.n_hp.select(on_prev, self.n_hp + F64x4::splat(1.0));
+            self.n_hp = self.n_hp.select(on_prev, self.n_hp + F64xN::splat(1.0));
             let first = on_prev.and(self.t_tv0.test(f64::is_nan));
-            self.t_tv0 = self.t_tv0.select(first, F64x4::splat(t - self.dt));
+            self.t_tv0 = self.t_tv0.select(first, F64xN::splat(t - self.dt));
         }
         for k in 0..2 {
             self.u_prev[k] = self.u_prev[k].select(on, u[k]);
@@ -380,7 +380,7 @@ impl MetricsLanes {
 
     /// Lane `i`'s sums and extremes into its run's accumulator `acc`.
     pub(super) fn hand_to_run(&self, i: usize, acc: &mut MetricsAccumulator) {
-        let (l, mt) = (|v: &F64x4| v.0[i], &mut acc.mt);
+        let (l, mt) = (|v: &F64xN<W>| v.0[i], &mut acc.mt);
         [mt.max_abs_err_v, mt.max_abs_err_h] = self.max_err.each_ref().map(l);
         [mt.max_abs_err_v_after, mt.max_abs_err_h_after] = self.max_err_after.each_ref().map(l);
         [mt.final_abs_err_v, mt.final_abs_err_h] = self.final_err.each_ref().map(l);
@@ -404,14 +404,18 @@ impl MetricsLanes {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::num::lanes::LANES;
 
-    /// Four lanes observed on and off, with errors, inputs and chains that cross every
-    /// window and threshold, end with the bits of four accumulators fed only their lanes'
+    /// Four (and eight) lanes observed on and off, with errors, inputs and chains that cross
+    /// every window and threshold, end with the bits of accumulators fed only their lanes'
     /// observed samples.
     #[test]
-    #[allow(clippy::needless_range_loop)] // i is the lane, j the state: they index arrays
     fn lanes_have_the_bits_of_each_run_alone() {
+        lanes_alone::<4>();
+        lanes_alone::<8>();
+    }
+
+    #[allow(clippy::needless_range_loop)] // i is the lane, j the state: they index arrays
+    fn lanes_alone<const W: usize>() {
         let cfg = SimConfig {
             dt: 0.01,
             duration: 10.0,
@@ -421,16 +425,16 @@ mod tests {
             settle_eps: 0.05,
             ..SimConfig::default()
         };
-        let mut alone: [MetricsAccumulator; LANES] = std::array::from_fn(|_| MetricsAccumulator::new(&cfg, 10.0));
-        let mut packed = MetricsLanes::new(&alone[0]);
+        let mut alone: [MetricsAccumulator; W] = std::array::from_fn(|_| MetricsAccumulator::new(&cfg, 10.0));
+        let mut packed = MetricsLanes::<W>::new(&alone[0]);
         let mut unif = crate::test_rng::uniform_pm1(0x3c6e_f372_fe94_f82b);
         for n in 0..1000 {
             let t = n as f64 * cfg.dt;
-            let mut x = [F64x4::splat(0.0); NX];
-            let mut p = LaneSample::default();
-            let mut outs = [ControlOutput::default(); LANES];
-            let mut ms = [Measurement::default(); LANES];
-            for i in 0..LANES {
+            let mut x = [F64xN::splat(0.0); NX];
+            let mut p = LaneSample::<W>::default();
+            let mut outs = [ControlOutput::default(); W];
+            let mut ms = [Measurement::default(); W];
+            for i in 0..W {
                 let scale = (-(t + i as f64) / 3.0).exp();
                 for j in 0..NX {
                     x[j].0[i] = 100.0 * unif() * scale;
@@ -450,14 +454,14 @@ mod tests {
                 }
             }
             // Lane 3 stops for good at n = 150, unsettled; lanes 1 and 2 skip samples now and then.
-            let on = Mask::from_fn(|i| match i {
+            let on = Mask::<W>::from_fn(|i| match i {
                 1 => n % 7 != 3,
                 2 => !(300..320).contains(&n),
                 3 => n < 150,
                 _ => true,
             });
             packed.observe(t, on, &x, &p);
-            for i in (0..LANES).filter(|i| on.lane(*i)) {
+            for i in (0..W).filter(|i| on.lane(*i)) {
                 alone[i].observe(t, &ms[i].x, &ms[i], &outs[i]);
             }
         }
@@ -469,7 +473,7 @@ mod tests {
             assert_eq!(bits(&got), bits(&want), "lane {i}: {got:?} vs {want:?}");
             let windows = [want.max_abs_err_v_after, want.final_abs_err_h, want.hp_rms_phi_c, want.settle_time_s2];
             // Lane 3 stopped before the final window.
-            let reached = windows.iter().all(|v| v.is_finite() && *v > 0.0) == (i < 3);
+            let reached = windows.iter().all(|v| v.is_finite() && *v > 0.0) == (i != 3);
             assert!(want.saturation_events > 20 && reached, "lane {i}: {want:?}");
         }
     }

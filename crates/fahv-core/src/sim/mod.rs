@@ -14,7 +14,7 @@ mod trace;
 
 pub use cpu::{advance, batch_path, control_once, cpu_path, simulate, simulate_with};
 pub(crate) use cpu::{out_of_line, OutOfLine};
-pub use lanes::{batchable, lane_eligible, lane_width, simulate_batch};
+pub use lanes::{batchable, default_lanes, lane_eligible, lane_width, simulate_batch};
 pub use metrics::Metrics;
 pub use scenario::{Exogenous, Scenario, SimConfig};
 pub use stepper::Stepper;
@@ -59,7 +59,7 @@ pub fn simulate_many(
 }
 
 /// [`simulate_many`] with `lanes` runs at most per batch of the batched loop (`sim::lanes`;
-/// None: four, 1: every run alone in the single-run loop). Runs that are `batchable` share a
+/// None: [`default_lanes`], 1: every run alone in the single-run loop). Runs that are `batchable` share a
 /// batch (`batches`); the others run alone. A run's result does not depend on the
 /// batch it ran in, the worker count or the order: it has the bits of `simulate`.
 pub fn simulate_many_lanes(
