@@ -128,25 +128,28 @@ def monte_carlo_scaling(n_runs: int, repeats: int) -> dict:
 
 
 def lanes_throughput(n_runs: int, duration: float, repeats: int) -> dict:
-    """Monte-Carlo runs per second on one worker, batched (lanes=4) against the single-run
-    loop (lanes=1): `fahv.monte_carlo` of the paper's Case 2 (flexible truth, rigid design),
-    interleaved, process CPU time (min over repeats). The two widths must give the same
-    results, run for run."""
+    """Monte-Carlo runs per second on one worker, batched (lanes=4, and the default width
+    where it is wider: eight with AVX-512) against the single-run loop (lanes=1):
+    `fahv.monte_carlo` of the paper's Case 2 (flexible truth, rigid design), interleaved,
+    process CPU time (min over repeats). The widths must give the same results, run for run."""
     sc = fahv.scenarios.case2("parker2007-flex").copy(duration=duration)
+    default = fahv._core.lane_width()
+    widths = sorted({1, 4, default})
     out = {"runs": n_runs, "duration_s": duration, "scenario": "fahv.scenarios.case2('parker2007-flex')",
-           "cpu_s_all": {"1": [], "4": []}}
+           "default_lanes": default, "cpu_s_all": {str(w): [] for w in widths}}
     summaries = {}
     for _ in range(repeats):
-        for lanes in (1, 4):
+        for lanes in widths:
             t0 = time.process_time()
             camp = fahv.monte_carlo(sc, runs=n_runs, seed=0, workers=1, lanes=lanes, progress=False)
             out["cpu_s_all"][str(lanes)].append(time.process_time() - t0)
             summaries[lanes] = camp.summary
             assert camp.n_success == n_runs, camp
     # NaN metrics (a window the run does not reach) compare equal to NaN here.
-    out["identical_results"] = json.dumps(summaries[1]) == json.dumps(summaries[4])
-    out["cpu_s_1"], out["cpu_s_4"] = (min(out["cpu_s_all"][k]) for k in ("1", "4"))
-    out["ratio_4_vs_1"] = out["cpu_s_1"] / out["cpu_s_4"]
+    out["identical_results"] = all(json.dumps(summaries[1]) == json.dumps(summaries[w]) for w in widths)
+    out["cpu_s"] = {k: min(v) for k, v in out["cpu_s_all"].items()}
+    out["ratio_4_vs_1"] = out["cpu_s"]["1"] / out["cpu_s"]["4"]
+    out["ratio_default_vs_1"] = out["cpu_s"]["1"] / out["cpu_s"][str(default)]
     return out
 
 
@@ -319,9 +322,10 @@ def main() -> None:
     result["monte_carlo_scaling"] = mc = monte_carlo_scaling(4 if quick else 8, 1 if quick else 3)
     print(f"  Monte Carlo {mc['runs']} runs: 1 worker {mc['wall_s_1_workers']:.2f} s, "
           f"2 workers {mc['wall_s_2_workers']:.2f} s -> {mc['speedup_2_vs_1']:.2f}x")
-    result["lanes_throughput"] = lt = lanes_throughput(4 if quick else 8, 30.0 if quick else 300.0, 1 if quick else 3)
-    print(f"  Case 2, {lt['runs']} runs on one worker: lanes=1 {lt['cpu_s_1']:.2f} s, lanes=4 {lt['cpu_s_4']:.2f} s "
-          f"-> {lt['ratio_4_vs_1']:.2f}x (identical results: {lt['identical_results']})")
+    result["lanes_throughput"] = lt = lanes_throughput(8 if quick else 16, 30.0 if quick else 300.0, 1 if quick else 3)
+    times = ", ".join(f"lanes={w} {t:.2f} s" for w, t in lt["cpu_s"].items())
+    print(f"  Case 2, {lt['runs']} runs on one worker: {times} -> {lt['ratio_default_vs_1']:.2f}x at the default "
+          f"width {lt['default_lanes']} (identical results: {lt['identical_results']})")
     result["campaign_memory"] = mem = campaign_memory(20 if quick else 200)
     print(f"  campaign of {mem['runs']} runs (record_every=100): peak RSS {mem['peak_rss_mib']:.0f} MiB")
     result["machine"]["load_average_at_end"] = os.getloadavg() if hasattr(os, "getloadavg") else None
@@ -456,18 +460,22 @@ def _lanes_target(r: dict) -> list[str]:
     lt = r.get("lanes_throughput")
     if lt is None:
         return []
-    return [f"| Monte-Carlo throughput on one worker, lanes = 4 >= 3x lanes = 1 (issue 22) | "
-            f"{lt['ratio_4_vs_1']:.2f}x | {_met(lt['ratio_4_vs_1'] >= 3)} |"]
+    ratio = lt["ratio_default_vs_1"]
+    return [f"| Monte-Carlo throughput on one worker, the default width ({lt['default_lanes']} lanes) >= 3x "
+            f"lanes = 1 (issue 22) | {ratio:.2f}x | {_met(ratio >= 3)} |"]
 
 
 def _lanes_paragraph(r: dict) -> list[str]:
     lt = r.get("lanes_throughput")
     if lt is None:
         return []
+    times = ", ".join(f"lanes = {w} {t:.2f} s" for w, t in lt["cpu_s"].items())
+    ratios = f"{lt['ratio_4_vs_1']:.2f}x the runs per second at four lanes"
+    if lt["default_lanes"] != 4:
+        ratios += f" and {lt['ratio_default_vs_1']:.2f}x at {lt['default_lanes']} (the default here)"
     return [f"Batched lanes: {lt['runs']} runs of `{lt['scenario']}` ({lt['duration_s']:g} s each) through "
             f"`fahv.monte_carlo(..., workers=1, lanes=L)`, interleaved, process CPU time (min of "
-            f"{len(lt['cpu_s_all']['1'])}): lanes = 1 {lt['cpu_s_1']:.2f} s, lanes = 4 {lt['cpu_s_4']:.2f} s, "
-            f"{lt['ratio_4_vs_1']:.2f}x the runs per second; the two widths gave "
+            f"{len(lt['cpu_s_all']['1'])}): {times}; {ratios}; the widths gave "
             f"{'identical' if lt['identical_results'] else 'DIFFERENT'} per-run summaries.\n"]
 
 

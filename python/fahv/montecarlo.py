@@ -407,9 +407,10 @@ def monte_carlo(scenario: Scenario, runs: int = 200, seed: int = 0, workers: Opt
     repair : bool
         Discard damaged or foreign run files in `out` and run them again.
     lanes : int, optional
-        Runs the core advances together in one batch (SIMD lanes; default: 4). 1 runs one
-        at a time. Every run's result is bitwise the same whatever the value, the workers
-        and the chunks.
+        Runs the core advances together in one batch (SIMD lanes, 1 to 8; default:
+        ``fahv._core.lane_width()``, eight with AVX-512, else four). 1 runs one at a
+        time. Every run's result is bitwise the same whatever the value, the workers and
+        the chunks.
 
     Returns
     -------

@@ -390,7 +390,7 @@ mod tests {
         assert!((tv_i / tv_true - 1.0).abs() < 0.05, "implicit TV of zeta_2 {tv_i} vs {tv_true}");
     }
 
-    /// Four lanes with their own gains, fed signals that the observers track (their errors
+    /// Four (and eight) lanes with their own gains, fed signals that the observers track (their errors
     /// inside the dead zone and out), that jump and that stall, give sample by sample the
     /// bits of each observer alone; a lane fed NaN goes NaN alone.
     #[test]

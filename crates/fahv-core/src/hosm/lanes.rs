@@ -1,12 +1,12 @@
-//! Hong's law for four runs at once (the batched loop, `sim::lanes`): one chain of each of
-//! four runs, each lane with its own gains, exponents and memory ([`HongState`]), evaluated
-//! in [`F64xN<W>`] lanes. Each lane's control has the bits [`implicit_controls`] (or
+//! Hong's law for several runs at once (the batched loop, `sim::lanes`): one chain of each of
+//! `W` runs, each lane with its own gains, exponents and memory ([`HongState`]), evaluated
+//! in [`F64xN`] lanes. Each lane's control has the bits [`implicit_controls`] (or
 //! [`explicit_controls`]) gives that run alone.
 //!
 //! The law's branches are taken so that the common case is straight-line vector code:
 //! - a cached power takes its series in every lane; the lanes whose argument left the
 //!   series' range (its exact power, which becomes the new base) are redone one by one by
-//!   the scalar code, behind one test of all four lanes;
+//!   the scalar code, behind one test of all the lanes;
 //! - the top level's Halley iteration runs to the slowest lane; a lane whose iterate is
 //!   final is frozen by masks (its cache and iterate no longer change), so every lane takes
 //!   exactly the steps it takes alone;
@@ -86,7 +86,7 @@ impl<const W: usize> Series<W> {
     }
 }
 
-/// Four lanes' [`PowerNear`].
+/// The lanes' [`PowerNear`].
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PowersNear<const W: usize> {
     inv_base: F64xN<W>,
@@ -112,7 +112,7 @@ impl<const W: usize> PowersNear<W> {
         F64xN::mul_add::<M>(self.pow, s.minus_one::<M>(tau), self.pow)
     }
 
-    /// `PowerNear::get` in every lane: the series where |tau| <= SERIES_T in all four, else
+    /// `PowerNear::get` in every lane: the series where |tau| <= SERIES_T in all lanes, else
     /// the scalar `get` (exact power and new base) in the lanes outside the range.
     #[inline(always)]
     fn get<M: MulAdd>(&mut self, x: F64xN<W>, s: &Series<W>, exact: &dyn Fn(usize, f64) -> f64) -> F64xN<W> {
@@ -146,7 +146,7 @@ impl<const W: usize> PowersNear<W> {
     }
 }
 
-/// Four lanes' [`HongState`], kept by the batch between samples.
+/// The lanes' [`HongState`], kept by the batch between samples.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct HongStates<const W: usize> {
     z: [PowersNear<W>; 4],
@@ -169,7 +169,7 @@ impl<const W: usize> HongStates<W> {
     }
 }
 
-/// Four lanes' laws for one chain (the same length and [`Kinds`] in every lane).
+/// The lanes' laws for one chain (the same length and [`Kinds`] in every lane).
 pub struct HongLanes<const W: usize> {
     laws: [HongLaw; W],
     r: usize,
@@ -186,7 +186,7 @@ pub struct HongLanes<const W: usize> {
 }
 
 impl<const W: usize> HongLanes<W> {
-    /// The four lanes' laws, or None where they cannot share the vector code (different
+    /// The lanes' laws, or None where they cannot share the vector code (different
     /// chain lengths or top-level branches).
     pub fn new(laws: [&HongLaw; W]) -> Option<Self> {
         let (r, kinds) = (laws[0].r, Kinds::of(laws[0]));
@@ -211,7 +211,7 @@ impl<const W: usize> HongLanes<W> {
         })
     }
 
-    /// [`super::implicit_controls`] of the four lanes (`z[k]`: the chain's level k in every
+    /// [`super::implicit_controls`] of the lanes (`z[k]`: the chain's level k in every
     /// lane). A lane's result and memory depend on that lane's inputs and memory alone.
     #[inline(always)]
     pub fn implicit<M: MulAdd>(&self, st: &mut HongStates<W>, z: &[F64xN<W>; 4], dt: f64) -> F64xN<W> {
@@ -229,7 +229,7 @@ impl<const W: usize> HongLanes<W> {
         (-self.gains[self.r - 1] * top.u).select(keep, top.explicit)
     }
 
-    /// [`super::explicit_controls`] of the four lanes.
+    /// [`super::explicit_controls`] of the lanes.
     #[inline(always)]
     pub fn explicit<M: MulAdd>(&self, st: &mut HongStates<W>, z: &[F64xN<W>; 4]) -> F64xN<W> {
         self.explicit_tops::<M>(st, z).0

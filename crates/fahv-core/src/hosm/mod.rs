@@ -6,7 +6,7 @@
 //! - `implicit.rs`: the top level taken implicitly at a fixed sample (docs/paper-deviations.md
 //!   D22): [`HongLaw::control_implicit`], [`implicit_controls`] and its memory [`HongState`],
 //!   which [`explicit_controls`] (the explicit law with the same cached powers) shares;
-//! - `lanes.rs`: the implicit and explicit law of four runs at once in vector lanes
+//! - `lanes.rs`: the implicit and explicit law of several runs at once in vector lanes
 //!   ([`HongLanes`], with their memory [`HongStates`]), for the batched loop;
 //! - `powers.rs`: powers near a known one by a binomial series, the implicit law's speed-up.
 

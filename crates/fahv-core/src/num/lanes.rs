@@ -1,5 +1,5 @@
 //! Runs side by side: [`F64xN`], a number whose every operation acts on `W` independent
-//! lanes (four, [`F64x4`], or eight), so that the batched step loop (`sim::lanes`) advances
+//! lanes (four or eight), so that the batched step loop (`sim::lanes`) advances
 //! several runs with one vector instruction where a single run takes one scalar instruction.
 //!
 //! Every operation is the scalar operation lane by lane, with the same rounding: addition,
@@ -22,14 +22,12 @@ use super::{MulAdd, Scalar};
 /// The widest batch: eight lanes, one AVX-512 register (`sim::cpu::v4`).
 pub const MAX_LANES: usize = 8;
 
-/// `W` f64 lanes. (Aligned to 32 bytes, an AVX2 register, for every width: eight lanes at
-/// 32 ran as fast as at 64, and four lanes padded to 64 would double the batch's state.)
+/// `W` f64 lanes: four (an AVX2 register) or eight (an AVX-512 one). Aligned to 32 bytes at
+/// every width: 64 gained nothing at eight lanes and, padding four lanes to twice their
+/// size, slowed four (docs/performance.md).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(C, align(32))]
 pub struct F64xN<const W: usize>(pub [f64; W]);
-
-/// Four lanes: one AVX2 register.
-pub type F64x4 = F64xN<4>;
 
 impl<const W: usize> Default for F64xN<W> {
     #[inline(always)]

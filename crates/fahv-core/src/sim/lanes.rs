@@ -1,5 +1,6 @@
-//! The batched step loop: up to four runs of one scenario family advanced together, their
-//! numbers side by side in [`F64xN<W>`] lanes, for Monte-Carlo campaigns and sweeps.
+//! The batched step loop: up to eight runs of one scenario family advanced together, their
+//! numbers side by side in [`F64xN`] lanes (four or eight wide: `simulate_batch`), for
+//! Monte-Carlo campaigns and sweeps.
 //!
 //! Runs share a batch when they differ only in what a campaign, a gain sweep or a comparison
 //! changes per run: the uncertainty multipliers, the truth's mass and inertia, the initial
@@ -9,7 +10,7 @@
 //! outcome are the single-run loop's code); the batch evaluates, for all lanes at
 //! once, the parts that have no data-dependent branch: the measurement, the four RK4 stages
 //! of the truth plant and the prefilters, the domain test, the design model's input-output
-//! linearization, and for the HOSM laws, Hong's law of the four runs' V and h chains and,
+//! linearization, and for the HOSM laws, Hong's law of the runs' V and h chains and,
 //! for the paper's laws, the errors, chains and observers around it (`sim::hosm_lanes`).
 //! The states, the laws' memory, the observers and the metrics stay in lanes from step to
 //! step; a run's `Stepper` gets its state back only where it stops, and its metrics at the
@@ -264,7 +265,7 @@ fn in_domain<const W: usize>(e: &crate::vehicle::Envelope, a: &[F64xN<W>; NA]) -
     ))
 }
 
-/// Which lanes (of the four slots) hold a run for which `f` holds.
+/// Which lanes (of the W slots) hold a run for which `f` holds.
 fn lanes_where<const W: usize>(lanes: &[Result<Lane>], f: impl Fn(&Lane) -> bool) -> [bool; W] {
     std::array::from_fn(|i| matches!(lanes.get(i), Some(Ok(st)) if f(st)))
 }
