@@ -71,20 +71,22 @@ def test_the_cli_stores_each_run_as_it_finishes_and_resumes(tmp_path, capsys, mo
             raise KeyboardInterrupt
         return real(*a, **k)
 
-    argv = ["montecarlo", "--runs", "6", "--duration", "2", "--seed", "4", "--workers", "1", "--json",
+    width = fahv._core.lane_width()  # a chunk is one batch: eight runs with AVX-512, else four
+    runs = width + 2
+    argv = ["montecarlo", "--runs", str(runs), "--duration", "2", "--seed", "4", "--workers", "1", "--json",
             "--out", str(tmp_path)]
     monkeypatch.setattr(mc, "run_chunk", interrupted_in_the_second_chunk)
     assert cli.main(argv) == 130
-    # The first chunk (4 runs: one batch of the batched loop) is stored.
-    assert run_files(tmp_path / "runs") == [f"run-{i:06d}.npz" for i in range(4)]
+    # The first chunk (one batch of the batched loop) is stored.
+    assert run_files(tmp_path / "runs") == [f"run-{i:06d}.npz" for i in range(width)]
     assert (tmp_path / "runs" / MANIFEST).exists()
     monkeypatch.setattr(mc, "run_chunk", real)
     capsys.readouterr()
     assert cli.main(argv) == 0
     captured = capsys.readouterr()
-    assert "4 stored in" in captured.err and "resuming" in captured.err
+    assert f"{width} stored in" in captured.err and "resuming" in captured.err
     resumed = json.loads(captured.out)
-    fresh = fahv.monte_carlo(short(), runs=6, seed=4, workers=1, progress=False)
+    fresh = fahv.monte_carlo(short(), runs=runs, seed=4, workers=1, progress=False)
     np.testing.assert_equal(resumed["summary"], json.loads(json.dumps(jsonable(fresh.summary))))
 
 
