@@ -14,9 +14,7 @@
 use super::integrate::NA;
 use super::lanes::Lane;
 use super::metrics::LaneSample;
-use crate::control::{
-    errors_of, paper_chains, reference_drift, ControlOutput, HosmController, HosmSample, Measurement,
-};
+use crate::control::{errors_of, paper_chains, reference_drift, HosmController, HosmSample, Measurement};
 use crate::discretization::Discretization;
 use crate::error::Result;
 use crate::hosm::{HongLanes, HongStates};
@@ -166,21 +164,22 @@ impl<const W: usize> PaperLanes<W> {
         for (i, lane) in lanes.iter_mut().enumerate() {
             let (true, Some(m), Ok(st)) = (sampled[i], &ms[i], lane) else { continue };
             let Some(c) = st.controller_mut().law.hosm_mut() else { continue };
-            let out = c.input_map(&io.lane(i), [nu[0].0[i], nu[1].0[i]], dt).map(|(u, b, saturated)| {
-                (bu[0].0[i], bu[1].0[i]) = (b[0], b[1]);
-                (lane_out.u[0].0[i], lane_out.u[1].0[i]) = (u[0], u[1]);
-                lane_out.saturated.set_lane(i, saturated);
-                let lane = |v: &F64xN<W>| v.0[i];
-                ControlOutput {
-                    u,
-                    chain_v: p.zv.each_ref().map(lane),
-                    chain_h: p.zh.each_ref().map(lane),
-                    d_hat: p.d_hat.each_ref().map(lane),
-                    surface: p.s.each_ref().map(lane),
-                    saturated,
+            let (u, b, saturated) = match c.input_map(&io.lane(i), [nu[0].0[i], nu[1].0[i]], dt) {
+                Ok(inputs) => inputs,
+                Err(e) => {
+                    done[i] = Some(st.sample_lane::<M>(m, Some(Err(e))));
+                    continue;
                 }
-            });
-            done[i] = Some(st.sample_lane::<M>(m, Some(out)));
+            };
+            (bu[0].0[i], bu[1].0[i]) = (b[0], b[1]);
+            (lane_out.u[0].0[i], lane_out.u[1].0[i]) = (u[0], u[1]);
+            lane_out.saturated.set_lane(i, saturated);
+            done[i] = Some(st.sample_lane_filled(m, |o| {
+                let lane = |v: &F64xN<W>| v.0[i];
+                (o.u, o.saturated) = (u, saturated);
+                (o.chain_v, o.chain_h) = (p.zv.each_ref().map(lane), p.zh.each_ref().map(lane));
+                (o.d_hat, o.surface) = (p.d_hat.each_ref().map(lane), p.s.each_ref().map(lane));
+            }));
         }
         for k in 0..2 {
             self.observers[k].hold(p.a[k], bu[k]);

@@ -220,23 +220,40 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
     /// made its step 2-4 % slower (docs/performance.md, "Copies").
     #[inline(always)]
     fn sample_at(&mut self, m: &Measurement, out: Result<ControlOutput>) -> bool {
+        match out {
+            Ok(o) => {
+                self.held = Some(o);
+                self.check_held(m)
+            }
+            Err(e) => {
+                self.stopped = Some(format!("controller failed at t = {} s: {e}", self.time()));
+                false
+            }
+        }
+    }
+
+    /// [`Stepper::sample_lane`] with the output the batch computed written by `fill` straight
+    /// into the held sample: built apart and moved in, it cost 6 % of the batched step of
+    /// eight lanes (docs/performance.md).
+    #[inline(always)]
+    pub(super) fn sample_lane_filled(&mut self, m: &Measurement, fill: impl FnOnce(&mut ControlOutput)) -> bool {
+        fill(self.held.insert(ControlOutput::default()));
+        self.check_held(m)
+    }
+
+    /// The checks and record of the sample just held (dropped again where it fails them).
+    #[inline(always)]
+    fn check_held(&mut self, m: &Measurement) -> bool {
         let sc = self.sc.borrow();
         let (cfg, t) = (&sc.sim, self.k as f64 * sc.sim.dt);
-        let out = match out {
-            Ok(o) => o,
-            Err(e) => {
-                self.stopped = Some(format!("controller failed at t = {t} s: {e}"));
-                return false;
-            }
-        };
+        let Some(out) = &self.held else { return false };
         if let Some(i) = out.u.iter().position(|u| !u.is_finite()) {
             // The controller's fault, before the plant integrates it into a non-finite state.
             self.stopped =
                 Some(format!("controller produced a non-finite {} at t = {t} s ({})", INPUT_NAMES[i], out.u[i]));
+            self.held = None;
             return false;
         }
-        // Held from here on (written once, then read in place).
-        let out = self.held.insert(out);
         if self.k.is_multiple_of(cfg.record_every) || self.k == self.steps {
             if let Err(e) = push_sample(&mut self.rec, sc, self.actuator.as_ref(), t, &m.x, m, out) {
                 // Only a run extended past its horizon can grow the record (fallibly). The
