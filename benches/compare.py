@@ -319,7 +319,7 @@ def main() -> None:
             print(f"  {name}: {p['cpu_s']:.3f} s CPU for 300 s ({how}); fahv is {p['ratio_peer_over_fahv']:.1f}x faster")
 
     # --- Monte Carlo ---------------------------------------------------------------------
-    result["monte_carlo_scaling"] = mc = monte_carlo_scaling(4 if quick else 8, 1 if quick else 3)
+    result["monte_carlo_scaling"] = mc = monte_carlo_scaling(8 if quick else 16, 1 if quick else 3)
     print(f"  Monte Carlo {mc['runs']} runs: 1 worker {mc['wall_s_1_workers']:.2f} s, "
           f"2 workers {mc['wall_s_2_workers']:.2f} s -> {mc['speedup_2_vs_1']:.2f}x")
     result["lanes_throughput"] = lt = lanes_throughput(8 if quick else 16, 30.0 if quick else 300.0, 1 if quick else 3)

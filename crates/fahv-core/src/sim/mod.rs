@@ -73,7 +73,7 @@ pub fn simulate_many_lanes(
         Ok(w) => w,
         Err(e) => return scenarios.iter().map(|_| Err(e.clone())).collect(),
     };
-    let groups = longest_first(batches(scenarios, width), scenarios);
+    let groups = longest_first(batches(scenarios, spread_width(width, scenarios.len(), workers)), scenarios);
     let run_group = |g: &Vec<usize>| {
         let outs = simulate_batch(&g.iter().map(|&i| &scenarios[i]).collect::<Vec<_>>(), should_stop);
         g.iter().copied().zip(outs).collect::<Vec<_>>()
@@ -92,6 +92,13 @@ pub fn simulate_many_lanes(
     let mut out: Vec<(usize, Result<Outcome>)> = results.into_iter().flatten().collect();
     out.sort_unstable_by_key(|(i, _)| *i);
     out.into_iter().map(|(_, r)| r).collect()
+}
+
+/// The batch width for `runs` runs on `workers` workers: `width`, or less where full batches
+/// would leave a worker idle (eight runs on two workers: two batches of four, not one of
+/// eight).
+fn spread_width(width: usize, runs: usize, workers: usize) -> usize {
+    width.min(runs.div_ceil(workers.max(1))).max(1)
 }
 
 /// Batches of at most `width` batchable runs. Each batch starts at the first run not yet in
@@ -172,5 +179,16 @@ mod tests {
         assert_eq!(batches(&runs, 1), (0..7).map(|i| vec![i]).collect::<Vec<_>>());
         // The dt/2 runs take twice the steps: their batches go first, the fuller before.
         assert_eq!(longest_first(batches(&runs, 2), &runs), vec![vec![1, 3], vec![5], vec![0, 2], vec![4, 6]]);
+    }
+
+    /// Every worker gets a batch where the runs allow it; the width caps the batches.
+    #[test]
+    fn batches_spread_over_the_workers() {
+        assert_eq!(spread_width(8, 8, 2), 4);
+        assert_eq!(spread_width(8, 200, 2), 8);
+        assert_eq!(spread_width(8, 12, 2), 6);
+        assert_eq!(spread_width(4, 3, 8), 1);
+        assert_eq!(spread_width(8, 5, 1), 5);
+        assert_eq!(spread_width(8, 0, 0), 1);
     }
 }
