@@ -79,6 +79,22 @@ def test_the_default_width_is_the_batch_loops_vector():
     assert [_core.lane_width(n) for n in (1, 5, 8)] == [1, 5, 8]
 
 
+def test_campaign_chunks_follow_the_batch_rule():
+    """`monte_carlo`'s chunks are the batches `simulate_many` makes: the width, narrowed so that
+    every worker has one; a Python count past any machine word saturates."""
+    width = _core.lane_width()
+    assert _core.batch_width(None, 2 * width, 2) == width
+    assert _core.batch_width(None, width, 2) == -(-width // 2)
+    assert _core.batch_width(None, 3, 8) == 1
+    assert _core.batch_width(8, 12, 2) == 6
+    assert _core.batch_width(1, 200, 1) == 1
+    assert _core.batch_width(None, 10**30, 10**30) == 1
+    assert _core.batch_width(None, 10**30, 1) == width
+    with pytest.raises(InvalidInputError) as e:
+        _core.batch_width(9, 10, 1)
+    assert e.value.field == "lanes"
+
+
 @pytest.mark.parametrize("bad", [0, 9, -1, 1.5, "4", True])
 def test_bad_lanes_are_invalid_inputs(bad):
     with pytest.raises(InvalidInputError) as e:

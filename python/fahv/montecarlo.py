@@ -332,7 +332,7 @@ def _check_arguments(scenario: Any, runs: Any, seed: Any, workers: Any, executor
     lanes = check_lanes(lanes)
     # A chunk is one batch of the batched loop, narrower where a full batch would leave a
     # worker idle (eight runs on two workers: two batches of four, not one of eight).
-    size = chunk_size or max(1, min(_core.lane_width(lanes), -(-runs // max(1, workers))))
+    size = chunk_size or _core.batch_width(lanes, runs, workers)
     return _Plan(copy.deepcopy(scenario), runs, seed, float(bound), record_every, workers, size, executor,
                  None if out is None else as_path(out, "out"), repair, lanes)
 

@@ -520,6 +520,21 @@ fn lane_width(lanes: Option<i64>) -> PyResult<usize> {
     fahv_core::sim::lane_width(lanes).map_err(to_py)
 }
 
+/// The width of `monte_carlo`'s chunks: `lanes`'s batch width, narrowed where full batches
+/// of `runs` runs would leave one of `workers` workers idle (the rule of `simulate_many`).
+#[pyfunction]
+fn batch_width(lanes: Option<i64>, runs: &Bound<'_, PyAny>, workers: &Bound<'_, PyAny>) -> PyResult<usize> {
+    // A Python int is unbounded: counts past a usize saturate, and below one count as one.
+    let count = |n: &Bound<'_, PyAny>| -> PyResult<usize> {
+        match n.extract::<usize>() {
+            Ok(n) => Ok(n.max(1)),
+            Err(_) if n.gt(0)? => Ok(usize::MAX),
+            Err(_) => Ok(1),
+        }
+    };
+    fahv_core::sim::batch_width(lanes, count(runs)?, count(workers)?).map_err(to_py)
+}
+
 /// The bytes one run may record (`FAHV_MAX_RECORD_BYTES`, or what `set_max_record_bytes` set).
 #[pyfunction]
 fn max_record_bytes() -> PyResult<u64> {
@@ -1141,6 +1156,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         wrap_pyfunction!(recorded_samples, m)?,
         wrap_pyfunction!(max_record_bytes, m)?,
         wrap_pyfunction!(lane_width, m)?,
+        wrap_pyfunction!(batch_width, m)?,
         wrap_pyfunction!(set_max_record_bytes, m)?,
         wrap_pyfunction!(parse_scenario_file, m)?,
         wrap_pyfunction!(locate_field, m)?,

@@ -95,14 +95,18 @@ pub fn lane_width(lanes: Option<i64>) -> Result<usize> {
     }
 }
 
+/// The lanes of one AVX2 register: the batch width of the x86-64-v3 and baseline loops, and
+/// of the v4 loop's batches of up to four runs.
+const AVX2_LANES: usize = 4;
+
 /// The default batch width: eight lanes where the x86-64-v4 loop runs (one AVX-512
-/// register), else four (one AVX2 register).
+/// register, [`MAX_LANES`]), else four (one AVX2 register).
 pub fn default_lanes() -> usize {
     #[cfg(target_arch = "x86_64")]
     if super::cpu::v4() {
-        return 8;
+        return MAX_LANES;
     }
-    4
+    AVX2_LANES
 }
 
 /// Run up to [`MAX_LANES`] batchable runs together; each result has the bits of `simulate`
@@ -118,22 +122,22 @@ pub fn simulate_batch(scs: &[&Scenario], should_stop: &dyn Fn() -> bool) -> Vec<
     if super::cpu::v4() {
         // SAFETY: the processor has the features `batch_v4` is compiled for.
         return unsafe {
-            if scs.len() > 4 {
-                batch_v4::<8>(scs, should_stop)
+            if scs.len() > AVX2_LANES {
+                batch_v4::<MAX_LANES>(scs, should_stop)
             } else {
-                batch_v4::<4>(scs, should_stop)
+                batch_v4::<AVX2_LANES>(scs, should_stop)
             }
         };
     }
-    if scs.len() > 4 {
-        return scs.chunks(4).flat_map(|c| simulate_batch(c, should_stop)).collect();
+    if scs.len() > AVX2_LANES {
+        return scs.chunks(AVX2_LANES).flat_map(|c| simulate_batch(c, should_stop)).collect();
     }
     #[cfg(target_arch = "x86_64")]
     if super::cpu::v3() {
         // SAFETY: the processor has the features `batch_v3` is compiled for.
         return unsafe { batch_v3(scs, should_stop) };
     }
-    batch_loop::<Unfused, 4>(scs, should_stop)
+    batch_loop::<Unfused, AVX2_LANES>(scs, should_stop)
 }
 
 super::cpu::compiled_for_v4! {
@@ -144,7 +148,7 @@ super::cpu::compiled_for_v4! {
 
 super::cpu::compiled_for_v3! {
     unsafe fn batch_v3(scs: &[&Scenario], should_stop: &dyn Fn() -> bool) -> Vec<Result<Outcome>> {
-        batch_loop::<crate::num::Fused, 4>(scs, should_stop)
+        batch_loop::<crate::num::Fused, AVX2_LANES>(scs, should_stop)
     }
 }
 

@@ -69,11 +69,11 @@ pub fn simulate_many_lanes(
     should_stop: &(dyn Fn() -> bool + Sync),
 ) -> Vec<Result<Outcome>> {
     use rayon::prelude::*;
-    let width = match lanes::lane_width(lanes).and_then(|w| check_batch(scenarios).map(|_| w)) {
+    let width = match batch_width(lanes, scenarios.len(), workers).and_then(|w| check_batch(scenarios).map(|_| w)) {
         Ok(w) => w,
         Err(e) => return scenarios.iter().map(|_| Err(e.clone())).collect(),
     };
-    let groups = longest_first(batches(scenarios, spread_width(width, scenarios.len(), workers)), scenarios);
+    let groups = longest_first(batches(scenarios, width), scenarios);
     let run_group = |g: &Vec<usize>| {
         let outs = simulate_batch(&g.iter().map(|&i| &scenarios[i]).collect::<Vec<_>>(), should_stop);
         g.iter().copied().zip(outs).collect::<Vec<_>>()
@@ -94,9 +94,13 @@ pub fn simulate_many_lanes(
     out.into_iter().map(|(_, r)| r).collect()
 }
 
-/// The batch width for `runs` runs on `workers` workers: `width`, or less where full batches
-/// would leave a worker idle (eight runs on two workers: two batches of four, not one of
-/// eight).
+/// The batch width for `runs` runs on `workers` workers: `lanes`'s ([`lane_width`]), or less
+/// where full batches would leave a worker idle (eight runs on two workers: two batches of
+/// four, not one of eight). `monte_carlo` cuts its chunks by the same rule.
+pub fn batch_width(lanes: Option<i64>, runs: usize, workers: usize) -> Result<usize> {
+    Ok(spread_width(lane_width(lanes)?, runs, workers))
+}
+
 fn spread_width(width: usize, runs: usize, workers: usize) -> usize {
     width.min(runs.div_ceil(workers.max(1))).max(1)
 }
@@ -190,5 +194,8 @@ mod tests {
         assert_eq!(spread_width(4, 3, 8), 1);
         assert_eq!(spread_width(8, 5, 1), 5);
         assert_eq!(spread_width(8, 0, 0), 1);
+        assert_eq!(batch_width(Some(2), 8, 1).unwrap(), 2);
+        assert_eq!(batch_width(None, 2, 2).unwrap(), 1);
+        assert!(batch_width(Some(9), 8, 1).is_err());
     }
 }
