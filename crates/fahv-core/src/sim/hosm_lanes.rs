@@ -11,10 +11,9 @@
 
 #![allow(clippy::needless_range_loop)] // i is the lane: it indexes every per-lane array
 
-use super::integrate::NA;
-use super::lanes::Lane;
+use super::lanes::{Lane, Measured};
 use super::metrics::LaneSample;
-use crate::control::{errors_of, paper_chains, reference_drift, HosmController, HosmSample, Measurement};
+use crate::control::{errors_of, paper_chains, reference_drift, HosmController, HosmSample};
 use crate::discretization::Discretization;
 use crate::error::Result;
 use crate::hosm::{HongLanes, HongStates};
@@ -55,15 +54,6 @@ struct PaperSample<const W: usize> {
     a: [F64xN<W>; 2],
     s: [F64xN<W>; 2],
     d_hat: [F64xN<W>; 2],
-}
-
-/// What the batch measured at a sample, in lanes: the augmented states (plant, prefilters,
-/// error integrals), the references (V_d, h_d and their derivatives) and the design
-/// model's linearization.
-pub(super) struct LaneInputs<'a, const W: usize> {
-    pub a: &'a [F64xN<W>; NA],
-    pub refs: &'a [[F64xN<W>; 5]; 2],
-    pub io: &'a IoLinearization<F64xN<W>>,
 }
 
 impl<const W: usize> HosmLanes<W> {
@@ -117,8 +107,14 @@ impl<const W: usize> PaperLanes<W> {
     /// `HosmController::before_law` of the design-model chains in every lane; `sampled`
     /// are the lanes whose runs take this sample (the others' observers copy one of them).
     #[inline(always)]
-    fn before_law(&mut self, sampled: [bool; W], x: &LaneInputs<W>, dt: f64) -> PaperSample<W> {
-        let (a, [rv, rh], io) = (x.a, x.refs, x.io);
+    fn before_law(
+        &mut self,
+        sampled: [bool; W],
+        ms: &Measured<W>,
+        io: &IoLinearization<F64xN<W>>,
+        dt: f64,
+    ) -> PaperSample<W> {
+        let (a, [rv, rh]) = (ms.a, ms.refs);
         let e = errors_of(a[ix::V], a[ix::H], rv, rh, io);
         let (zv, zh) = paper_chains(&e, [a[NX + 8], a[NX + 9]], self.lambda);
         let a_ref = reference_drift(&e, rv, rh, self.lambda);
@@ -149,7 +145,7 @@ impl<const W: usize> PaperLanes<W> {
     fn after_law<M: MulAdd>(
         &mut self,
         lanes: &mut [Result<Lane>],
-        ms: &[Option<Measurement>; W],
+        ms: &Measured<W>,
         sampled: [bool; W],
         p: &PaperSample<W>,
         io: &IoLinearization<F64xN<W>>,
@@ -162,24 +158,27 @@ impl<const W: usize> PaperLanes<W> {
         let mut bu = [F64xN::splat(0.0); 2];
         let mut done = [None; W];
         for (i, lane) in lanes.iter_mut().enumerate() {
-            let (true, Some(m), Ok(st)) = (sampled[i], &ms[i], lane) else { continue };
+            let (true, Ok(st)) = (sampled[i], lane) else { continue };
             let Some(c) = st.controller_mut().law.hosm_mut() else { continue };
             let (u, b, saturated) = match c.input_map(&io.lane(i), [nu[0].0[i], nu[1].0[i]], dt) {
                 Ok(inputs) => inputs,
                 Err(e) => {
-                    done[i] = Some(st.sample_lane::<M>(m, Some(Err(e))));
+                    done[i] = Some(st.sample_lane::<M>(&ms.of(i), Some(Err(e))));
                     continue;
                 }
             };
             (bu[0].0[i], bu[1].0[i]) = (b[0], b[1]);
             (lane_out.u[0].0[i], lane_out.u[1].0[i]) = (u[0], u[1]);
             lane_out.saturated.set_lane(i, saturated);
-            done[i] = Some(st.sample_lane_filled(m, |o| {
-                let lane = |v: &F64xN<W>| v.0[i];
-                (o.u, o.saturated) = (u, saturated);
-                (o.chain_v, o.chain_h) = (p.zv.each_ref().map(lane), p.zh.each_ref().map(lane));
-                (o.d_hat, o.surface) = (p.d_hat.each_ref().map(lane), p.s.each_ref().map(lane));
-            }));
+            done[i] = Some(st.sample_lane_filled(
+                || ms.of(i),
+                |o| {
+                    let lane = |v: &F64xN<W>| v.0[i];
+                    (o.u, o.saturated) = (u, saturated);
+                    (o.chain_v, o.chain_h) = (p.zv.each_ref().map(lane), p.zh.each_ref().map(lane));
+                    (o.d_hat, o.surface) = (p.d_hat.each_ref().map(lane), p.s.each_ref().map(lane));
+                },
+            ));
         }
         for k in 0..2 {
             self.observers[k].hold(p.a[k], bu[k]);
@@ -196,19 +195,19 @@ impl<const W: usize> PaperLanes<W> {
 #[inline(always)]
 pub(super) fn hosm_samples<M: MulAdd, const W: usize>(
     lanes: &mut [Result<Lane>],
-    ms: &[Option<Measurement>; W],
-    x: &LaneInputs<W>,
+    ms: &Measured<W>,
+    io: &IoLinearization<F64xN<W>>,
     hosm: &mut HosmLanes<W>,
     dt: f64,
     out: &mut LaneSample<W>,
 ) -> ([Option<bool>; W], [bool; W]) {
-    let sampled: [bool; W] = std::array::from_fn(|i| hosm.members[i] && ms[i].is_some());
+    let sampled: [bool; W] = std::array::from_fn(|i| hosm.members[i] && ms.live[i]);
     let mut done = [None; W];
     let Some(first) = sampled.iter().position(|s| *s) else { return (done, [false; W]) };
-    let paper: [bool; W] = std::array::from_fn(|i| hosm.in_lanes(i) && ms[i].is_some());
+    let paper: [bool; W] = std::array::from_fn(|i| hosm.in_lanes(i) && ms.live[i]);
     // Not `bool::then` with a closure: the closure was compiled apart from the loop, for the
     // baseline processor (in the x86-64-v4 loop that cost 8 %: docs/performance.md).
-    let packed = if paper.iter().any(|p| *p) { Some(hosm.paper.before_law(paper, x, dt)) } else { None };
+    let packed = if paper.iter().any(|p| *p) { Some(hosm.paper.before_law(paper, ms, io, dt)) } else { None };
     let (mut zv, mut zh) = ([F64xN::splat(0.0); 4], [F64xN::splat(0.0); 4]);
     if let Some(p) = &packed {
         zv[..3].copy_from_slice(&p.zv);
@@ -216,10 +215,10 @@ pub(super) fn hosm_samples<M: MulAdd, const W: usize>(
     }
     let mut before: [Option<HosmSample>; W] = [None; W];
     for (i, lane) in lanes.iter_mut().enumerate() {
-        if let (true, false, Some(m), Ok(st)) = (sampled[i], paper[i], &ms[i], lane) {
+        if let (true, false, Ok(st)) = (sampled[i], paper[i], lane) {
             let law = st.controller_mut();
             let Some(c) = law.law.hosm_mut() else { continue };
-            let p = c.before_law::<M>(m, &law.io, dt);
+            let p = c.before_law::<M>(&ms.of(i), &law.io, dt);
             for k in 0..3 {
                 zv[k].0[i] = p.zv[k];
             }
@@ -238,14 +237,14 @@ pub(super) fn hosm_samples<M: MulAdd, const W: usize>(
     }
     let [wv, wh] = hosm.controls::<M>(&zv, &zh, dt);
     if let Some(p) = &packed {
-        done = hosm.paper.after_law::<M>(lanes, ms, paper, p, x.io, [wv, wh], dt, out);
+        done = hosm.paper.after_law::<M>(lanes, ms, paper, p, io, [wv, wh], dt, out);
     }
     for (i, lane) in lanes.iter_mut().enumerate() {
-        let (Some(m), Some(p), Ok(st)) = (&ms[i], &before[i], lane) else { continue };
-        let law = st.controller_mut();
+        let (Some(p), Ok(st)) = (&before[i], lane) else { continue };
+        let (law, m) = (st.controller_mut(), ms.of(i));
         let Some(c) = law.law.hosm_mut() else { continue };
-        let out = c.after_law::<M>(m, &law.io, dt, p, [wv.0[i], wh.0[i]]);
-        done[i] = Some(st.sample_lane::<M>(m, Some(out)));
+        let out = c.after_law::<M>(&m, &law.io, dt, p, [wv.0[i], wh.0[i]]);
+        done[i] = Some(st.sample_lane::<M>(&m, Some(out)));
     }
     (done, paper)
 }

@@ -25,7 +25,7 @@
 
 #![allow(clippy::needless_range_loop)] // i is the lane: it indexes every per-lane array
 
-use super::hosm_lanes::{hosm_samples, HosmLanes, LaneInputs};
+use super::hosm_lanes::{hosm_samples, HosmLanes};
 use super::integrate::NA;
 use super::metrics::{LaneSample, MetricsLanes};
 use super::{simulate, Outcome, Scenario, Stepper};
@@ -204,7 +204,6 @@ fn batch_loop<M: MulAdd, const W: usize>(scs: &[&Scenario], should_stop: &dyn Fn
     let (dt, prefilter) = (scs[0].sim.dt, scs[0].prefilter);
     // The runs' states live in `buf.a` from here on; a run gets its own back where it stops.
     let mut buf = Buffers::starting(&lanes);
-    let mut ms = [None; W];
     let Some(Ok(st)) = lanes.iter_mut().find(|l| l.is_ok()) else {
         return lanes.into_iter().map(|l| l.map(Stepper::finish)).collect();
     };
@@ -214,8 +213,8 @@ fn batch_loop<M: MulAdd, const W: usize>(scs: &[&Scenario], should_stop: &dyn Fn
         if !sampling.iter().any(|l| *l) {
             break;
         }
-        let refs = measurements(sampling, &plant, &prefilter, &buf.a, &mut ms);
-        sample_lanes::<M, W>(&mut lanes, &ms, &buf.a, &refs, &mut kept, dt);
+        let refs = references(&plant, &prefilter, &buf.a);
+        sample_lanes::<M, W>(&mut lanes, &Measured { live: sampling, a: &buf.a, refs: &refs }, &mut kept, dt);
         let stepping = lanes_where(&lanes, |st| st.awaiting_step());
         let Some(k) =
             stepping.iter().zip(&lanes).find_map(|(s, l)| l.as_ref().ok().filter(|_| *s)).map(|st| st.steps().0)
@@ -231,15 +230,18 @@ fn batch_loop<M: MulAdd, const W: usize>(scs: &[&Scenario], should_stop: &dyn Fn
             break;
         }
         gather(stepping, &kept.outs.u, &mut buf);
+        // The sample's state, for the measurement of a lane that leaves the domain.
+        buf.start = buf.a;
         rk4::<M, W>(&plant, &prefilter, dt, &mut buf);
         let inside = in_domain(&scs[0].truth.envelope, &buf.a);
         for (i, lane) in lanes.iter_mut().enumerate() {
-            // A stepping lane took its sample this step: its measurement is in `ms`.
-            if let (true, Ok(st), Some(m)) = (stepping[i], lane, &ms[i]) {
+            // A stepping lane took its sample this step.
+            if let (true, Ok(st)) = (stepping[i], lane) {
                 if inside.lane(i) {
                     st.step_lane();
                 } else {
-                    st.leave_lane(m, |next| {
+                    let m = Measured { live: stepping, a: &buf.start, refs: &refs }.of(i);
+                    st.leave_lane(&m, |next| {
                         for (n, b) in next.iter_mut().zip(&buf.a) {
                             *n = b.0[i];
                         }
@@ -259,8 +261,12 @@ fn batch_loop<M: MulAdd, const W: usize>(scs: &[&Scenario], should_stop: &dyn Fn
 /// `Loop::in_domain` in lanes: the plant's state finite, and V, h and alpha in range.
 #[inline(always)]
 fn in_domain<const W: usize>(e: &crate::vehicle::Envelope, a: &[F64xN<W>; NA]) -> Mask<W> {
-    let inf = F64xN::splat(f64::INFINITY);
-    let finite = a[..NX].iter().fold(Mask::splat(true), |m, x| m.and(x.abs().test2(inf, |v, i| v < i)));
+    // 0 x is 0 for a finite x and NaN for an infinite or NaN one, so the sum is 0 exactly
+    // where every state is finite: whole-vector arithmetic, where a fold of per-state masks
+    // was compiled into gathers (docs/performance.md).
+    let zero = F64xN::splat(0.0);
+    let excess = a[..NX].iter().fold(zero, |s, x| s + *x * 0.0);
+    let finite = excess.test2(zero, |s, z| s == z);
     let range = |x: F64xN<W>, lo: f64, hi: f64| x.test(|v| v > lo && v < hi);
     finite.and(range(a[ix::V], e.v_min, e.v_max)).and(range(a[ix::H], e.h_min, e.h_max)).and(range(
         a[ix::ALPHA],
@@ -274,55 +280,61 @@ fn lanes_where<const W: usize>(lanes: &[Result<Lane>], f: impl Fn(&Lane) -> bool
     std::array::from_fn(|i| matches!(lanes.get(i), Some(Ok(st)) if f(st)))
 }
 
-/// The measurements of the lanes `live` at their step k into `ms` (None for the others), from
-/// the states `a` in lanes (the references in lanes, as `Loop::measure` takes them for a
-/// step command).
+/// The references (V_d, h_d and their derivatives) in lanes, from the prefilters' states in
+/// `a`, as `Loop::measure` takes them for a step command.
 #[inline(always)]
-fn measurements<const W: usize>(
-    live: [bool; W],
+fn references<const W: usize>(
     p: &Plant<W>,
     pf: &crate::reference::Prefilter,
     a: &[F64xN<W>; NA],
-    ms: &mut [Option<Measurement>; W],
 ) -> [[F64xN<W>; 5]; 2] {
     let (fv, fh) = ([a[NX], a[NX + 1], a[NX + 2], a[NX + 3]], [a[NX + 4], a[NX + 5], a[NX + 6], a[NX + 7]]);
-    let (rv, rh) = (pf.output_by(&fv, p.command[0]), pf.output_by(&fh, p.command[1]));
-    // Written in place: `array::from_fn`, `map` and a returned array copied every measurement,
-    // and `Measurement::default()` here took 9 more instructions per run-step than the literal.
-    for (i, m) in ms.iter_mut().enumerate() {
-        *m = None;
-        if live[i] {
-            let m = m.insert(Measurement { x: [0.0; NX], ref_v: [0.0; 5], ref_h: [0.0; 5], int_e: [0.0; 2] });
-            for j in 0..NX {
-                m.x[j] = a[j].0[i];
-            }
-            for k in 0..5 {
-                (m.ref_v[k], m.ref_h[k]) = (rv[k].0[i], rh[k].0[i]);
-            }
-            m.int_e = [a[NX + 8].0[i], a[NX + 9].0[i]];
-        }
-    }
-    [rv, rh]
+    [pf.output_by(&fv, p.command[0]), pf.output_by(&fh, p.command[1])]
 }
 
-/// Take the samples `ms` of the lanes (None: the lane does not sample): the linearizations
-/// together from the states `a`, then each lane's law (the HOSM laws' Hong's law together)
-/// and record (a lane whose law fails stops there), then the metrics of the lanes together.
+/// The measurements of a sample, lane by lane: `live` are the lanes that take it, from the
+/// augmented states `a` and the references `refs` in lanes. A lane's measurement is built
+/// where its run asks for one (its law, its record, its leaving the domain): the paper's
+/// laws read the lanes themselves, and building every lane's at every sample cost 4 % of
+/// the batch of eight lanes (docs/performance.md).
+#[derive(Clone, Copy)]
+pub(super) struct Measured<'a, const W: usize> {
+    pub live: [bool; W],
+    pub a: &'a [F64xN<W>; NA],
+    pub refs: &'a [[F64xN<W>; 5]; 2],
+}
+
+impl<const W: usize> Measured<'_, W> {
+    /// Lane `i`'s measurement (`live[i]` or not).
+    #[inline(always)]
+    pub fn of(&self, i: usize) -> Measurement {
+        let (a, [rv, rh]) = (self.a, self.refs);
+        // Written in place: `array::from_fn` and `map` copied every measurement, and
+        // `Measurement::default()` took 9 more instructions per run-step than the literal.
+        let mut m = Measurement { x: [0.0; NX], ref_v: [0.0; 5], ref_h: [0.0; 5], int_e: [0.0; 2] };
+        for j in 0..NX {
+            m.x[j] = a[j].0[i];
+        }
+        for k in 0..5 {
+            (m.ref_v[k], m.ref_h[k]) = (rv[k].0[i], rh[k].0[i]);
+        }
+        m.int_e = [a[NX + 8].0[i], a[NX + 9].0[i]];
+        m
+    }
+}
+
+/// Take the sample `ms` of its live lanes: the linearizations together from the states in
+/// lanes, then each lane's law (the HOSM laws' Hong's law together) and record (a lane whose
+/// law fails stops there), then the metrics of the lanes together.
 #[inline(always)]
-fn sample_lanes<M: MulAdd, const W: usize>(
-    lanes: &mut [Result<Lane>],
-    ms: &[Option<Measurement>; W],
-    a: &[F64xN<W>; NA],
-    refs: &[[F64xN<W>; 5]; 2],
-    kept: &mut Kept<W>,
-    dt: f64,
-) {
+fn sample_lanes<M: MulAdd, const W: usize>(lanes: &mut [Result<Lane>], ms: &Measured<W>, kept: &mut Kept<W>, dt: f64) {
     let Kept { hosm, metrics, outs: out } = kept;
-    let Some(first) = ms.iter().position(|m| m.is_some()) else { return };
+    let (a, refs) = (ms.a, ms.refs);
+    let Some(first) = ms.live.iter().position(|l| *l) else { return };
     let mut xd = DESIGN_STATES.map(|j| a[j]);
     let mut frozen = [None::<f64>; W];
     for (i, lane) in lanes.iter().enumerate() {
-        if let (Some(_), Ok(st)) = (&ms[i], lane) {
+        if let (true, Ok(st)) = (ms.live[i], lane) {
             frozen[i] = match st.controller().law.elevator_lift() {
                 ElevatorLift::Removed => None,
                 ElevatorLift::Frozen(de) => Some(de),
@@ -330,7 +342,7 @@ fn sample_lanes<M: MulAdd, const W: usize>(
         }
     }
     for i in 0..W {
-        if ms[i].is_none() {
+        if !ms.live[i] {
             for x in xd.iter_mut() {
                 x.0[i] = x.0[first];
             }
@@ -341,18 +353,18 @@ fn sample_lanes<M: MulAdd, const W: usize>(
     let Ok(st) = &lanes[first] else { return };
     let (t, io) = (st.time(), io_linearization_by::<M, F64xN<W>>(st.controller().law.design(), &xd, frozen));
     for (i, lane) in lanes.iter_mut().enumerate() {
-        if let (Some(_), Ok(st), false) = (&ms[i], lane, hosm.as_ref().is_some_and(|h| h.in_lanes(i))) {
+        if let (true, Ok(st), false) = (ms.live[i], lane, hosm.as_ref().is_some_and(|h| h.in_lanes(i))) {
             st.controller_mut().io = io.lane(i);
         }
     }
     let (mut taken, mut filled) = ([None; W], [false; W]);
     if let Some(hosm) = hosm.as_mut() {
-        (taken, filled) = hosm_samples::<M, W>(lanes, ms, &LaneInputs { a, refs, io: &io }, hosm, dt, out);
+        (taken, filled) = hosm_samples::<M, W>(lanes, ms, &io, hosm, dt, out);
     }
     for (i, lane) in lanes.iter_mut().enumerate() {
-        let (Some(m), Ok(st)) = (&ms[i], lane) else { continue };
+        let (true, Ok(st)) = (ms.live[i], lane) else { continue };
         if taken[i].is_none() {
-            taken[i] = Some(st.sample_lane::<M>(m, None));
+            taken[i] = Some(st.sample_lane::<M>(&ms.of(i), None));
         }
         if let (false, Some(o)) = (filled[i], st.held()) {
             out.set_lane(i, o);
@@ -366,6 +378,8 @@ fn sample_lanes<M: MulAdd, const W: usize>(
 /// its end once `rk4` returns (the next step starts there).
 struct Buffers<const W: usize> {
     a: [F64xN<W>; NA],
+    /// The step's start, kept through `rk4`.
+    start: [F64xN<W>; NA],
     u: [F64xN<W>; NU],
     k: [[F64xN<W>; NA]; 4],
     stage: [F64xN<W>; NA],
@@ -376,7 +390,7 @@ impl<const W: usize> Buffers<W> {
     /// slots a copy of the first started run's.
     fn starting(lanes: &[Result<Lane>]) -> Self {
         let z = F64xN::splat(0.0);
-        let mut buf = Buffers { a: [z; NA], u: [z; NU], k: [[z; NA]; 4], stage: [z; NA] };
+        let mut buf = Buffers { a: [z; NA], start: [z; NA], u: [z; NU], k: [[z; NA]; 4], stage: [z; NA] };
         let started: [bool; W] = lanes_where(lanes, |_| true);
         let first = started.iter().position(|s| *s).unwrap_or(0);
         for i in 0..W {
@@ -431,7 +445,7 @@ fn rate<M: MulAdd, const W: usize>(
 /// `b.a` into `b.a`.
 #[inline(always)]
 fn rk4<M: MulAdd, const W: usize>(p: &Plant<W>, pf: &crate::reference::Prefilter, dt: f64, b: &mut Buffers<W>) {
-    let Buffers { a, u, k, stage: next } = b;
+    let Buffers { a, u, k, stage: next, .. } = b;
     let [k1, k2, k3, k4] = k;
     let fma = F64xN::mul_add::<M>;
     let stage = |s: &mut [F64xN<W>; NA], h: f64, k: &[F64xN<W>; NA]| {
@@ -457,6 +471,45 @@ mod tests {
     use super::*;
     use crate::schema::ScenarioSpec;
     use crate::vehicle::Vehicle;
+
+    /// The domain test in lanes is the single-run loop's, lane by lane: non-finite states
+    /// (NaN and both infinities, in any state) and V, h and alpha at or past their limits.
+    #[test]
+    fn the_domain_test_in_lanes_is_the_runs_own() {
+        let sc = Scenario::from_trim(Vehicle::parker2007(), 7710.0, 85000.0, 100.0, 2000.0).unwrap();
+        let e = &sc.truth.envelope;
+        let x0 = sc.x0;
+        let bad = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY];
+        let mut states = vec![x0];
+        for j in 0..NX {
+            states.extend(bad.iter().map(|b| {
+                let mut x = x0;
+                x[j] = *b;
+                x
+            }));
+        }
+        for (j, lo, hi) in [(ix::V, e.v_min, e.v_max), (ix::H, e.h_min, e.h_max), (ix::ALPHA, e.alpha_min, e.alpha_max)]
+        {
+            for v in [lo, hi, lo + 1e-9 * lo.abs().max(1.0), hi - 1e-9 * hi.abs().max(1.0)] {
+                let mut x = x0;
+                x[j] = v;
+                states.push(x);
+            }
+        }
+        for chunk in states.chunks(MAX_LANES) {
+            let mut a = [F64xN::<MAX_LANES>::splat(0.0); NA];
+            for (i, x) in chunk.iter().enumerate() {
+                for j in 0..NX {
+                    a[j].0[i] = x[j];
+                }
+            }
+            let inside = in_domain(e, &a);
+            for (i, x) in chunk.iter().enumerate() {
+                assert_eq!(inside.lane(i), super::super::integrate::Loop::in_domain(&sc, x), "{x:?}");
+            }
+        }
+        assert!(states.iter().filter(|x| super::super::integrate::Loop::in_domain(&sc, x)).count() >= 7);
+    }
 
     /// The x86-64-v4 batches, of four lanes and of eight, give every run the bits of the
     /// x86-64-v3 batch of four: the paper's setup with its own multipliers per run, the

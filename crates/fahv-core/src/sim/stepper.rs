@@ -223,7 +223,7 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
         match out {
             Ok(o) => {
                 self.held = Some(o);
-                self.check_held(m)
+                self.check_held(|| *m)
             }
             Err(e) => {
                 self.stopped = Some(format!("controller failed at t = {} s: {e}", self.time()));
@@ -236,14 +236,19 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
     /// into the held sample: built apart and moved in, it cost 6 % of the batched step of
     /// eight lanes (docs/performance.md).
     #[inline(always)]
-    pub(super) fn sample_lane_filled(&mut self, m: &Measurement, fill: impl FnOnce(&mut ControlOutput)) -> bool {
+    pub(super) fn sample_lane_filled(
+        &mut self,
+        m: impl FnOnce() -> Measurement,
+        fill: impl FnOnce(&mut ControlOutput),
+    ) -> bool {
         fill(self.held.insert(ControlOutput::default()));
         self.check_held(m)
     }
 
-    /// The checks and record of the sample just held (dropped again where it fails them).
+    /// The checks and record of the sample just held (dropped again where it fails them);
+    /// `m` gives its measurement, which only a recorded sample reads.
     #[inline(always)]
-    fn check_held(&mut self, m: &Measurement) -> bool {
+    fn check_held(&mut self, m: impl FnOnce() -> Measurement) -> bool {
         let sc = self.sc.borrow();
         let (cfg, t) = (&sc.sim, self.k as f64 * sc.sim.dt);
         let Some(out) = &self.held else { return false };
@@ -255,7 +260,8 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
             return false;
         }
         if self.k.is_multiple_of(cfg.record_every) || self.k == self.steps {
-            if let Err(e) = push_sample(&mut self.rec, sc, self.actuator.as_ref(), t, &m.x, m, out) {
+            let m = m();
+            if let Err(e) = push_sample(&mut self.rec, sc, self.actuator.as_ref(), t, &m.x, &m, out) {
                 // Only a run extended past its horizon can grow the record (fallibly). The
                 // sample stays held for the batch's metrics; the run takes no step from it.
                 self.stopped = Some(format!("recording failed at t = {t} s: {e}"));
