@@ -8,6 +8,9 @@ use super::law::{spow_outer, HongLaw};
 use super::powers::{in_series, pow_slope, spow_exact, Binomial, PowerNear};
 use crate::num::{MulAdd, Unfused};
 
+/// The top level's Halley steps at most (safeguarded, it converges in a few).
+pub(super) const MAX_HALLEY_STEPS: usize = 60;
+
 /// Binomial series of the implicit law's powers (see [`HongState`]): [z_k]^beta_k,
 /// [d_(k-1)]^(outer_(k-1) beta_k) with the gain factor gains_(k-1)^beta_k, and the top
 /// level's [d]^outer, (1 - t)^beta and [u]^(1/outer).
@@ -104,7 +107,7 @@ pub fn implicit_controls<M: MulAdd, const N: usize>(
         let (explicit, zbt, c) = inputs[j];
         top[j] = Some(TopSolve::new(laws[j], states[j], z[j][laws[j].r - 1], explicit, zbt, c, dt));
     }
-    for _ in 0..60 {
+    for _ in 0..MAX_HALLEY_STEPS {
         let mut all_done = true;
         for t in top.iter_mut().flatten() {
             if !t.done {

@@ -22,7 +22,7 @@
 
 #![allow(clippy::needless_range_loop)] // i is the lane, k the level: they index arrays
 
-use super::implicit::HongState;
+use super::implicit::{HongState, MAX_HALLEY_STEPS};
 use super::law::HongLaw;
 use super::powers::{in_series, pow_slope, series_minus_one, spow_exact, Binomial, PowerNear, SERIES};
 use crate::num::lanes::{F64xN, Mask};
@@ -215,14 +215,52 @@ impl<const W: usize> HongLanes<W> {
     /// lane). A lane's result and memory depend on that lane's inputs and memory alone.
     #[inline(always)]
     pub fn implicit<M: MulAdd>(&self, st: &mut HongStates<W>, z: &[F64xN<W>; 4], dt: f64) -> F64xN<W> {
-        let (explicit, zb, c) = self.explicit_tops::<M>(st, z);
-        let mut top = TopLanes::new(self, st, z[self.r - 1], explicit, zb, c, dt);
-        for _ in 0..60 {
+        let mut top = self.top_solve::<M>(st, z, dt);
+        for _ in 0..MAX_HALLEY_STEPS {
             if top.done.all() {
                 break;
             }
             top.step::<M>();
         }
+        self.solved(st, top)
+    }
+
+    /// [`HongLanes::implicit`] of two laws (a run's V and h chains) together, Halley step by
+    /// Halley step, so that their independent chains of dependent operations overlap, as in
+    /// the single-run law. Each law takes the steps it takes alone: the same bits.
+    #[inline(always)]
+    pub fn implicit_pair<M: MulAdd>(
+        laws: [&Self; 2],
+        [sa, sb]: [&mut HongStates<W>; 2],
+        z: [&[F64xN<W>; 4]; 2],
+        dt: f64,
+    ) -> [F64xN<W>; 2] {
+        let (mut a, mut b) = (laws[0].top_solve::<M>(sa, z[0], dt), laws[1].top_solve::<M>(sb, z[1], dt));
+        for _ in 0..MAX_HALLEY_STEPS {
+            let (a_done, b_done) = (a.done.all(), b.done.all());
+            if a_done && b_done {
+                break;
+            }
+            if !a_done {
+                a.step::<M>();
+            }
+            if !b_done {
+                b.step::<M>();
+            }
+        }
+        [laws[0].solved(sa, a), laws[1].solved(sb, b)]
+    }
+
+    /// The top level's equation of every lane, ready for its Halley steps.
+    #[inline(always)]
+    fn top_solve<M: MulAdd>(&self, st: &mut HongStates<W>, z: &[F64xN<W>; 4], dt: f64) -> TopLanes<'_, W> {
+        let (explicit, zb, c) = self.explicit_tops::<M>(st, z);
+        TopLanes::new(self, st, z[self.r - 1], explicit, zb, c, dt)
+    }
+
+    /// The control from the solved top level, its cache and roots kept in `st`.
+    #[inline(always)]
+    fn solved(&self, st: &mut HongStates<W>, top: TopLanes<'_, W>) -> F64xN<W> {
         st.top = top.cache;
         let keep = top.trivial;
         st.roots = [top.u.select(keep, F64xN::splat(0.0)), st.roots[0].select(keep, F64xN::splat(0.0))];
@@ -526,6 +564,48 @@ mod tests {
                     assert_eq!(w.0[i].to_bits(), want.to_bits(), "r={r} n={n} lane {i}: {} vs {want}", w.0[i]);
                     assert_eq!(packed.lane(i), alone[i], "r={r} n={n} lane {i}: memory");
                 }
+            }
+        }
+    }
+
+    /// Two laws solved together (a run's V and h chains) take the steps each takes alone:
+    /// the same controls and memory, bit for bit, whichever law needs more steps.
+    #[test]
+    fn a_pair_of_laws_has_the_bits_of_each_alone() {
+        const W: usize = 8;
+        let gains = |i: usize, g: &[f64]| g.iter().map(|g| g * (1.0 + 0.05 * i as f64)).collect::<Vec<_>>();
+        let v: [HongLaw; W] = std::array::from_fn(|i| HongLaw::new(&gains(i, &[0.5, 0.5, 5.0]), -0.1).unwrap());
+        let h: [HongLaw; W] = std::array::from_fn(|i| HongLaw::new(&gains(i, &[0.2, 0.3, 0.5, 7.0]), -0.1).unwrap());
+        let (Some(v), Some(h)) =
+            (HongLanes::new(std::array::from_fn(|i| &v[i])), HongLanes::new(std::array::from_fn(|i| &h[i])))
+        else {
+            panic!("the laws share the vector code")
+        };
+        let (mut pair, mut alone) = ([HongStates::<W>::default(); 2], [HongStates::<W>::default(); 2]);
+        let mut unif = crate::test_rng::uniform_pm1(0x2545_f491_4f6c_dd1d);
+        for n in 0..4000 {
+            let t = n as f64 * 1e-3;
+            let z = |j: usize| -> [F64xN<W>; 4] {
+                std::array::from_fn(|k| {
+                    F64xN(std::array::from_fn(|i| {
+                        0.3 * (-(0.2 + 0.1 * k as f64) * t).exp() * (1.3 * t + (i + j) as f64).cos()
+                    }))
+                })
+            };
+            let (mut zv, mut zh) = (z(0), z(1));
+            // Jumps now and then, in one chain or the other, so that their step counts differ.
+            if n % 300 == 150 {
+                zv[2] = zv[2] * (1.0 + unif());
+            }
+            if n % 470 == 200 {
+                zh[3] = zh[3] * 3.0;
+            }
+            let [pv, ph] = &mut pair;
+            let w = HongLanes::implicit_pair::<Fused>([&v, &h], [pv, ph], [&zv, &zh], 1e-3);
+            let want = [v.implicit::<Fused>(&mut alone[0], &zv, 1e-3), h.implicit::<Fused>(&mut alone[1], &zh, 1e-3)];
+            for j in 0..2 {
+                assert_eq!(w[j].0.map(f64::to_bits), want[j].0.map(f64::to_bits), "n={n} law {j}");
+                assert_eq!(pair[j], alone[j], "n={n} law {j}: memory");
             }
         }
     }

@@ -86,7 +86,7 @@ impl<const W: usize> HosmLanes<W> {
         let [mv, mh] = &mut self.memory;
         match self.step {
             Discretization::Explicit => [self.v.explicit::<M>(mv, zv), self.h.explicit::<M>(mh, zh)],
-            Discretization::Implicit => [self.v.implicit::<M>(mv, zv, dt), self.h.implicit::<M>(mh, zh, dt)],
+            Discretization::Implicit => HongLanes::implicit_pair::<M>([&self.v, &self.h], [mv, mh], [zv, zh], dt),
         }
     }
 }
