@@ -13,7 +13,7 @@
 
 use super::lanes::{Lane, Measured};
 use super::metrics::LaneSample;
-use crate::control::{errors_of, paper_chains, reference_drift, HosmController, HosmSample};
+use crate::control::{errors_of, paper_chains, reference_drift, HosmController, HosmSample, Measurement};
 use crate::discretization::Discretization;
 use crate::error::Result;
 use crate::hosm::{HongLanes, HongStates};
@@ -213,19 +213,20 @@ pub(super) fn hosm_samples<M: MulAdd, const W: usize>(
         zv[..3].copy_from_slice(&p.zv);
         zh.copy_from_slice(&p.zh);
     }
-    let mut before: [Option<HosmSample>; W] = [None; W];
+    // The other members' samples up to Hong's law, with their measurements for after it.
+    let mut before: [Option<(HosmSample, Measurement)>; W] = [None; W];
     for (i, lane) in lanes.iter_mut().enumerate() {
         if let (true, false, Ok(st)) = (sampled[i], paper[i], lane) {
-            let law = st.controller_mut();
+            let (law, m) = (st.controller_mut(), ms.of(i));
             let Some(c) = law.law.hosm_mut() else { continue };
-            let p = c.before_law::<M>(&ms.of(i), &law.io, dt);
+            let p = c.before_law::<M>(&m, &law.io, dt);
             for k in 0..3 {
                 zv[k].0[i] = p.zv[k];
             }
             for k in 0..4 {
                 zh[k].0[i] = p.zh[k];
             }
-            before[i] = Some(p);
+            before[i] = Some((p, m));
         }
     }
     for i in 0..W {
@@ -240,11 +241,11 @@ pub(super) fn hosm_samples<M: MulAdd, const W: usize>(
         done = hosm.paper.after_law::<M>(lanes, ms, paper, p, io, [wv, wh], dt, out);
     }
     for (i, lane) in lanes.iter_mut().enumerate() {
-        let (Some(p), Ok(st)) = (&before[i], lane) else { continue };
-        let (law, m) = (st.controller_mut(), ms.of(i));
+        let (Some((p, m)), Ok(st)) = (&before[i], lane) else { continue };
+        let law = st.controller_mut();
         let Some(c) = law.law.hosm_mut() else { continue };
-        let out = c.after_law::<M>(&m, &law.io, dt, p, [wv.0[i], wh.0[i]]);
-        done[i] = Some(st.sample_lane::<M>(&m, Some(out)));
+        let out = c.after_law::<M>(m, &law.io, dt, p, [wv.0[i], wh.0[i]]);
+        done[i] = Some(st.sample_lane::<M>(m, Some(out)));
     }
     (done, paper)
 }
