@@ -26,9 +26,9 @@ pub(super) use compiled_for_v3;
 /// The items inside, compiled for x86-64-v4 (x86-64-v3 and AVX-512 F, VL, DQ, BW, CD), on
 /// x86-64 only; `v4()` detects the same features. What AVX-512 gives the batched loop is
 /// eight f64 lanes in one register (`sim::lanes::simulate_batch`), 32 vector registers
-/// instead of 16 and comparisons into mask registers (docs/performance.md, "A Zen 5 machine with AVX-512"). The operations and
-/// their rounding are those of the x86-64-v3 code, so the two loops give the same bits
-/// (tested).
+/// instead of 16 and comparisons into mask registers (docs/performance.md, "A Zen 5
+/// machine with AVX-512"). The operations and their rounding are those of the x86-64-v3
+/// code, so the two loops give the same bits (tested).
 macro_rules! compiled_for_v4 {
     ($($item:item)*) => {
         // `compiled_for_v3`'s features (its one list) and AVX-512's.
