@@ -133,3 +133,40 @@ def test_declared_dispersions_are_drawn_per_run_without_changing_the_multipliers
     sc.dispersions = {"wind": 1.0}
     with pytest.raises(fahv.InvalidInputError, match="dispersions"):
         fahv.monte_carlo(sc, runs=1, progress=False)
+
+
+def test_campaign_traces_are_the_runs_own_signals():
+    """A campaign's runs record only TRACE_SIGNALS; each is the same run's full record, bitwise."""
+    from fahv.montecarlo import TRACE_SIGNALS, _run_scenario
+
+    sc = short_case2(duration=5.0)
+    c = fahv.monte_carlo(sc, runs=3, seed=5, progress=False, record_every=7)
+    for i in range(3):
+        r = fahv.simulate(_run_scenario(sc, 5, i, 0.1, 7))
+        np.testing.assert_array_equal(c.time, r.time)
+        for k in TRACE_SIGNALS:
+            np.testing.assert_array_equal(c.traces[k][i], r.signal(k), err_msg=k)
+        np.testing.assert_equal(c.summary[i]["max_abs_err_h"], r.metrics["max_abs_err_h"])
+
+
+def test_core_records_the_chosen_signals_only():
+    triple = short_case2(duration=1.0).native_args()
+    names = ["h_d", "V", "surface_h"]
+    out = fahv._core.simulate_many([triple], 1, signals=names)[0]
+    whole = fahv._core.simulate_many([triple], 1)[0]
+    assert out["signal_names"] == ["V", "h_d", "surface_h"] and whole["signal_names"] == []
+    assert out["states"].size == 0 and whole["signals"].size == 0
+    rows = np.vstack([whole[k] for k in ("states", "inputs", "ref_V", "ref_h", "chain_V", "chain_h", "d_hat",
+                                         "surface")])
+    assert rows.shape[0] == len(fahv._core.SIGNAL_NAMES) == fahv._core.RECORD_CHANNELS - 1
+    want = [rows[fahv._core.SIGNAL_NAMES.index(n)] for n in out["signal_names"]]
+    result = fahv.SimulationResult.from_native(whole)  # every core name is a result's signal
+    for i, n in enumerate(fahv._core.SIGNAL_NAMES):
+        np.testing.assert_array_equal(result.signal(n), rows[i], err_msg=n)
+    np.testing.assert_array_equal(out["signals"], np.array(want))
+    samples, bytes_ = fahv._core.recorded_samples(*triple, signals=names)
+    assert samples == out["time"].size and bytes_ == samples * 4 * 8
+    for bad, match in [(["V", "e_V"], "e_V"), ([], "at least one"), ("V", "list of signal names"), ([3], "list")]:
+        with pytest.raises(fahv.InvalidInputError, match=match) as e:
+            fahv._core.simulate_many([triple], 1, signals=bad)
+        assert e.value.field == "signals"

@@ -2,8 +2,9 @@
 
 A run records `samples = steps // record_every + 1` (+ 1 for a last partial step) samples of
 `fahv._core.RECORD_CHANNELS` (37) float64 channels (18 more with disturbances, an actuator or
-a sensor model: `SimulationResult.exogenous` and `.measured`), and a Monte-Carlo campaign keeps 9 of them
-(time and `montecarlo.TRACE_SIGNALS`) for every run. A run or a campaign that would hold more
+a sensor model: `SimulationResult.exogenous` and `.measured`). A Monte-Carlo campaign's runs
+record only 9 of them (time and `montecarlo.TRACE_SIGNALS`, plus any exogenous channels), and
+it keeps those for every run. A run or a campaign that would hold more
 than the limit is refused before anything is allocated, with an `InvalidInputError` that names
 the fields and gives the estimate.
 

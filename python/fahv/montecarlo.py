@@ -31,7 +31,7 @@ from ._lanes import check_lanes
 from ._progress import Progress, ProgressArg
 from .errors import FahvError, InvalidInputError
 from .limits import human_bytes, whole
-from .plant import INPUT_NAMES, STATE_NAMES, UNCERTAINTY_KEYS
+from .plant import UNCERTAINTY_KEYS
 from .scenario import Scenario, owns_scenario
 
 __all__ = ["MANIFEST", "TRACE_SIGNALS", "Campaign", "CampaignInterrupted", "draw_multipliers", "monte_carlo",
@@ -83,12 +83,9 @@ def _run_scenario(scenario: Scenario, seed: int, run: int, bound: float, record_
 
 
 def _traces(out: dict) -> dict:
-    states, inputs = out["states"], out["inputs"]
-    tr = {n: states[STATE_NAMES.index(n)] for n in ("V", "h", "alpha", "gamma")}
-    tr.update({n: inputs[INPUT_NAMES.index(n)] for n in ("phi_c", "delta_e")})
-    tr["V_d"], tr["h_d"] = out["ref_V"][0], out["ref_h"][0]
-    # Copies: a row view would keep the run's whole (channels, samples) buffer alive.
-    return {k: np.array(tr[k]) for k in TRACE_SIGNALS}
+    """The run's TRACE_SIGNALS, rows of the one array of the only signals it recorded."""
+    rows = dict(zip(out["signal_names"], out["signals"]))
+    return {k: rows[k] for k in TRACE_SIGNALS}
 
 
 def _record(run: int, sc: Scenario, out: Any) -> dict:
@@ -119,7 +116,9 @@ def run_chunk(scenario: Scenario, runs: Sequence[int], seed: int, bound: float, 
             batch.append((k, (s.to_spec(), truth, design)))
         except FahvError as e:
             outs[k] = e
-    results = _core.simulate_many([b for _, b in batch], max(1, int(threads)), lanes, cancel) if batch else []
+    triples = [b for _, b in batch]
+    # The runs record only what a campaign keeps (TRACE_SIGNALS), not all 36 signals.
+    results = _core.simulate_many(triples, max(1, int(threads)), lanes, cancel, signals=TRACE_SIGNALS) if batch else []
     for (k, _), out in zip(batch, results):
         outs[k] = out
     return [_record(i, sc, out) for i, sc, out in zip(runs, scs, outs)]
@@ -339,7 +338,7 @@ def _check_arguments(scenario: Any, runs: Any, seed: Any, workers: Any, executor
 
 def _check_memory(plan: _Plan, run_scenario: Scenario) -> None:
     """Refuse a campaign whose records would not fit the limit (`fahv.set_limits`)."""
-    samples, run_bytes = _core.recorded_samples(*run_scenario.native_args())
+    samples, run_bytes = _core.recorded_samples(*run_scenario.native_args(), signals=TRACE_SIGNALS)
     kept = plan.runs * ((1 + len(TRACE_SIGNALS)) * samples * 8 + RUN_OVERHEAD_BYTES)
     # Plus the chunks in flight: one per thread and as many queued, or one from the executor.
     in_flight = plan.chunk_size * (2 * plan.workers if plan.executor is None else 1)

@@ -79,7 +79,8 @@ class SimulationResult:
                 f"max |e_h| = {m.get('max_abs_err_h_after', np.nan):.3g} ft>")
 
     def signal(self, name: str) -> np.ndarray:
-        """Any recorded signal by name (states, inputs, references, sliding variables)."""
+        """Any recorded signal by name (states, inputs, references, sliding variables, the
+        observer's estimates d_hat_V and d_hat_h, the surfaces surface_V and surface_h)."""
         if name in self.state_names:
             return self.states[self.state_names.index(name)]
         if name in self.input_names:
@@ -92,6 +93,8 @@ class SimulationResult:
             return self.sliding[name]
         if name in ("d_hat_V", "d_hat_h"):
             return self.disturbance_estimate[0 if name.endswith("V") else 1]
+        if name in ("surface_V", "surface_h"):
+            return self.surface[0 if name.endswith("V") else 1]
         if name in self.exogenous:
             return self.exogenous[name]
         if name.endswith("_measured") and name[:-9] in self.state_names:

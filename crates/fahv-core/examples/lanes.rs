@@ -10,6 +10,7 @@
 //! cargo run --release -p fahv-core --example lanes -- [n] [secs] [reps] [only this width]
 //! ```
 //!
+//! `FAHV_LANES_RECORD=10` records every 10th sample instead (what recording costs).
 //! `FAHV_LANES_LAWS=hosm_smdo,smc_sign` gives the runs these controllers in turn (default:
 //! every run the paper's `hosm_smdo`), to time batches of mixed laws as `fahv.compare` makes.
 
@@ -35,7 +36,8 @@ fn family(n: usize, secs: f64) -> Vec<Scenario> {
     let laws: Vec<&str> = laws.split(',').filter(|l| !l.is_empty()).collect();
     (0..n)
         .map(|i| {
-            let mut spec = ScenarioSpec { duration: secs, record_every: 100, ..Default::default() };
+            let every = std::env::var("FAHV_LANES_RECORD").ok().and_then(|s| s.parse().ok()).unwrap_or(100);
+            let mut spec = ScenarioSpec { duration: secs, record_every: every, ..Default::default() };
             if !laws.is_empty() {
                 spec.controller = laws[i % laws.len()].to_string();
             }

@@ -6,7 +6,9 @@
 
 use fahv_core::control::{LiftTreatment, Limits};
 use fahv_core::schema::ScenarioSpec;
-use fahv_core::sim::{batchable, simulate, simulate_batch, simulate_many_lanes, Outcome, Scenario};
+use fahv_core::sim::{
+    batchable, simulate, simulate_batch, simulate_many_lanes, Outcome, Scenario, Signals, SIGNAL_NAMES,
+};
 use fahv_core::Vehicle;
 
 fn flex() -> Vehicle {
@@ -36,7 +38,18 @@ fn run(i: usize, controller: &str, duration: f64) -> Scenario {
 fn bits(o: &Outcome) -> (bool, String, usize, u64, Vec<u64>) {
     let r = &o.record;
     let mut v: Vec<u64> = r.time.iter().map(|x| x.to_bits()).collect();
-    for tr in [&r.states, &r.inputs, &r.ref_v, &r.ref_h, &r.chain_v, &r.chain_h, &r.d_hat, &r.surface, &r.exogenous] {
+    for tr in [
+        &r.states,
+        &r.inputs,
+        &r.ref_v,
+        &r.ref_h,
+        &r.chain_v,
+        &r.chain_h,
+        &r.d_hat,
+        &r.surface,
+        &r.exogenous,
+        &r.signals,
+    ] {
         for i in 0..tr.channels() {
             v.extend(tr.channel(i).iter().map(|x| x.to_bits()));
         }
@@ -70,6 +83,47 @@ fn a_batch_gives_every_run_its_bits_alone() {
         for (s, o) in part.iter().zip(simulate_batch(part, &|| false)) {
             assert_eq!(bits(&o.unwrap()), alone(s));
         }
+    }
+}
+
+/// A run given a choice of signals records exactly those rows of its whole record, alone and
+/// in a batch, and no group.
+#[test]
+fn chosen_signals_are_the_rows_of_the_whole_record() {
+    let chosen = Signals::named(&["h_d", "V", "h", "phi_c", "delta_e", "alpha", "gamma", "V_d", "surface_h"]).unwrap();
+    let whole: Vec<Scenario> = (0..5).map(|i| run(i, "hosm_smdo", 0.6)).collect();
+    let part: Vec<Scenario> = whole
+        .iter()
+        .map(|s| {
+            let mut s = s.clone();
+            s.sim.signals = Some(chosen);
+            s
+        })
+        .collect();
+    let refs: Vec<&Scenario> = part.iter().collect();
+    for ((got, p), w) in simulate_batch(&refs, &|| false).into_iter().zip(&part).zip(&whole) {
+        let (got, w) = (got.unwrap(), simulate(w, &|| false).unwrap());
+        assert_eq!(bits(&got), alone(p));
+        let (r, rw) = (&got.record, &w.record);
+        let names = r.signal_names();
+        assert_eq!(names, ["V", "gamma", "alpha", "h", "phi_c", "delta_e", "V_d", "h_d", "surface_h"]);
+        let groups = [&rw.states, &rw.inputs, &rw.ref_v, &rw.ref_h, &rw.chain_v, &rw.chain_h, &rw.d_hat, &rw.surface];
+        let rows: Vec<&[f64]> = groups.iter().flat_map(|g| (0..g.channels()).map(|i| g.channel(i))).collect();
+        assert_eq!(rows.len(), SIGNAL_NAMES.len());
+        assert_eq!((r.signals.channels(), r.signals.len(), r.time.len()), (names.len(), rw.time.len(), rw.time.len()));
+        for (i, name) in names.iter().enumerate() {
+            let j = SIGNAL_NAMES.iter().position(|n| n == name).unwrap();
+            assert_eq!(
+                r.signals.channel(i).iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+                rows[j].iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+                "{name}"
+            );
+        }
+        assert!(groups.iter().all(|g| !g.is_empty()));
+        let mine = [&r.states, &r.inputs, &r.ref_v, &r.ref_h, &r.chain_v, &r.chain_h, &r.d_hat, &r.surface];
+        assert!(mine.iter().all(|g| g.channels() == 0));
+        assert_eq!(r.time, rw.time);
+        assert_eq!(got.metrics.values().map(f64::to_bits), w.metrics.values().map(f64::to_bits));
     }
 }
 

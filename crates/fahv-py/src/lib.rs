@@ -16,7 +16,7 @@ use fahv_core::iolin::{decoupling_matrix, io_linearization, ElevatorLift};
 use fahv_core::native::{reference_values, Native, NativeFn, REF_NAMES};
 use fahv_core::num::MulAdd;
 use fahv_core::schema::{ScenarioDocument, ScenarioSpec};
-use fahv_core::sim::{Metrics, Outcome, Scenario, Stepper, Trace};
+use fahv_core::sim::{Metrics, Outcome, Scenario, Signals, Stepper, Trace};
 use fahv_core::smdo::{Smdo, SmdoGains};
 use fahv_core::tomlfile::strip_index;
 use fahv_core::{hosm::HongLaw, plant, Error, Uncertainty, Vehicle, NU, NX};
@@ -502,15 +502,31 @@ fn resolve_scenario<'py>(
     })
 }
 
-/// (samples, bytes) a complete run of the scenario records, after every check a run makes.
+/// (samples, bytes) a complete run of the scenario records, after every check a run makes;
+/// `signals` as for `simulate_many`.
 #[pyfunction]
-#[pyo3(signature = (spec, truth, design=None))]
+#[pyo3(signature = (spec, truth, design=None, *, signals=None))]
 fn recorded_samples(
     spec: &Bound<'_, PyAny>,
     truth: &Bound<'_, PyAny>,
     design: Option<&Bound<'_, PyAny>>,
+    signals: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<(usize, f64)> {
-    guard(|| resolved(spec, truth, design)?.recorded_samples().map_err(to_py))
+    guard(|| {
+        let mut sc = resolved(spec, truth, design)?;
+        sc.sim.signals = signals_arg(signals)?;
+        sc.recorded_samples().map_err(to_py)
+    })
+}
+
+/// The `signals` argument: None (every signal), or names of `SIGNAL_NAMES`.
+fn signals_arg(signals: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Signals>> {
+    let Some(s) = signals.filter(|s| !s.is_none()) else { return Ok(None) };
+    let names: Vec<String> = (!s.is_instance_of::<pyo3::types::PyString>())
+        .then(|| s.extract().ok())
+        .flatten()
+        .ok_or_else(|| invalid("signals", format!("expected None or a list of signal names, got {}", describe(s))))?;
+    Signals::named(&names).map(Some).map_err(to_py)
 }
 
 /// The batch width `lanes` selects (None: the default), or InvalidInputError naming `lanes`.
@@ -576,6 +592,7 @@ fn trace_array<'py>(py: Python<'py>, t: Trace) -> PyResult<Mat<'py>> {
 fn outcome_dict<'py>(py: Python<'py>, o: Outcome) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     let r = o.record;
+    d.set_item("signal_names", r.signal_names())?;
     d.set_item("time", PyArray1::from_vec(py, r.time))?;
     for (k, v) in [
         ("states", r.states),
@@ -590,6 +607,7 @@ fn outcome_dict<'py>(py: Python<'py>, o: Outcome) -> PyResult<Bound<'py, PyDict>
     ] {
         d.set_item(k, trace_array(py, v)?)?;
     }
+    d.set_item("signals", trace_array(py, r.signals)?)?;
     let m = PyDict::new(py);
     for (k, v) in Metrics::NAMES.iter().zip(o.metrics.values()) {
         m.set_item(*k, v)?;
@@ -1055,17 +1073,21 @@ impl PyBuiltinLaw {
 /// batch are lost; callers keep batches small). `lanes`: runs per batch of the batched loop
 /// (None: the core's default, 1: one run at a time; the results are the same bits).
 /// `cancel`: a `threading.Event`; once it is set the runs stop and KeyboardInterrupt is
-/// raised, as for Ctrl-C (how a caller stops calls on other threads).
+/// raised, as for Ctrl-C (how a caller stops calls on other threads). `signals`: the names
+/// (`SIGNAL_NAMES`) of the only signals every run records, returned as `signals`, a (k,
+/// samples) array in the order of `signal_names`; None records them all, by group.
 #[pyfunction]
-#[pyo3(signature = (scenarios, workers, lanes=None, cancel=None))]
+#[pyo3(signature = (scenarios, workers, lanes=None, cancel=None, *, signals=None))]
 fn simulate_many<'py>(
     py: Python<'py>,
     scenarios: &Bound<'py, PyAny>,
     workers: &Bound<'py, PyAny>,
     lanes: Option<&Bound<'py, PyAny>>,
     cancel: Option<&Bound<'py, PyAny>>,
+    signals: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyList>> {
     guard(|| {
+        let signals = signals_arg(signals)?;
         let cancel = cancel.filter(|c| !c.is_none()).map(|c| c.clone().unbind());
         let workers: i64 = workers
             .extract()
@@ -1100,7 +1122,8 @@ fn simulate_many<'py>(
                     )
                 })?;
             match resolved(&triple.0, &triple.1, triple.2.as_ref()) {
-                Ok(sc) => {
+                Ok(mut sc) => {
+                    sc.sim.signals = signals;
                     slots.push(Ok(scs.len()));
                     scs.push(sc);
                 }
@@ -1140,6 +1163,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("BATCH_PATH", fahv_core::sim::batch_path())?;
     m.add("DEFAULT_MAX_RECORD_BYTES", fahv_core::limits::DEFAULT_MAX_RECORD_BYTES)?;
     m.add("RECORD_CHANNELS", fahv_core::sim::Record::CHANNELS)?;
+    m.add("SIGNAL_NAMES", fahv_core::sim::SIGNAL_NAMES.to_vec())?;
     m.add("EXOGENOUS_NAMES", fahv_core::sim::EXOGENOUS_NAMES.to_vec())?;
     for f in [
         wrap_pyfunction!(derivatives, m)?,

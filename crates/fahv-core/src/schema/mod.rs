@@ -331,6 +331,7 @@ impl ScenarioSpec {
             final_window: self.final_window,
             settle_eps: self.settle_eps,
             highpass_hz: self.highpass_hz,
+            signals: None,
         }
     }
 

@@ -18,7 +18,7 @@ pub use lanes::{batchable, default_lanes, lane_eligible, lane_width, simulate_ba
 pub use metrics::Metrics;
 pub use scenario::{Exogenous, Scenario, SimConfig};
 pub use stepper::Stepper;
-pub use trace::{Record, Trace, EXOGENOUS_CHANNELS, EXOGENOUS_NAMES};
+pub use trace::{Record, Signals, Trace, EXOGENOUS_CHANNELS, EXOGENOUS_NAMES, SIGNAL_NAMES};
 
 use crate::control::Control;
 use crate::error::Result;

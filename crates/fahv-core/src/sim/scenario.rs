@@ -1,7 +1,7 @@
 //! The resolved scenario the step loop runs: vehicles, initial state, command, prefilter,
 //! controller and step settings, and the checks a run makes before its first step.
 
-use super::Record;
+use super::{Record, Signals};
 use crate::control::ControllerConfig;
 use crate::error::{check_finite, check_number, check_positive, invalid, Result};
 use crate::exogenous::{ActuatorSpec, Disturbances, ReferenceSpec, SensorSpec};
@@ -28,6 +28,8 @@ pub struct SimConfig {
     pub settle_eps: f64,
     /// Cut-off of the high-pass filter of the chattering RMS, Hz.
     pub highpass_hz: f64,
+    /// The signals the run records (None: all of them, by group).
+    pub signals: Option<Signals>,
 }
 
 impl SimConfig {
@@ -113,7 +115,8 @@ impl Scenario {
     pub fn steps(&self) -> Result<usize> {
         let steps = self.step_count()?;
         let samples = self.sim.samples(steps);
-        let (bytes, limit) = (Record::bytes(samples, self.exogenous.recorded()), crate::limits::max_record_bytes()?);
+        let (bytes, limit) =
+            (Record::bytes(samples, self.exogenous.recorded(), self.sim.signals), crate::limits::max_record_bytes()?);
         if bytes > limit as f64 {
             let s = &self.sim;
             let msg = format!(
@@ -123,7 +126,7 @@ impl Scenario {
                 s.duration,
                 s.dt,
                 s.record_every,
-                Record::channels(self.exogenous.recorded()),
+                Record::channels(self.exogenous.recorded(), s.signals),
                 human_bytes(bytes),
                 human_bytes(limit as f64),
                 limit,
@@ -137,7 +140,7 @@ impl Scenario {
     /// The samples a complete run records and their bytes (the record the step loop reserves).
     pub fn recorded_samples(&self) -> Result<(usize, f64)> {
         let samples = self.sim.samples(self.step_count()?);
-        Ok((samples, Record::bytes(samples, self.exogenous.recorded())))
+        Ok((samples, Record::bytes(samples, self.exogenous.recorded(), self.sim.signals)))
     }
 
     /// The steps of the run after every check but the record's size.

@@ -49,7 +49,7 @@ impl<S: Borrow<Scenario>, C: Control> Stepper<S, C> {
         let lp = Loop::new(s);
         let a = lp.initial_state(s);
         // Exactly the samples of a complete run, so that recording never allocates in the loop.
-        let rec = Record::with_capacity(cfg.samples(steps), s.exogenous.recorded())?;
+        let rec = Record::with_capacity(cfg.samples(steps), s.exogenous.recorded(), cfg.signals)?;
         let (mut rec, metrics) = (rec, MetricsAccumulator::new(cfg, cfg.duration));
         let actuator = s.exogenous.actuator.map(|spec| Actuator::new(spec, s.u0[1]));
         let sensor = Sensor::of(s)?;

@@ -5,7 +5,76 @@
 use crate::control::{ControlOutput, Measurement};
 use crate::error::{invalid, Result};
 use crate::limits::human_bytes;
-use crate::plant::{NU, NX};
+use crate::native::REF_NAMES;
+use crate::plant::{INPUT_NAMES, NU, NX, STATE_NAMES};
+
+/// The record's signals after time, in the order of its groups: the states, the inputs, both
+/// references with four derivatives, both sliding chains, the disturbance estimates and the
+/// surfaces (the names `SimulationResult` gives them).
+pub const SIGNAL_NAMES: [&str; Record::CHANNELS - 1] = signal_names();
+
+const fn signal_names() -> [&'static str; Record::CHANNELS - 1] {
+    const OTHERS: [&str; 11] = [
+        "s1",
+        "s1_dot",
+        "s1_ddot",
+        "s2",
+        "s2_dot",
+        "s2_ddot",
+        "s2_dddot",
+        "d_hat_V",
+        "d_hat_h",
+        "surface_V",
+        "surface_h",
+    ];
+    // The references without the error integrals that end `REF_NAMES`.
+    let groups: [&[&str]; 4] = [&STATE_NAMES, &INPUT_NAMES, REF_NAMES.split_at(10).0, &OTHERS];
+    let mut names = [""; Record::CHANNELS - 1];
+    let (mut at, mut g) = (0, 0);
+    while g < groups.len() {
+        let mut i = 0;
+        while i < groups[g].len() {
+            names[at] = groups[g][i];
+            (at, i) = (at + 1, i + 1);
+        }
+        g += 1;
+    }
+    assert!(at == names.len());
+    names
+}
+
+/// A choice among the record's signals (`SIGNAL_NAMES`). A run given one records only those,
+/// in one trace (`Record::signals`, in the order of `SIGNAL_NAMES`), and none of the groups:
+/// a campaign that keeps eight signals writes and holds eight, not 36.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Signals(u64);
+
+impl Signals {
+    /// The signals of these names (any order, repeats allowed), or an error naming `signals`.
+    pub fn named<S: AsRef<str>>(names: &[S]) -> Result<Signals> {
+        let mut bits = 0u64;
+        for n in names {
+            let n = n.as_ref();
+            let i = SIGNAL_NAMES.iter().position(|k| *k == n).ok_or_else(|| {
+                invalid("signals", format!("no recorded signal is called {n:?}; they are {}", SIGNAL_NAMES.join(", ")))
+            })?;
+            bits |= 1 << i;
+        }
+        if bits == 0 {
+            return Err(invalid("signals", "name at least one signal (None records them all)"));
+        }
+        Ok(Signals(bits))
+    }
+
+    pub fn count(self) -> usize {
+        self.0.count_ones() as usize
+    }
+
+    /// The chosen names, in the record's order.
+    pub fn names(self) -> impl Iterator<Item = &'static str> {
+        SIGNAL_NAMES.iter().enumerate().filter(move |(i, _)| self.0 >> i & 1 == 1).map(|(_, n)| *n)
+    }
+}
 
 /// Samples of `channels` signals, channel-major in one buffer: each channel's samples are
 /// contiguous, so the finished trace is a (channels, samples) array with time on the last
@@ -72,6 +141,22 @@ impl Trace {
         Ok(())
     }
 
+    /// Append one sample of the channels `bits` picks out of `vals` (bit i: vals[i]).
+    #[inline(always)]
+    fn push_chosen(&mut self, vals: &[f64], mut bits: u64) -> Result<()> {
+        if self.len == self.cap {
+            self.grow()?;
+        }
+        let mut at = self.len;
+        while bits != 0 {
+            self.data[at] = vals[bits.trailing_zeros() as usize];
+            at += self.cap;
+            bits &= bits - 1;
+        }
+        self.len += 1;
+        Ok(())
+    }
+
     /// Doubles the capacity (fallibly) and moves the channels to the new stride.
     #[cold]
     fn grow(&mut self) -> Result<()> {
@@ -99,7 +184,8 @@ impl Trace {
     }
 }
 
-/// Recorded signals, each group a (channels, samples) trace.
+/// Recorded signals, each group a (channels, samples) trace; or, for a run given a choice of
+/// signals, only those in `signals` (the groups then have no channel).
 #[derive(Clone, Debug, Default)]
 pub struct Record {
     pub time: Vec<f64>,
@@ -113,6 +199,9 @@ pub struct Record {
     pub surface: Trace,
     /// The exogenous channels (`EXOGENOUS_NAMES`) of a run that has any, else no channel.
     pub exogenous: Trace,
+    /// The chosen signals of a run given a choice (`Signals`), else no channel.
+    pub signals: Trace,
+    chosen: Option<Signals>,
 }
 
 /// The exogenous channels: the applied elevator deflection, the disturbances and the gust at
@@ -125,31 +214,44 @@ impl Record {
     /// derivatives, both sliding chains, the disturbance estimates and the surfaces.
     pub const CHANNELS: usize = 1 + NX + NU + 5 + 5 + 3 + 4 + 2 + 2;
 
-    /// Bytes of `samples` recorded samples, with the exogenous channels or without.
-    pub fn bytes(samples: usize, exogenous: bool) -> f64 {
-        samples as f64 * Self::channels(exogenous) as f64 * 8.0
+    /// Bytes of `samples` recorded samples, with the exogenous channels or without, of every
+    /// signal or of the chosen ones.
+    pub fn bytes(samples: usize, exogenous: bool, chosen: Option<Signals>) -> f64 {
+        samples as f64 * Self::channels(exogenous, chosen) as f64 * 8.0
     }
 
-    pub fn channels(exogenous: bool) -> usize {
-        Self::CHANNELS + if exogenous { EXOGENOUS_CHANNELS } else { 0 }
+    /// Channels of a record, time included.
+    pub fn channels(exogenous: bool, chosen: Option<Signals>) -> usize {
+        let signals = chosen.map_or(Self::CHANNELS - 1, Signals::count);
+        1 + signals + if exogenous { EXOGENOUS_CHANNELS } else { 0 }
     }
 
     /// Room for `n` samples, allocated fallibly.
-    pub(super) fn with_capacity(n: usize, exogenous: bool) -> Result<Self> {
+    pub(super) fn with_capacity(n: usize, exogenous: bool, chosen: Option<Signals>) -> Result<Self> {
         let mut time = Vec::new();
         reserve(&mut time, n)?;
+        // A group has its channels only in a record of every signal.
+        let all = usize::from(chosen.is_none());
         Ok(Record {
             time,
-            states: Trace::with_capacity(NX, n)?,
-            inputs: Trace::with_capacity(NU, n)?,
-            ref_v: Trace::with_capacity(5, n)?,
-            ref_h: Trace::with_capacity(5, n)?,
-            chain_v: Trace::with_capacity(3, n)?,
-            chain_h: Trace::with_capacity(4, n)?,
-            d_hat: Trace::with_capacity(2, n)?,
-            surface: Trace::with_capacity(2, n)?,
+            states: Trace::with_capacity(NX * all, n)?,
+            inputs: Trace::with_capacity(NU * all, n)?,
+            ref_v: Trace::with_capacity(5 * all, n)?,
+            ref_h: Trace::with_capacity(5 * all, n)?,
+            chain_v: Trace::with_capacity(3 * all, n)?,
+            chain_h: Trace::with_capacity(4 * all, n)?,
+            d_hat: Trace::with_capacity(2 * all, n)?,
+            surface: Trace::with_capacity(2 * all, n)?,
             exogenous: Trace::with_capacity(if exogenous { EXOGENOUS_CHANNELS } else { 0 }, n)?,
+            signals: Trace::with_capacity(chosen.map_or(0, Signals::count), n)?,
+            chosen,
         })
+    }
+
+    /// The chosen signals' names, in the order of `signals`' channels (none for a record of
+    /// every signal).
+    pub fn signal_names(&self) -> Vec<&'static str> {
+        self.chosen.map(|c| c.names().collect()).unwrap_or_default()
     }
 
     /// Append one sample; allocates nothing within the capacity reserved.
@@ -167,6 +269,19 @@ impl Record {
             reserve(&mut self.time, extra)?;
         }
         self.time.push(t);
+        if let Some(c) = self.chosen {
+            self.signals.push_chosen(&signal_values(x, m, out), c.0)?;
+        } else {
+            self.push_groups(x, m, out)?;
+        }
+        if let Some(exo) = exo {
+            self.exogenous.push(exo)?;
+        }
+        Ok(())
+    }
+
+    #[inline(always)]
+    fn push_groups(&mut self, x: &[f64; NX], m: &Measurement, out: &ControlOutput) -> Result<()> {
         self.states.push(x)?;
         self.inputs.push(&out.u)?;
         self.ref_v.push(&m.ref_v)?;
@@ -175,16 +290,67 @@ impl Record {
         self.chain_h.push(&out.chain_h)?;
         self.d_hat.push(&out.d_hat)?;
         self.surface.push(&out.surface)?;
-        if let Some(exo) = exo {
-            self.exogenous.push(exo)?;
-        }
         Ok(())
     }
 }
 
+/// One sample of every signal, in the order of `SIGNAL_NAMES`.
+#[inline(always)]
+fn signal_values(x: &[f64; NX], m: &Measurement, out: &ControlOutput) -> [f64; Record::CHANNELS - 1] {
+    let mut v = [0.0; Record::CHANNELS - 1];
+    let groups: [&[f64]; 8] = [x, &out.u, &m.ref_v, &m.ref_h, &out.chain_v, &out.chain_h, &out.d_hat, &out.surface];
+    let mut at = 0;
+    for g in groups {
+        v[at..at + g.len()].copy_from_slice(g);
+        at += g.len();
+    }
+    v
+}
+
 #[cfg(test)]
 mod tests {
-    use super::{Record, Trace};
+    use super::{Record, Signals, Trace, SIGNAL_NAMES};
+    use crate::control::{ControlOutput, Measurement};
+    use crate::plant::{INPUT_NAMES, STATE_NAMES};
+
+    /// The names are the groups' in their order; a choice keeps the record's order, counts
+    /// its bytes, and an unknown or empty choice is an error naming `signals`.
+    #[test]
+    fn signals_are_chosen_by_name() {
+        assert_eq!(SIGNAL_NAMES[..13], STATE_NAMES);
+        assert_eq!(SIGNAL_NAMES[13..15], INPUT_NAMES);
+        assert_eq!(
+            (SIGNAL_NAMES[15], SIGNAL_NAMES[20], SIGNAL_NAMES[25], SIGNAL_NAMES[35]),
+            ("V_d", "h_d", "s1", "surface_h")
+        );
+        let c = Signals::named(&["h_d", "phi_c", "V", "V"]).unwrap();
+        assert_eq!(c.names().collect::<Vec<_>>(), ["V", "phi_c", "h_d"]);
+        assert_eq!(Record::channels(false, Some(c)), 4);
+        assert_eq!(Record::bytes(10, true, Some(c)), 10.0 * (4 + super::EXOGENOUS_CHANNELS) as f64 * 8.0);
+        assert_eq!(Record::channels(false, None), Record::CHANNELS);
+        let e = Signals::named(&["V", "e_V"]).unwrap_err();
+        assert_eq!(e.field(), Some("signals"));
+        assert!(e.to_string().contains("\"e_V\"") && e.to_string().contains("surface_h"), "{e}");
+        assert_eq!(Signals::named::<&str>(&[]).unwrap_err().field(), Some("signals"));
+    }
+
+    /// A record of chosen signals holds their values in one trace, and no group.
+    #[test]
+    fn a_record_of_chosen_signals_holds_only_those() {
+        let c = Signals::named(&["surface_V", "delta_e", "h"]).unwrap();
+        let mut r = Record::with_capacity(1, false, Some(c)).unwrap();
+        let m = Measurement { x: std::array::from_fn(|i| i as f64), ..Default::default() };
+        let out = ControlOutput { u: [20.0, 21.0], surface: [30.0, 31.0], ..Default::default() };
+        for t in [0.0, 0.5] {
+            r.push(t, &m.x, &m, &out, None).unwrap();
+        }
+        assert_eq!(r.signal_names(), ["h", "delta_e", "surface_V"]);
+        assert_eq!(
+            (r.signals.channel(0), r.signals.channel(1), r.signals.channel(2)),
+            (&[4.0, 4.0][..], &[21.0, 21.0][..], &[30.0, 30.0][..])
+        );
+        assert_eq!((r.states.channels(), r.surface.channels(), r.time.len()), (0, 0, 2));
+    }
 
     /// Channels stay contiguous through growth past the capacity, and the finished trace is
     /// the row-major (channels, samples) array, also when fewer samples than the capacity came.
@@ -208,7 +374,7 @@ mod tests {
     fn impossible_records_are_errors() {
         let e = Trace::with_capacity(37, usize::MAX / 16).unwrap_err();
         assert_eq!(e.field(), Some("record_every"));
-        let e = Record::with_capacity(usize::MAX / 64, false).unwrap_err();
+        let e = Record::with_capacity(usize::MAX / 64, false, None).unwrap_err();
         assert!(e.to_string().starts_with("record_every: cannot allocate"), "{e}");
         assert_eq!(Record::CHANNELS, 37);
     }
