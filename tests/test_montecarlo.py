@@ -166,7 +166,11 @@ def test_core_records_the_chosen_signals_only():
     np.testing.assert_array_equal(out["signals"], np.array(want))
     samples, bytes_ = fahv._core.recorded_samples(*triple, signals=names)
     assert samples == out["time"].size and bytes_ == samples * 4 * 8
-    for bad, match in [(["V", "e_V"], "e_V"), ([], "at least one"), ("V", "list of signal names"), ([3], "list")]:
+    time_only = fahv._core.simulate_many([triple], 1, signals=())[0]
+    np.testing.assert_array_equal(time_only["time"], whole["time"])
+    assert time_only["signals"].size == 0
+    np.testing.assert_equal(time_only["metrics"], whole["metrics"])
+    for bad, match in [(["V", "e_V"], "e_V"), ("V", "list of signal names"), ([3], "list")]:
         with pytest.raises(fahv.InvalidInputError, match=match) as e:
             fahv._core.simulate_many([triple], 1, signals=bad)
         assert e.value.field == "signals"

@@ -125,7 +125,8 @@ def run_scenarios(scenarios: Sequence[Scenario], threads: int = 1, lanes: Option
             where.append(i)
         except FahvError as e:
             records[i] = {"success": False, "message": f"rejected: {e}", "t_end": 0.0, "metrics": {}}
-    outs = _core.simulate_many(triples, max(1, int(threads)), lanes, cancel) if triples else []
+    # A sweep keeps the metrics: its runs record time only (`signals=()`).
+    outs = _core.simulate_many(triples, max(1, int(threads)), lanes, cancel, signals=()) if triples else []
     for i, out in zip(where, outs):
         if isinstance(out, BaseException):
             records[i] = {"success": False, "message": f"rejected: {out}", "t_end": 0.0, "metrics": {}}

@@ -519,7 +519,7 @@ fn recorded_samples(
     })
 }
 
-/// The `signals` argument: None (every signal), or names of `SIGNAL_NAMES`.
+/// The `signals` argument: None (every signal), or names of `SIGNAL_NAMES` (none: time only).
 fn signals_arg(signals: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Signals>> {
     let Some(s) = signals.filter(|s| !s.is_none()) else { return Ok(None) };
     let names: Vec<String> = (!s.is_instance_of::<pyo3::types::PyString>())
@@ -1075,7 +1075,8 @@ impl PyBuiltinLaw {
 /// `cancel`: a `threading.Event`; once it is set the runs stop and KeyboardInterrupt is
 /// raised, as for Ctrl-C (how a caller stops calls on other threads). `signals`: the names
 /// (`SIGNAL_NAMES`) of the only signals every run records, returned as `signals`, a (k,
-/// samples) array in the order of `signal_names`; None records them all, by group.
+/// samples) array in the order of `signal_names` (no name: time only); None records them
+/// all, by group.
 #[pyfunction]
 #[pyo3(signature = (scenarios, workers, lanes=None, cancel=None, *, signals=None))]
 fn simulate_many<'py>(

@@ -50,7 +50,8 @@ const fn signal_names() -> [&'static str; Record::CHANNELS - 1] {
 pub struct Signals(u64);
 
 impl Signals {
-    /// The signals of these names (any order, repeats allowed), or an error naming `signals`.
+    /// The signals of these names (any order, repeats allowed; none: the run records only
+    /// time), or an error naming `signals`.
     pub fn named<S: AsRef<str>>(names: &[S]) -> Result<Signals> {
         let mut bits = 0u64;
         for n in names {
@@ -59,9 +60,6 @@ impl Signals {
                 invalid("signals", format!("no recorded signal is called {n:?}; they are {}", SIGNAL_NAMES.join(", ")))
             })?;
             bits |= 1 << i;
-        }
-        if bits == 0 {
-            return Err(invalid("signals", "name at least one signal (None records them all)"));
         }
         Ok(Signals(bits))
     }
@@ -314,7 +312,7 @@ mod tests {
     use crate::plant::{INPUT_NAMES, STATE_NAMES};
 
     /// The names are the groups' in their order; a choice keeps the record's order, counts
-    /// its bytes, and an unknown or empty choice is an error naming `signals`.
+    /// its bytes, and an unknown name is an error naming `signals`.
     #[test]
     fn signals_are_chosen_by_name() {
         assert_eq!(SIGNAL_NAMES[..13], STATE_NAMES);
@@ -331,7 +329,7 @@ mod tests {
         let e = Signals::named(&["V", "e_V"]).unwrap_err();
         assert_eq!(e.field(), Some("signals"));
         assert!(e.to_string().contains("\"e_V\"") && e.to_string().contains("surface_h"), "{e}");
-        assert_eq!(Signals::named::<&str>(&[]).unwrap_err().field(), Some("signals"));
+        assert_eq!(Record::channels(false, Some(Signals::named::<&str>(&[]).unwrap())), 1);
     }
 
     /// A record of chosen signals holds their values in one trace, and no group.
