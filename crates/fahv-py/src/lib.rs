@@ -522,9 +522,8 @@ fn recorded_samples(
 /// The `signals` argument: None (every signal), or names of `SIGNAL_NAMES` (none: time only).
 fn signals_arg(signals: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Signals>> {
     let Some(s) = signals.filter(|s| !s.is_none()) else { return Ok(None) };
-    let names: Vec<String> = (!s.is_instance_of::<pyo3::types::PyString>())
-        .then(|| s.extract().ok())
-        .flatten()
+    let names: Option<Vec<String>> = if s.is_instance_of::<pyo3::types::PyString>() { None } else { s.extract().ok() };
+    let names = names
         .ok_or_else(|| invalid("signals", format!("expected None or a list of signal names, got {}", describe(s))))?;
     Signals::named(&names).map(Some).map_err(to_py)
 }

@@ -11,9 +11,9 @@ use crate::plant::{INPUT_NAMES, NU, NX, STATE_NAMES};
 /// The record's signals after time, in the order of its groups: the states, the inputs, both
 /// references with four derivatives, both sliding chains, the disturbance estimates and the
 /// surfaces (the names `SimulationResult` gives them).
-pub const SIGNAL_NAMES: [&str; Record::CHANNELS - 1] = signal_names();
+pub const SIGNAL_NAMES: [&str; Record::SIGNALS] = signal_names();
 
-const fn signal_names() -> [&'static str; Record::CHANNELS - 1] {
+const fn signal_names() -> [&'static str; Record::SIGNALS] {
     const OTHERS: [&str; 11] = [
         "s1",
         "s1_dot",
@@ -29,7 +29,7 @@ const fn signal_names() -> [&'static str; Record::CHANNELS - 1] {
     ];
     // The references without the error integrals that end `REF_NAMES`.
     let groups: [&[&str]; 4] = [&STATE_NAMES, &INPUT_NAMES, REF_NAMES.split_at(10).0, &OTHERS];
-    let mut names = [""; Record::CHANNELS - 1];
+    let mut names = [""; Record::SIGNALS];
     let (mut at, mut g) = (0, 0);
     while g < groups.len() {
         let mut i = 0;
@@ -210,7 +210,9 @@ pub const EXOGENOUS_CHANNELS: usize = EXOGENOUS_NAMES.len() + NX;
 impl Record {
     /// Channels of a record: time, the states, the inputs, both references with four
     /// derivatives, both sliding chains, the disturbance estimates and the surfaces.
-    pub const CHANNELS: usize = 1 + NX + NU + 5 + 5 + 3 + 4 + 2 + 2;
+    pub const CHANNELS: usize = 1 + Self::SIGNALS;
+    /// The signals after time (`SIGNAL_NAMES`).
+    pub const SIGNALS: usize = NX + NU + 5 + 5 + 3 + 4 + 2 + 2;
 
     /// Bytes of `samples` recorded samples, with the exogenous channels or without, of every
     /// signal or of the chosen ones.
@@ -220,7 +222,7 @@ impl Record {
 
     /// Channels of a record, time included.
     pub fn channels(exogenous: bool, chosen: Option<Signals>) -> usize {
-        let signals = chosen.map_or(Self::CHANNELS - 1, Signals::count);
+        let signals = chosen.map_or(Self::SIGNALS, Signals::count);
         1 + signals + if exogenous { EXOGENOUS_CHANNELS } else { 0 }
     }
 
@@ -294,8 +296,8 @@ impl Record {
 
 /// One sample of every signal, in the order of `SIGNAL_NAMES`.
 #[inline(always)]
-fn signal_values(x: &[f64; NX], m: &Measurement, out: &ControlOutput) -> [f64; Record::CHANNELS - 1] {
-    let mut v = [0.0; Record::CHANNELS - 1];
+fn signal_values(x: &[f64; NX], m: &Measurement, out: &ControlOutput) -> [f64; Record::SIGNALS] {
+    let mut v = [0.0; Record::SIGNALS];
     let groups: [&[f64]; 8] = [x, &out.u, &m.ref_v, &m.ref_h, &out.chain_v, &out.chain_h, &out.d_hat, &out.surface];
     let mut at = 0;
     for g in groups {
