@@ -13,7 +13,8 @@ pub(super) const MAX_HALLEY_STEPS: usize = 60;
 
 /// Binomial series of the implicit law's powers (see [`HongState`]): [z_k]^beta_k,
 /// [d_(k-1)]^(outer_(k-1) beta_k) with the gain factor gains_(k-1)^beta_k, and the top
-/// level's [d]^outer, (1 - t)^beta and [u]^(1/outer).
+/// level's [d]^outer, (1 - t)^beta and [u]^(1/outer). Below the top the first level takes
+/// none of them ([`first_level`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(super) struct ImplicitSeries {
     pub(super) z_series: [Binomial; 4],
@@ -36,6 +37,16 @@ impl ImplicitSeries {
         let top_inv_outer = Binomial::new(1.0 / outer[r - 1]);
         ImplicitSeries { z_series, d_series, d_gain, top_outer, top_beta, top_inv_outer }
     }
+}
+
+/// [w_1]^beta_1 from z_1 and gains_0^beta_1, for a chain of two or more. With the
+/// equal-degree exponents beta_0 = q_2 = 1 + p, outer_0 = 1 and beta_1 = (2 + p) / q_2 - 1
+/// = 1 / (1 + p) (`HongLaw::new`, the only way to build a law), so
+///   [w_1]^beta_1 = -gains_0^beta_1 [[z_1]^(1 + p)]^(1 / (1 + p)) = -gains_0^beta_1 z_1:
+/// the first level takes no power (tested against the two powers).
+#[inline(always)]
+pub(super) fn first_level<T: Copy + std::ops::Neg<Output = T> + std::ops::Mul<Output = T>>(d_gain: T, z1: T) -> T {
+    -d_gain * z1
 }
 
 impl HongLaw {
@@ -161,14 +172,20 @@ fn explicit_tops<M: MulAdd, const N: usize>(
     let mut zb = [[0.0f64; 4]; N];
     for j in 0..N {
         let law = laws[j];
-        for k in 0..law.r {
+        // Below the top, [z_1]^beta_0 enters only the first level, which is linear (`first_level`).
+        for k in law.r.min(2) - 1..law.r {
             zb[j][k] = states[j].z[k].get::<M>(z[j][k], &law.implicit.z_series[k], |x| spow_exact(x, law.beta[k]));
         }
     }
     // wb[j]: [w_k]^beta_k of the level being formed (0 at the first).
     let mut wb = [0.0f64; N];
+    for j in 0..N {
+        if laws[j].r > 1 {
+            wb[j] = first_level(laws[j].implicit.d_gain[1], z[j][0]);
+        }
+    }
     let levels = laws.iter().map(|l| l.r).max().unwrap_or(1);
-    for k in 0..levels - 1 {
+    for k in 1..levels - 1 {
         for j in 0..N {
             let law = laws[j];
             if k + 1 < law.r {
@@ -517,6 +534,31 @@ mod tests {
         let z = [1e300, -1e299, 1e298, 1.0];
         let w = explicit_controls::<Unfused, 1>([&laws[1]], [&mut HongState::default()], [&z[..]])[0];
         assert!(w.is_finite() && w == laws[1].control(&z), "{w} vs {}", laws[1].control(&z));
+    }
+
+    /// The first level's [w_1]^beta_1 is linear in z_1 (`first_level`): against the law's own
+    /// two powers, for chains of two to four and degrees across (-1/r, 0).
+    #[test]
+    fn first_level_is_linear_in_the_first_state() {
+        for r in 2..=4 {
+            for p in [-0.01, -0.1, -0.2, -0.9 / r as f64] {
+                let law = HongLaw::new(&[0.2, 0.3, 0.5, 7.0][..r], p).unwrap();
+                assert_eq!(law.outer[0], 1.0);
+                assert!((law.beta[0] * law.beta[1] - 1.0).abs() <= 2.0 * f64::EPSILON, "r {r} p {p}");
+                for z1 in [3.7e-9, -0.42, 1.0, -2.5e4, 1e-300, 0.0] {
+                    let mut z = [0.0; 4];
+                    z[0] = z1;
+                    let two_powers = spow(law.virtual_controls(&z[..r])[0], law.beta[1]);
+                    let linear = first_level(law.implicit.d_gain[1], z1);
+                    // The two powers' own error grows with |ln z_1|.
+                    let tol = (4.0 + 2.0 * z1.abs().ln().abs()) * f64::EPSILON * two_powers.abs();
+                    assert!(
+                        linear == two_powers || (linear - two_powers).abs() <= tol,
+                        "r {r} p {p} z {z1}: {linear} vs {two_powers}"
+                    );
+                }
+            }
+        }
     }
 
     /// Chain states whose powers overflow take the rescaled route in the implicit law too.

@@ -22,7 +22,7 @@
 
 #![allow(clippy::needless_range_loop)] // i is the lane, k the level: they index arrays
 
-use super::implicit::{HongState, MAX_HALLEY_STEPS};
+use super::implicit::{first_level, HongState, MAX_HALLEY_STEPS};
 use super::law::HongLaw;
 use super::powers::{in_series, pow_slope, series_minus_one, spow_exact, Binomial, PowerNear, SERIES};
 use crate::num::lanes::{F64xN, Mask};
@@ -278,11 +278,14 @@ impl<const W: usize> HongLanes<W> {
     fn explicit_tops<M: MulAdd>(&self, st: &mut HongStates<W>, z: &[F64xN<W>; 4]) -> (F64xN<W>, F64xN<W>, F64xN<W>) {
         let laws = &self.laws;
         let mut zb = [F64xN::splat(0.0); 4];
-        for k in 0..self.r {
+        for k in self.r.min(2) - 1..self.r {
             zb[k] = st.z[k].get::<M>(z[k], &self.z_series[k], &|i, x| spow_exact(x, laws[i].beta[k]));
         }
         let mut wb = F64xN::splat(0.0);
-        for k in 0..self.r - 1 {
+        if self.r > 1 {
+            wb = first_level(self.d_gain[1], z[0]);
+        }
+        for k in 1..self.r - 1 {
             let d = zb[k] - wb;
             let pow = st.d[k + 1]
                 .get::<M>(d, &self.d_series[k + 1], &|i, x| spow_exact(x, laws[i].outer[k] * laws[i].beta[k + 1]));
