@@ -14,10 +14,10 @@ FIGURES = {
               "Fig. 2(b) - Case 1: angle of attack, pitch rate, canard deflection, flight-path angle"),
     "fig3": ("fig3_elastic.png", "Fig. 3 - Case 1: the six flexible states"),
     "fig4": ("fig4_sliding.png",
-             "Fig. 4 - Case 1: sliding variables s1, s2 and their derivatives. In the log panels the chains "
-             "end in a band near 1e-6: a small periodic motion whose size does not depend on the step (the same "
-             "at dt/2) but on the design model's elevator-lift filter (lift_tau), the lag the continuous law "
-             "meets in the loop (docs/results.md)"),
+             "Fig. 4 - Case 1: sliding variables s1, s2 and their derivatives. On the flexible truth the chains "
+             "settle at non-zero offsets (s2 near -8.6 ft, held by its integral term while the tracking errors "
+             "vanish): the law's lower derivatives come from the rigid design model. On the rigid truth they end "
+             "in a band near 1e-6 set by the design model's elevator-lift filter (docs/results.md)"),
     "fig5": ("fig5_montecarlo.png", "Fig. 5 - Case 2: Monte-Carlo envelopes under the eq (4) uncertainty"),
     "fig5_hist": ("fig5_histograms.png", "Case 2: distribution of the tracking metrics over the runs"),
     "fig6e": ("fig6e_comparison.png",
