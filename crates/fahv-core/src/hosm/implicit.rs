@@ -170,18 +170,17 @@ fn explicit_tops<M: MulAdd, const N: usize>(
     z: [&[f64]; N],
 ) -> [(f64, f64, f64); N] {
     let mut zb = [[0.0f64; 4]; N];
-    for j in 0..N {
-        let law = laws[j];
-        // Below the top, [z_1]^beta_0 enters only the first level, which is linear (`first_level`).
-        for k in law.r.min(2) - 1..law.r {
-            zb[j][k] = states[j].z[k].get::<M>(z[j][k], &law.implicit.z_series[k], |x| spow_exact(x, law.beta[k]));
-        }
-    }
-    // wb[j]: [w_k]^beta_k of the level being formed (0 at the first).
+    // wb[j]: [w_k]^beta_k of the level being formed, from the first level's on (0 at r = 1).
     let mut wb = [0.0f64; N];
     for j in 0..N {
-        if laws[j].r > 1 {
-            wb[j] = first_level(laws[j].implicit.d_gain[1], z[j][0]);
+        let law = laws[j];
+        // Below the top, [z_1]^beta_0 would enter only the first level, which takes no power.
+        let below_top = usize::from(law.r > 1);
+        for k in below_top..law.r {
+            zb[j][k] = states[j].z[k].get::<M>(z[j][k], &law.implicit.z_series[k], |x| spow_exact(x, law.beta[k]));
+        }
+        if law.r > 1 {
+            wb[j] = first_level(law.implicit.d_gain[1], z[j][0]);
         }
     }
     let levels = laws.iter().map(|l| l.r).max().unwrap_or(1);

@@ -278,7 +278,8 @@ impl<const W: usize> HongLanes<W> {
     fn explicit_tops<M: MulAdd>(&self, st: &mut HongStates<W>, z: &[F64xN<W>; 4]) -> (F64xN<W>, F64xN<W>, F64xN<W>) {
         let laws = &self.laws;
         let mut zb = [F64xN::splat(0.0); 4];
-        for k in self.r.min(2) - 1..self.r {
+        // As in `implicit.rs`: the first level below the top takes no power (`first_level`).
+        for k in usize::from(self.r > 1)..self.r {
             zb[k] = st.z[k].get::<M>(z[k], &self.z_series[k], &|i, x| spow_exact(x, laws[i].beta[k]));
         }
         let mut wb = F64xN::splat(0.0);
