@@ -29,8 +29,9 @@ impl ImplicitSeries {
     /// For the law of length `r` with gains `l`, exponents `beta` and outer exponents `outer`.
     pub(super) fn new(r: usize, l: &[f64; 4], beta: &[f64; 4], outer: &[f64; 4]) -> Self {
         let z_series = beta.map(Binomial::new);
+        // d_0 and d_1 take no power: there is no d_0, and d_1's is the first level's product.
         let d_series: [Binomial; 4] =
-            std::array::from_fn(|k| Binomial::new(if k == 0 { 1.0 } else { outer[k - 1] * beta[k] }));
+            std::array::from_fn(|k| Binomial::new(if k <= 1 { 1.0 } else { outer[k - 1] * beta[k] }));
         let d_gain: [f64; 4] = std::array::from_fn(|k| if k == 0 { 0.0 } else { l[k - 1].powf(beta[k]) });
         let top_outer = Binomial::new(outer[r - 1]);
         let top_beta = Binomial::new(beta[r - 1]);
